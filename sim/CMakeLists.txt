@@ -8,6 +8,7 @@ add_library(sim
   src/simulated_camera.cpp
   src/simulated_hand.cpp
   src/simulated_manipulator.cpp
+  src/simulated_suction_cup.cpp
   src/structured_light.cpp
 )
 add_library(twinrig::sim ALIAS sim)

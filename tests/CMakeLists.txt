@@ -32,6 +32,7 @@ if(TWINRIG_WITH_SIM)
     sim/test_parallel_manipulator_model.cpp
     sim/test_pneumatic_cylinder.cpp
     sim/test_simulated_manipulator.cpp
+    sim/test_suction_cup.cpp
     sim/test_barrett_hand_model.cpp
     sim/test_simulated_hand.cpp
     sim/test_elasto_plastic.cpp
