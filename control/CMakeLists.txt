@@ -1,6 +1,7 @@
 # twinrig::control — device interfaces, robot descriptions and controllers. Depends on Eigen (and
 # urdfdom for robot descriptions), never on the simulator.
 add_library(control
+  src/manipulator_controller.cpp
   src/parallel_kinematics.cpp
   src/pneumatic_servo.cpp
   src/quintic_trajectory.cpp

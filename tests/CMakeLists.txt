@@ -14,6 +14,7 @@ add_executable(test_perception_control
   perception/test_raw_depth.cpp
   perception/test_tum_dataset.cpp
   perception/test_intrinsics.cpp
+  control/test_manipulator_controller.cpp
   control/test_parallel_kinematics.cpp
   control/test_pneumatic_servo.cpp
   control/test_quintic_trajectory.cpp

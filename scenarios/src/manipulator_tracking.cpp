@@ -6,8 +6,7 @@
 
 #include "plot.hpp"
 #include "task.hpp"
-#include "twinrig/control/parallel_kinematics.hpp"
-#include "twinrig/control/pneumatic_servo.hpp"
+#include "twinrig/control/manipulator_controller.hpp"
 #include "twinrig/sim/simulated_manipulator.hpp"
 
 namespace twinrig::scenarios {
@@ -21,16 +20,17 @@ class ManipulatorTracking : public Task {
       : sc_(sc), task_(sc.manipulator_tracking), world_(world),
         geometry_(control::load_parallel_manipulator(task_.urdf)),
         device_(world, device_config(sc)),
-        trajectory_x_({task_.start[0], 0, 0}, {task_.goal[0], 0, 0}, task_.move_time_s),
-        trajectory_y_({task_.start[1], 0, 0}, {task_.goal[1], 0, 0}, task_.move_time_s),
-        trajectory_z_({task_.start[2], 0, 0}, {task_.goal[2], 0, 0}, task_.move_time_s),
-        servos_{make_servo(), make_servo(), make_servo()} {
+        path_(vec(task_.start), 0.0),
+        controller_(geometry_, task_.gains, task_.cylinder.piston_area, 1.0 / task_.control_rate_hz) {
     for (const auto* p : {&task_.start, &task_.goal})
       if (!control::inverse_kinematics(geometry_, vec(*p)))
         throw ScenarioError(sc.file.string() + ": task: point (" + std::to_string((*p)[0]) + ", " + std::to_string((*p)[1]) +
                             ", " + std::to_string((*p)[2]) + ") m is outside the manipulator's workspace");
     control_every_ = std::max(1LL, std::llround(1.0 / (task_.control_rate_hz * world.timestep())));
-    place_at(vec(task_.start));
+    path_.hold(task_.hold_before_s);
+    path_.move_to(vec(task_.goal), task_.move_time_s);
+    device_.place_at(geometry_, vec(task_.start));
+    tcp_site_ = world_.id(mjOBJ_SITE, "tcp");
   }
 
   void before_step(long long step) override {
@@ -87,62 +87,12 @@ class ManipulatorTracking : public Task {
     c.seed = sc.seed;
     return c;
   }
-  control::PneumaticAxisServo make_servo() const {
-    return control::PneumaticAxisServo(task_.gains, task_.cylinder.piston_area, 1.0 / task_.control_rate_hz);
-  }
-
-  // Puts the mechanism at end-effector point p: sliders by inverse kinematics, the platform at p, and
-  // each leg's ball joint turned so that the leg points from its slider to its platform anchor.
-  void place_at(const Eigen::Vector3d& p) {
-    const mjModel* m = world_.model();
-    mjData* d = world_.mutable_data();
-    const Eigen::Vector3d q = *control::inverse_kinematics(geometry_, p);
-    const char* names[3] = {"a", "b", "c"};
-    for (int i = 0; i < 3; ++i) {
-      const control::ParallelAxis& a = geometry_.axes[i];
-      const int rail = world_.id(mjOBJ_JOINT, a.joint);
-      d->qpos[m->jnt_qposadr[rail]] = q[i] + m->jnt_range[2 * rail];  // joint 0 = travel -range_lower
-      const int leg = world_.id(mjOBJ_BODY, std::string("leg_") + names[i]);
-      const Eigen::Quaterniond ref(m->body_quat[4 * leg], m->body_quat[4 * leg + 1], m->body_quat[4 * leg + 2], m->body_quat[4 * leg + 3]);
-      const Eigen::Vector3d home_dir = ref * Eigen::Vector3d(0, 0, -1);
-      const Eigen::Vector3d slider_ball = a.rail_base + q[i] * a.rail_axis + a.ball;
-      const Eigen::Vector3d dir = (p + a.anchor - slider_ball).normalized();
-      const Eigen::Quaterniond ball = ref.conjugate() * Eigen::Quaterniond::FromTwoVectors(home_dir, dir) * ref;
-      const int adr = m->jnt_qposadr[world_.id(mjOBJ_JOINT, std::string("leg_") + names[i] + "_ball")];
-      d->qpos[adr] = ball.w(), d->qpos[adr + 1] = ball.x(), d->qpos[adr + 2] = ball.y(), d->qpos[adr + 3] = ball.z();
-    }
-    for (int k = 0; k < 3; ++k)
-      d->qpos[m->jnt_qposadr[world_.id(mjOBJ_JOINT, std::string("platform_") + "xyz"[k])]] = p[k];
-    world_.forward();
-    device_.reset_pneumatics();
-    tcp_site_ = world_.id(mjOBJ_SITE, "tcp");
-  }
-
-  Eigen::Vector3d desired_point(double t) const {
-    const double s = t - task_.hold_before_s;
-    return {trajectory_x_.at(s).position, trajectory_y_.at(s).position, trajectory_z_.at(s).position};
-  }
-
-  // One DAQ sample: read, set-points by inverse kinematics (velocity and acceleration by central
-  // differences of it), one servo update per axis, write.
+  // One DAQ sample: read, the Cartesian servo (inverse kinematics and one pneumatic servo per axis), write.
   void control() {
-    const control::ManipulatorReading r = device_.read();
-    const double t = r.time, h = 1e-3;
-    const Eigen::Vector3d p = desired_point(t);
-    const Eigen::Vector3d q = *control::inverse_kinematics(geometry_, p, false);
-    const Eigen::Vector3d qp = *control::inverse_kinematics(geometry_, desired_point(t + h), false);
-    const Eigen::Vector3d qm = *control::inverse_kinematics(geometry_, desired_point(t - h), false);
-    Eigen::Vector3d measured;
-    control::ManipulatorCommand cmd;
-    for (int i = 0; i < 3; ++i) {
-      measured[i] = r.encoder[i] * control::ManipulatorIO::kEncoderMetresPerCount;
-      const control::TrajectoryState desired{q[i], (qp[i] - qm[i]) / (2 * h), (qp[i] - 2 * q[i] + qm[i]) / (h * h)};
-      cmd.valve_volts[i] = servos_[i].update(desired, measured[i], r.chamber1_pa[i], r.chamber2_pa[i]);
-    }
-    device_.write(cmd);
-    const auto fk = control::forward_kinematics(geometry_, measured);
-    log_.push_back({t, q, measured, p, fk ? *fk : Eigen::Vector3d::Constant(std::nan("")),
-                    Eigen::Vector3d(world_.data()->site_xpos + 3 * tcp_site_), cmd.valve_volts});
+    const control::ManipulatorControlSample c = controller_.update(device_.read(), path_);
+    device_.write(c.command);
+    log_.push_back({c.time, c.q_desired, c.q_measured, c.p_desired, c.p_measured ? *c.p_measured : Eigen::Vector3d::Constant(std::nan("")),
+                    Eigen::Vector3d(world_.data()->site_xpos + 3 * tcp_site_), c.command.valve_volts});
   }
 
   void write_plots(const std::filesystem::path& out, std::map<std::string, std::string>& outputs) const {
@@ -178,8 +128,8 @@ class ManipulatorTracking : public Task {
   sim::MujocoWorld& world_;
   control::ParallelManipulatorGeometry geometry_;
   sim::SimulatedManipulator device_;
-  control::QuinticTrajectory trajectory_x_, trajectory_y_, trajectory_z_;
-  std::array<control::PneumaticAxisServo, 3> servos_;
+  control::CartesianPath path_;
+  control::ManipulatorController controller_;
   long long control_every_ = 1;
   int tcp_site_ = 0;
   std::vector<Sample> log_;

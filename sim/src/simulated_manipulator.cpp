@@ -1,5 +1,6 @@
 #include "twinrig/sim/simulated_manipulator.hpp"
 
+#include <Eigen/Geometry>
 #include <cmath>
 
 #include "twinrig/sim/structured_light.hpp"
@@ -32,6 +33,32 @@ SimulatedManipulator::SimulatedManipulator(MujocoWorld& world, SimulatedManipula
 void SimulatedManipulator::reset_pneumatics() {
   for (int i = 0; i < 3; ++i)
     cylinders_[i].reset(travel(i) - 0.5 * config_.cylinder.stroke, config_.initial_pressure_pa, config_.initial_pressure_pa);
+}
+
+void SimulatedManipulator::place_at(const control::ParallelManipulatorGeometry& geometry, const Eigen::Vector3d& p) {
+  const mjModel* m = world_.model();
+  mjData* d = world_.mutable_data();
+  const auto q = control::inverse_kinematics(geometry, p);
+  if (!q)
+    throw ModelError(world_.file().string() + ": end-effector point (" + std::to_string(p.x()) + ", " + std::to_string(p.y()) +
+                     ", " + std::to_string(p.z()) + ") m is out of the manipulator's reach");
+  const char* names[3] = {"a", "b", "c"};
+  for (int i = 0; i < 3; ++i) {
+    const control::ParallelAxis& a = geometry.axes[i];
+    const int rail = world_.id(mjOBJ_JOINT, a.joint);
+    d->qpos[m->jnt_qposadr[rail]] = (*q)[i] + m->jnt_range[2 * rail];  // joint 0 = travel -range_lower
+    const int leg = world_.id(mjOBJ_BODY, std::string("leg_") + names[i]);
+    const Eigen::Quaterniond ref(m->body_quat[4 * leg], m->body_quat[4 * leg + 1], m->body_quat[4 * leg + 2], m->body_quat[4 * leg + 3]);
+    const Eigen::Vector3d home_dir = ref * Eigen::Vector3d(0, 0, -1);
+    const Eigen::Vector3d slider_ball = a.rail_base + (*q)[i] * a.rail_axis + a.ball;
+    const Eigen::Vector3d dir = (p + a.anchor - slider_ball).normalized();
+    const Eigen::Quaterniond ball = ref.conjugate() * Eigen::Quaterniond::FromTwoVectors(home_dir, dir) * ref;
+    const int adr = m->jnt_qposadr[world_.id(mjOBJ_JOINT, std::string("leg_") + names[i] + "_ball")];
+    d->qpos[adr] = ball.w(), d->qpos[adr + 1] = ball.x(), d->qpos[adr + 2] = ball.y(), d->qpos[adr + 3] = ball.z();
+  }
+  for (int k = 0; k < 3; ++k) d->qpos[m->jnt_qposadr[world_.id(mjOBJ_JOINT, std::string("platform_") + "xyz"[k])]] = p[k];
+  world_.forward();
+  reset_pneumatics();
 }
 
 double SimulatedManipulator::travel(int i) const { return world_.data()->qpos[qpos_[i]] + travel_offset_[i]; }

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "twinrig/control/manipulator_io.hpp"
+#include "twinrig/control/parallel_kinematics.hpp"
 #include "twinrig/sim/mujoco_world.hpp"
 #include "twinrig/sim/pneumatic_cylinder.hpp"
 
@@ -43,6 +44,10 @@ class SimulatedManipulator : public control::ManipulatorIO {
   const PneumaticCylinder& cylinder(int i) const { return cylinders_[i]; }
   /// Restarts the chambers at the configured pressure, valves closed.
   void reset_pneumatics();
+  /// Puts the mechanism at rest with the end-effector point at p (m): sliders by inverse kinematics,
+  /// the platform at p, each leg's ball joint turned to point from its slider to its platform anchor;
+  /// then restarts the pneumatics. @throws ModelError if p is out of reach.
+  void place_at(const control::ParallelManipulatorGeometry& geometry, const Eigen::Vector3d& p);
 
  private:
   MujocoWorld& world_;
