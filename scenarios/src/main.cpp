@@ -1,6 +1,7 @@
 // The twinrig command line. Errors become one clear line on stderr and a non-zero exit status:
 // 0 every pass criterion held, 1 a criterion failed or the run failed, 2 bad input or usage.
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <iomanip>
 #include <iostream>
 #include <unistd.h>
@@ -10,6 +11,7 @@
 #include "twinrig/scenarios/runner.hpp"
 #include "twinrig/version.hpp"
 #include "bench_material.hpp"
+#include "material_perception.hpp"
 #include "tune.hpp"
 
 namespace fs = std::filesystem;
@@ -85,6 +87,37 @@ int replay_command(const fs::path& folder) {
   return 0;
 }
 
+// The material paper's perception on recorded footage (e.g. a real Kinect's, in the TUM layout): the
+// user's click, the trials' bw0 / bw1 / bw2 frame times; parameters from a squeeze scenario's
+// task.characterise section, or the paper's defaults.
+int characterise_command(const fs::path& folder, const std::vector<double>& click, const std::vector<std::string>& trials,
+                         const fs::path& scenario) {
+  scenarios::CharacteriseTask params;
+  params.enabled = true;
+  if (!scenario.empty()) {
+    const scenarios::Scenario sc = scenarios::load_scenario(scenario);
+    if (sc.task_type != "squeeze" || !sc.squeeze.characterise.enabled)
+      throw std::runtime_error(scenario.string() + ": task: expected a squeeze scenario with a 'characterise' section");
+    params = sc.squeeze.characterise;
+  }
+  if (click.size() != 2) throw std::runtime_error("--click: expected U,V (pixels)");
+  std::vector<std::array<double, 3>> times;
+  for (const std::string& t : trials) {
+    std::array<double, 3> x{};
+    char a = 0, b = 0, rest = 0;
+    if (std::sscanf(t.c_str(), "%lf%c%lf%c%lf%c", &x[0], &a, &x[1], &b, &x[2], &rest) != 5 || a != ',' || b != ',' ||
+        !(x[0] <= x[1] && x[1] <= x[2]))
+      throw std::runtime_error("--trial '" + t + "': expected T0,T1,T2 (s, bw0 <= bw1 <= bw2: initial, most deformed, released)");
+    times.push_back(x);
+  }
+  perception::TumReplaySource source(folder);
+  const auto result = scenarios::characterise_footage(source, params, {click[0], click[1]}, times);
+  for (std::size_t i = 0; i < result.trials.size(); ++i)
+    std::cout << "  trial " << i + 1 << "  " << (result.trials[i] ? perception::to_string(*result.trials[i]) : "not classified") << "\n";
+  std::cout << folder.string() << ": " << (result.voted ? perception::to_string(*result.voted) : "not classified") << "\n";
+  return result.voted ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -136,6 +169,15 @@ int main(int argc, char** argv) {
   bench_material->add_option("--scenarios", bench_opt.scenarios_dir, "folder of squeeze_<material>.yaml (default scenarios)");
   bench_material->add_option("--out", bench_opt.out_dir, "output folder (default renders/bench_material/<date-time>)");
 
+  fs::path characterise_folder, characterise_scenario;
+  std::vector<double> characterise_click;
+  std::vector<std::string> characterise_trials;
+  auto* characterise = app.add_subcommand("characterise", "The material paper's perception on recorded footage: class of each squeeze-release trial and the vote");
+  characterise->add_option("footage", characterise_folder, "footage folder (TUM RGB-D layout with camera.yaml)")->required();
+  characterise->add_option("--click", characterise_click, "the user's fixation point U,V in pixels, on the object")->required()->delimiter(',')->expected(2);
+  characterise->add_option("--trial", characterise_trials, "frame times T0,T1,T2 (s) of one trial's bw0, bw1, bw2 (repeatable)")->required();
+  characterise->add_option("--scenario", characterise_scenario, "take the parameters from this squeeze scenario's task.characterise");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -147,6 +189,7 @@ int main(int argc, char** argv) {
     if (*replay) return replay_command(replay_folder);
     if (*tune) return scenarios::tune_command(tune_opt);
     if (*bench_material) return scenarios::bench_material_command(bench_opt);
+    if (*characterise) return characterise_command(characterise_folder, characterise_click, characterise_trials, characterise_scenario);
   } catch (const std::exception& e) {
     std::cerr << "twinrig: " << e.what() << "\n";
     return 2;

@@ -2,6 +2,9 @@
 // (trimmed runs: two squeeze-release cycles, shorter holds, a camera at 2 Hz).
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <fstream>
+
 #include <array>
 #include <filesystem>
 
@@ -80,5 +83,17 @@ TEST(Squeeze, ReplayedFootageGivesTheLiveClass) {
   ASSERT_TRUE(replayed.voted.has_value());
   EXPECT_EQ(static_cast<double>(*replayed.voted), live.metrics.at("material.class"))
       << "live " << live.labels.at("material.class") << ", replayed " << perception::to_string(*replayed.voted);
+
+  // The same through the command line a user runs on real footage.
+  char trial[128];
+  std::snprintf(trial, sizeof trial, "%.6f,%.6f,%.6f", times[0][0], times[0][1], times[0][2]);
+  const fs::path printed = out / "characterise.txt";
+  const std::string cmd = std::string(TWINRIG_BINARY) + " characterise " + out.string() + " --click " + std::to_string(click.x()) +
+                          "," + std::to_string(click.y()) + " --trial " + trial + " --scenario " +
+                          (fs::path(TWINRIG_SOURCE_DIR) / "scenarios/squeeze_plastic.yaml").string() + " >" + printed.string();
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::ifstream in(printed);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find(out.string() + ": " + std::string(perception::to_string(*replayed.voted))), std::string::npos) << text;
   fs::remove_all(out);
 }
