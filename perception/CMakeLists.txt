@@ -5,6 +5,7 @@ add_library(perception
   src/contour_dtw.cpp
   src/contour_tracker.cpp
   src/fast_level_set.cpp
+  src/gesture.cpp
   src/homography.cpp
   src/image_io.cpp
   src/log_polar.cpp

@@ -6,6 +6,7 @@ add_executable(test_perception_control
   perception/test_contour_dtw.cpp
   perception/test_contour_tracker.cpp
   perception/test_fast_level_set.cpp
+  perception/test_gesture.cpp
   perception/test_homography.cpp
   perception/test_log_polar.cpp
   perception/test_object_selection.cpp

@@ -1,0 +1,112 @@
+#pragma once
+// Finger counting of the parallel-manipulator paper (sec. 4): RGB -> HSI (eq. 8), the skin test
+// (eq. 9), the area filter against skin-like noise (eq. 10), the palm centre from the distance
+// transform, erosion and dilation of the hand by a structuring element sized from the hand width
+// (eq. 11, 12), the finger region F_R = I - R_p2 (eq. 13) and the count of its components.
+// Interpretation of the printed thresholds and the finger rule: docs/gesture.md.
+// Images are in the camera's own layout (u right, v down, row 0 at the top); all sizes in pixels.
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <vector>
+
+#include "twinrig/perception/image.hpp"
+
+namespace twinrig::perception {
+
+/// One pixel in the HSI space of eq. 8.
+struct Hsi {
+  double h_deg = 0.0;  ///< hue, degrees in [0, 360); 0 (red) for achromatic pixels (R = G = B)
+  double s = 0.0;      ///< saturation 1 - 3 min(R, G, B) / (R + G + B), in [0, 1]; 0 for black
+  double i = 0.0;      ///< intensity (R + G + B) / 3, in [0, 1]
+};
+
+/// Eq. 8 on one pixel with R, G, B in [0, 1]: H = acos(((R-G) + (R-B)) / 2 / sqrt((R-G)^2 + (R-B)(G-B))),
+/// H = 360 deg - H when B > G.
+Hsi rgb_to_hsi(double r, double g, double b);
+
+/// The hue of eq. 9 as a fraction of a turn measured from cyan (180 deg): ((H + 180 deg) mod 360) / 360.
+/// On this scale red is 0.5, and the printed 0.4 < H < 0.6 is every hue within 36 deg of red (324..36 deg),
+/// the usual skin range (docs/gesture.md).
+double skin_hue_fraction(double h_deg);
+
+/// Thresholds of the skin test and the finger count; defaults are the paper's where it gives them.
+struct GestureParams {
+  // Skin test (eq. 9) on the hue fraction of skin_hue_fraction() and on S of eq. 8.
+  double hue_min = 0.4;               ///< paper eq. 9: 0.4 < H
+  double hue_max = 0.6;               ///< paper eq. 9: H < 0.6
+  double hue_offset_deg = 180.0;      ///< the hue scale's zero, degrees (180: measured from cyan, see above)
+  double saturation_min = 0.1;        ///< paper eq. 9: 0.1 < S
+  double saturation_max = 0.9;        ///< paper eq. 9: S < 0.9
+  /// Not in the paper: pixels darker than this intensity (0..1) have no reliable hue and are not skin.
+  double intensity_min = 0.04;
+
+  // Area filter (eq. 10): skin components smaller than this are noise; the hand is the largest of the rest.
+  int min_hand_area_px = 1500;
+  /// Holes inside the hand component (specular spots, shadows) are filled before the distance transform.
+  bool fill_holes = true;
+
+  // Morphology (sec. 4.4). Hand width W = 2 r, r the distance-transform maximum; finger width W / 4.
+  /// Diameter of the disc S as a multiple of the finger width W / 4: S must erase every finger (paper:
+  /// "erode the fingers completely"), so > 1; 2 keeps fingers up to twice the nominal width out of R_p1.
+  double structuring_factor = 2.0;
+  /// Diameter of the dilating disc over that of the eroding one: 1 is the paper's "same structuring
+  /// element"; a little more makes R_p2 cover the palm's rounded corners.
+  double dilation_factor = 1.15;
+
+  // The finger rule on the components of F_R (docs/gesture.md).
+  /// A finger's area must be at least this many (W / 4)^2: a finger is longer than it is wide.
+  double finger_min_area = 0.6;
+  /// Its farthest pixel must lie at least this many r from the palm centre: curled fingers and the
+  /// knuckles of a fist stay within about 1.5 r, an extended finger reaches beyond 2 r.
+  double finger_min_reach = 1.75;
+  /// Components touching the image border are the wrist and forearm (they leave the frame) and are
+  /// not counted.
+  bool ignore_border_components = true;
+  /// Keep the intermediate masks in GestureResult (costs copies).
+  bool keep_debug = false;
+};
+
+/// One component of F_R with the quantities the finger rule looks at.
+struct FingerCandidate {
+  int area_px = 0;
+  double reach_px = 0.0;           ///< farthest pixel's distance from the palm centre
+  Eigen::Vector2d centroid_px{0, 0};
+  bool touches_border = false;
+  bool counted = false;            ///< passed the finger rule
+};
+
+/// The outcome of counting the fingers of one image.
+struct GestureResult {
+  bool hand_found = false;                    ///< a skin component survived the area filter
+  int fingers = 0;                            ///< extended fingers, 0..5 (more if the mask holds more)
+  Eigen::Vector2d palm_centre_px{0, 0};       ///< distance-transform maximum (u, v), pixels
+  double palm_radius_px = 0.0;                ///< its value: distance to the nearest non-hand pixel
+  double hand_width_px = 0.0;                 ///< 2 x palm_radius_px (paper Fig. 9)
+  double structuring_diameter_px = 0.0;       ///< of the eroding disc S
+  int hand_area_px = 0;                       ///< area of the hand component (eq. 10), after hole filling
+  int skin_components = 0;                    ///< components of the skin mask
+  int rejected_components = 0;                ///< of them, removed by the area filter (or not the largest)
+  std::vector<FingerCandidate> candidates;    ///< components of F_R
+  // Debug masks (0 / 255), filled when GestureParams::keep_debug.
+  Image<std::uint8_t> skin_mask;              ///< eq. 9 on every pixel
+  Image<std::uint8_t> hand_mask;              ///< I: the hand after the area filter
+  Image<std::uint8_t> palm_mask;              ///< R_p2
+  Image<std::uint8_t> finger_mask;            ///< F_R
+};
+
+/// The skin mask of eq. 9 (255 skin, 0 not) of an 8-bit RGB image. @throws std::invalid_argument if
+/// the image is not 3-channel.
+Image<std::uint8_t> skin_mask(const ColourImage& rgb, const GestureParams& p = {});
+
+/// Counts the fingers of a binary mask (non-zero = skin): area filter, distance transform, opening
+/// with the sized disc, F_R, the finger rule. @throws std::invalid_argument for a multi-channel image.
+GestureResult count_fingers_in_mask(const Image<std::uint8_t>& mask, const GestureParams& p = {});
+
+/// skin_mask() followed by count_fingers_in_mask(). @throws std::invalid_argument for a non-RGB image.
+GestureResult count_fingers(const ColourImage& rgb, const GestureParams& p = {});
+
+/// Checks the parameters. @throws std::invalid_argument naming the field that is out of range.
+void validate(const GestureParams& p);
+
+}  // namespace twinrig::perception
