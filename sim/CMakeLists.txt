@@ -3,6 +3,7 @@
 add_library(sim
   src/elasto_plastic.cpp
   src/mujoco_world.cpp
+  src/operator_hand.cpp
   src/pneumatic_cylinder.cpp
   src/rgbd_renderer.cpp
   src/simulated_camera.cpp

@@ -35,6 +35,7 @@ if(TWINRIG_WITH_SIM)
     sim/test_barrett_hand_model.cpp
     sim/test_simulated_hand.cpp
     sim/test_elasto_plastic.cpp
+    sim/test_operator_hand.cpp
   )
   target_link_libraries(test_sim PRIVATE sim GTest::gtest_main ${OpenCV_LIBS} urdfdom::urdfdom_model)
   target_compile_definitions(test_sim PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,73 @@
+#pragma once
+// The operator's hand of the finger-counting gesture (parallel-manipulator paper sec. 4): poses the
+// mocap hand of models/operator_hand.xml, extends k of its five fingers and sets its skin colour. Works
+// in any world whose model includes operator_hand.xml (<include file="operator_hand.xml"/>).
+#include <Eigen/Geometry>
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "twinrig/sim/mujoco_world.hpp"
+
+namespace twinrig::sim {
+
+/// Where the hand is: the palm centre in the world frame (m) and the hand frame's orientation in the
+/// world. Hand frame: z along the fingers, y the palm normal (out of the palm), x across the palm
+/// towards the thumb.
+struct OperatorHandPose {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
+};
+
+/// A pose with the palm facing the named MJCF camera: the palm centre `distance_m` in front of the
+/// camera, shifted `right_m` / `up_m` along the camera's image axes, fingers pointing up in the image;
+/// then turned by `roll_rad` about the viewing axis (counter-clockwise in the image), `pitch_rad` about
+/// the hand's x axis (fingertips towards the camera for > 0) and `yaw_rad` about its z axis. Uses the
+/// camera pose of the world's current kinematics. @throws ModelError if the camera is missing.
+OperatorHandPose hand_facing_camera(const MujocoWorld& world, const std::string& camera, double distance_m,
+                                    double right_m = 0.0, double up_m = 0.0, double roll_rad = 0.0,
+                                    double pitch_rad = 0.0, double yaw_rad = 0.0);
+
+/// Which fingers are extended for a count k (thumb, index, middle, ring, little): the natural ones,
+/// 1 = index, 2 = index + middle, 3 = + ring, 4 = + little, 5 = + thumb.
+/// @throws std::invalid_argument unless 0 <= k <= 5.
+std::array<bool, 5> extended_fingers(int k);
+
+/// Drives the hand. The hinges are stiff joint springs whose rest angles are the commanded pose, so the
+/// pose holds while physics steps (gravity sags it by about 1e-4 rad) without any call per step; the
+/// hand touches nothing (contype = conaffinity = 0).
+class OperatorHand {
+ public:
+  /// @throws ModelError when the model lacks the mocap body "operator_hand", a finger joint or the
+  /// material "operator_skin" of models/operator_hand.xml.
+  explicit OperatorHand(MujocoWorld& world);
+
+  /// Shows `fingers_extended` (0..5) fingers at `pose` in skin colour `skin_rgb` (linear 0..1 each).
+  /// Sets the mocap pose, the joint angles and their spring rest angles, zero joint velocities and the
+  /// material colour, then the world's kinematics (positions only: render or step right after).
+  /// Cheap: no allocation, no dynamics. @throws std::invalid_argument for k outside 0..5 or a colour
+  /// outside [0, 1].
+  void show(int fingers_extended, const OperatorHandPose& pose, const std::array<double, 3>& skin_rgb);
+  /// Moves the hand far below the world origin (out of every camera's view), keeping its finger pose.
+  void hide();
+
+  int fingers_shown() const { return shown_; }
+  const OperatorHandPose& pose() const { return pose_; }
+  /// Largest deviation (rad) of any hand joint from its commanded angle (to check that the pose holds).
+  double max_joint_error() const;
+  /// Names of the hand's joints in the order used internally.
+  static const std::vector<std::string>& joint_names();
+
+ private:
+  void set_mocap(const Eigen::Vector3d& p, const Eigen::Quaterniond& q);
+  MujocoWorld& world_;
+  int mocap_ = -1;
+  int material_ = -1;
+  std::vector<int> qpos_, dof_;
+  std::vector<double> target_;
+  int shown_ = -1;
+  OperatorHandPose pose_;
+};
+
+}  // namespace twinrig::sim

@@ -1,0 +1,123 @@
+#include "twinrig/sim/operator_hand.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace twinrig::sim {
+namespace {
+
+// Joint angles (rad) of the two finger states; the hinges curl towards the palm side (+y).
+constexpr double kFingerExtended[3] = {0.08, 0.06, 0.04};
+constexpr double kFingerCurled[3] = {1.50, 1.65, 1.10};
+// Thumb: swing about the palm normal (+ away from the fingers), then two flexions.
+constexpr double kThumbExtended[3] = {0.87, 0.10, 0.10};
+constexpr double kThumbFolded[3] = {-0.61, 0.50, 1.20};
+// Where hide() parks the hand: far below everything.
+constexpr double kParkingDepthM = -50.0;
+
+}  // namespace
+
+const std::vector<std::string>& OperatorHand::joint_names() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n;
+    for (const char* f : {"thumb_0", "thumb_1", "thumb_2"}) n.push_back(std::string("operator_") + f);
+    for (const char* f : {"index", "middle", "ring", "little"})
+      for (int i = 1; i <= 3; ++i) n.push_back(std::string("operator_") + f + "_" + std::to_string(i));
+    return n;
+  }();
+  return names;
+}
+
+std::array<bool, 5> extended_fingers(int k) {
+  if (k < 0 || k > 5) throw std::invalid_argument("extended_fingers: k = " + std::to_string(k) + " is not in 0..5");
+  // Order: thumb, index, middle, ring, little; the thumb is the fifth to extend.
+  return {k >= 5, k >= 1, k >= 2, k >= 3, k >= 4};
+}
+
+OperatorHandPose hand_facing_camera(const MujocoWorld& world, const std::string& camera, double distance_m, double right_m,
+                                    double up_m, double roll_rad, double pitch_rad, double yaw_rad) {
+  const int cam = world.id(mjOBJ_CAMERA, camera);
+  const mjData* d = world.data();
+  // MuJoCo camera axes (columns of cam_xmat): x right, y up, z backwards (the camera looks along -z).
+  const Eigen::Matrix3d r_cam = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->cam_xmat + 9 * cam);
+  const Eigen::Vector3d p_cam(d->cam_xpos + 3 * cam);
+  // Palm normal (hand y) towards the camera, fingers (hand z) up in the image, hand x = y cross z.
+  Eigen::Matrix3d r0;
+  r0.col(0) = -r_cam.col(0);
+  r0.col(1) = r_cam.col(2);
+  r0.col(2) = r_cam.col(1);
+  const Eigen::Matrix3d r = r0 * Eigen::AngleAxisd(roll_rad, Eigen::Vector3d::UnitY()).toRotationMatrix() *
+                            Eigen::AngleAxisd(-pitch_rad, Eigen::Vector3d::UnitX()).toRotationMatrix() *
+                            Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  OperatorHandPose pose;
+  pose.position = p_cam - distance_m * r_cam.col(2) + right_m * r_cam.col(0) + up_m * r_cam.col(1);
+  pose.orientation = Eigen::Quaterniond(r).normalized();
+  return pose;
+}
+
+OperatorHand::OperatorHand(MujocoWorld& world) : world_(world) {
+  const mjModel* m = world.model();
+  const int body = world.id(mjOBJ_BODY, "operator_hand");
+  mocap_ = m->body_mocapid[body];
+  if (mocap_ < 0) throw ModelError(world.file().string() + ": body 'operator_hand' must be a mocap body");
+  material_ = world.id(mjOBJ_MATERIAL, "operator_skin");
+  for (const auto& name : joint_names()) {
+    const int j = world.id(mjOBJ_JOINT, name);
+    if (m->jnt_type[j] != mjJNT_HINGE) throw ModelError(world.file().string() + ": joint '" + name + "' must be a hinge");
+    qpos_.push_back(m->jnt_qposadr[j]);
+    dof_.push_back(m->jnt_dofadr[j]);
+  }
+  target_.assign(qpos_.size(), 0.0);
+  // The model's own pose until show() is called.
+  const mjData* d = world.data();
+  pose_.position = Eigen::Vector3d(d->mocap_pos + 3 * mocap_);
+  pose_.orientation = Eigen::Quaterniond(d->mocap_quat[4 * mocap_], d->mocap_quat[4 * mocap_ + 1],
+                                         d->mocap_quat[4 * mocap_ + 2], d->mocap_quat[4 * mocap_ + 3]);
+}
+
+void OperatorHand::set_mocap(const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+  mjData* d = world_.mutable_data();
+  for (int k = 0; k < 3; ++k) d->mocap_pos[3 * mocap_ + k] = p[k];
+  const Eigen::Quaterniond u = q.normalized();
+  d->mocap_quat[4 * mocap_] = u.w(), d->mocap_quat[4 * mocap_ + 1] = u.x();
+  d->mocap_quat[4 * mocap_ + 2] = u.y(), d->mocap_quat[4 * mocap_ + 3] = u.z();
+}
+
+void OperatorHand::show(int fingers_extended, const OperatorHandPose& pose, const std::array<double, 3>& skin_rgb) {
+  const std::array<bool, 5> ext = extended_fingers(fingers_extended);
+  for (double c : skin_rgb)
+    if (!(c >= 0.0 && c <= 1.0)) throw std::invalid_argument("OperatorHand::show: skin colour components must be in [0, 1]");
+  mjModel* m = world_.mutable_model();
+  mjData* d = world_.mutable_data();
+  set_mocap(pose.position, pose.orientation);
+  pose_ = pose;
+  shown_ = fingers_extended;
+  // Joint targets: thumb first, then index, middle, ring, little (joint_names() order).
+  for (int i = 0; i < 3; ++i) target_[i] = ext[0] ? kThumbExtended[i] : kThumbFolded[i];
+  for (int f = 1; f < 5; ++f)
+    for (int i = 0; i < 3; ++i) target_[3 * f + i] = ext[f] ? kFingerExtended[i] : kFingerCurled[i];
+  for (std::size_t j = 0; j < qpos_.size(); ++j) {
+    d->qpos[qpos_[j]] = target_[j];
+    m->qpos_spring[qpos_[j]] = target_[j];
+    d->qvel[dof_[j]] = 0.0;
+  }
+  for (int k = 0; k < 3; ++k) m->mat_rgba[4 * material_ + k] = static_cast<float>(skin_rgb[k]);
+  m->mat_rgba[4 * material_ + 3] = 1.0f;
+  // Positions of bodies, geoms, cameras and lights for a render right away.
+  mj_kinematics(m, d);
+  mj_comPos(m, d);
+  mj_camlight(m, d);
+}
+
+void OperatorHand::hide() {
+  set_mocap(Eigen::Vector3d(0, 0, kParkingDepthM), pose_.orientation);
+  mj_kinematics(world_.model(), world_.mutable_data());
+}
+
+double OperatorHand::max_joint_error() const {
+  double e = 0.0;
+  for (std::size_t j = 0; j < qpos_.size(); ++j) e = std::max(e, std::abs(world_.data()->qpos[qpos_[j]] - target_[j]));
+  return e;
+}
+
+}  // namespace twinrig::sim
