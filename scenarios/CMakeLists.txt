@@ -5,6 +5,7 @@ add_library(scenarios STATIC
   src/bench_material.cpp
   src/camera_accuracy.cpp
   src/child_process.cpp
+  src/gesture_counting.cpp
   src/manipulator_tracking.cpp
   src/material_perception.cpp
   src/plot.cpp

@@ -144,6 +144,25 @@ class Section {
     return out;
   }
 
+  /// A list of [r, g, b] colours, each component in [0, 1]; `fallback` when the key is absent.
+  std::vector<std::array<double, 3>> colours(const std::string& key, const std::vector<std::array<double, 3>>& fallback) {
+    used_.insert(key);
+    const YAML::Node n = node_[key];
+    if (!n) return fallback;
+    if (!n.IsSequence() || n.size() == 0) fail_key(key, "expected a non-empty list of [r, g, b] colours");
+    std::vector<std::array<double, 3>> out;
+    for (std::size_t e = 0; e < n.size(); ++e) {
+      const YAML::Node c = n[e];
+      if (!c.IsSequence() || c.size() != 3) fail(c, full(key) + ": element " + std::to_string(e) + ": expected [r, g, b]");
+      std::array<double, 3> rgb{};
+      for (std::size_t i = 0; i < 3; ++i)
+        if (!c[i].IsScalar() || !YAML::convert<double>::decode(c[i], rgb[i]) || !(rgb[i] >= 0.0 && rgb[i] <= 1.0))
+          fail(c, full(key) + ": element " + std::to_string(e) + ": components must be numbers in [0, 1]");
+      out.push_back(rgb);
+    }
+    return out;
+  }
+
   /// Every key not asked for is an error (typos must not be silently ignored).
   void finish() const {
     for (const auto& kv : node_) {
@@ -229,6 +248,17 @@ std::vector<std::string> Scenario::metric_names() const {
                               "deformed_vs_released.score", "deformed_vs_released.longest_run"})
           names.push_back("trial_" + std::to_string(i) + "." + m);
     }
+  } else if (task_type == "gesture_counting") {
+    for (const char* m : {"gesture.accuracy", "gesture.renders", "gesture.correct", "gesture.hand_found_fraction",
+                          "gesture.palm_radius_px.min", "gesture.palm_radius_px.max", "gesture.distractors_shown",
+                          "gesture.components_rejected"})
+      names.push_back(m);
+    for (int k = 0; k <= 5; ++k) {
+      names.push_back("gesture.accuracy_k" + std::to_string(k));
+      for (int c = 0; c <= 6; ++c) names.push_back("gesture.confusion.k" + std::to_string(k) + "_as_" + std::to_string(c));
+    }
+    for (std::size_t t = 0; t < gesture_counting.skin_tones.size(); ++t)
+      names.push_back("gesture.accuracy_tone" + std::to_string(t));
   } else if (task_type == "manipulator_tracking") {
     for (const char* axis : {"a", "b", "c"})
       for (const char* m : {"rms_error_mm", "max_error_mm"}) names.push_back(std::string("axis_") + axis + "." + m);
@@ -376,7 +406,7 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
 
   {
     Section t = top.section("task", true);
-    sc.task_type = t.choice("type", std::nullopt, {"camera_accuracy", "manipulator_tracking", "squeeze"});
+    sc.task_type = t.choice("type", std::nullopt, {"camera_accuracy", "manipulator_tracking", "squeeze", "gesture_counting"});
     if (sc.task_type == "camera_accuracy") {
       if (!sc.has_camera) t.fail_key("type", "task camera_accuracy needs a camera section");
       CameraAccuracyTask& task = sc.camera_accuracy;
@@ -483,6 +513,80 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
         cl.score_threshold = p.number("score_threshold", cl.score_threshold, 0.0, 1.0);
         cl.occlusion_dilation = static_cast<int>(p.integer("occlusion_dilation", cl.occlusion_dilation, 0, 100));
         p.finish();
+      }
+    } else if (sc.task_type == "gesture_counting") {
+      if (sc.has_camera) top.fail_key("camera", "task gesture_counting renders through its own webcam (task.webcam); remove the camera section");
+      GestureCountingTask& task = sc.gesture_counting;
+      Section cam = t.section("webcam");
+      task.camera = cam.text("name", task.camera);
+      perception::CameraIntrinsics& k = task.intrinsics;
+      k.width = static_cast<int>(cam.integer("width", 640, 16, 4096));
+      k.height = static_cast<int>(cam.integer("height", 480, 16, 4096));
+      k.fx = cam.number("fx", 554.0, 1.0, 1e5);  // 60 deg horizontal field of view at 640 px
+      k.fy = cam.number("fy", k.fx, 1.0, 1e5);
+      k.cx = cam.number("cx", (k.width - 1) / 2.0, -0.5, k.width - 0.5);
+      k.cy = cam.number("cy", (k.height - 1) / 2.0, -0.5, k.height - 0.5);
+      k.k1 = k.k2 = 0.0;
+      cam.finish();
+      task.renders = static_cast<int>(t.integer("renders", task.renders, 1, 100000));
+      task.settle_steps = static_cast<int>(t.integer("settle_steps", task.settle_steps, 1, 10000));
+      task.colour_noise = t.number("colour_noise", task.colour_noise, 0.0, 50.0);
+      task.skin_tones = t.colours("skin_tones", {{0.95, 0.80, 0.70}, {0.88, 0.68, 0.56}, {0.78, 0.57, 0.44}, {0.65, 0.45, 0.32},
+                                                 {0.55, 0.37, 0.25}, {0.42, 0.27, 0.18}, {0.30, 0.19, 0.13}, {0.22, 0.14, 0.10}});
+      task.backgrounds = t.colours("backgrounds", {{0.25, 0.35, 0.60}, {0.25, 0.50, 0.30}, {0.50, 0.50, 0.50}, {0.20, 0.45, 0.45},
+                                                   {0.40, 0.30, 0.55}, {0.18, 0.20, 0.25}, {0.75, 0.75, 0.78}, {0.35, 0.45, 0.20}});
+      const long long needed = static_cast<long long>(task.renders) * task.settle_steps;
+      if (std::llround(sc.duration_s / sc.timestep_s) < needed) {
+        std::ostringstream msg;
+        msg << task.renders << " renders x " << task.settle_steps << " settle steps need duration >= "
+            << needed * sc.timestep_s << " s (duration is " << sc.duration_s << " s)";
+        t.fail_key("renders", msg.str());
+      }
+      {
+        Section r = t.section("randomise");
+        GestureRandomisation& g = task.randomise;
+        g.distance_min_m = r.number("distance_min", g.distance_min_m, 0.1, 3.0);
+        g.distance_max_m = r.number("distance_max", g.distance_max_m, 0.1, 3.0);
+        if (g.distance_max_m < g.distance_min_m) r.fail_key("distance_max", "must not be below distance_min");
+        g.offset_m = r.number("offset", g.offset_m, 0.0, 0.3);
+        g.roll_deg = r.number("roll_deg", g.roll_deg, 0.0, 90.0);
+        g.pitch_deg = r.number("pitch_deg", g.pitch_deg, 0.0, 45.0);
+        g.yaw_deg = r.number("yaw_deg", g.yaw_deg, 0.0, 45.0);
+        g.light = r.number("light", g.light, 0.0, 0.9);
+        g.texture_probability = r.number("texture_probability", g.texture_probability, 0.0, 1.0);
+        g.background_jitter = r.number("background_jitter", g.background_jitter, 0.0, 0.2);
+        g.distractors_max = static_cast<int>(r.integer("distractors_max", g.distractors_max, 0, 64));
+        g.distractor_radius_min_m = r.number("distractor_radius_min", g.distractor_radius_min_m, 0.001, 0.5);
+        g.distractor_radius_max_m = r.number("distractor_radius_max", g.distractor_radius_max_m, 0.001, 0.5);
+        if (g.distractor_radius_max_m < g.distractor_radius_min_m)
+          r.fail_key("distractor_radius_max", "must not be below distractor_radius_min");
+        r.finish();
+      }
+      {
+        Section p = t.section("perception");
+        perception::GestureParams& g = task.perception;
+        g.hue_min = p.number("hue_min", g.hue_min, 0.0, 1.0);
+        g.hue_max = p.number("hue_max", g.hue_max, 0.0, 1.0);
+        if (g.hue_max <= g.hue_min) p.fail_key("hue_max", "must exceed hue_min");
+        g.hue_offset_deg = p.number("hue_offset_deg", g.hue_offset_deg, -360.0, 360.0);
+        g.saturation_min = p.number("saturation_min", g.saturation_min, 0.0, 1.0);
+        g.saturation_max = p.number("saturation_max", g.saturation_max, 0.0, 1.0);
+        if (g.saturation_max <= g.saturation_min) p.fail_key("saturation_max", "must exceed saturation_min");
+        g.intensity_min = p.number("intensity_min", g.intensity_min, 0.0, 0.99);
+        g.min_hand_area_px = static_cast<int>(p.integer("min_hand_area", g.min_hand_area_px, 1, 100000000));
+        g.fill_holes = p.boolean("fill_holes", g.fill_holes);
+        g.structuring_factor = p.number("structuring_factor", g.structuring_factor, 0.0, 8.0, true);
+        g.dilation_factor = p.number("dilation_factor", g.dilation_factor, 0.5, 3.0);
+        g.finger_min_area = p.number("finger_min_area", g.finger_min_area, 0.0, 100.0);
+        g.finger_min_reach = p.number("finger_min_reach", g.finger_min_reach, 0.0, 20.0);
+        g.ignore_border_components = p.boolean("ignore_border_components", g.ignore_border_components);
+        p.finish();
+      }
+      {
+        Section mo = t.section("mosaic");
+        task.mosaic_tiles = static_cast<int>(mo.integer("tiles", task.mosaic_tiles, 0, 400));
+        task.mosaic_columns = static_cast<int>(mo.integer("columns", task.mosaic_columns, 1, 40));
+        mo.finish();
       }
     } else {
       ManipulatorTrackingTask& task = sc.manipulator_tracking;

@@ -37,8 +37,8 @@ struct SyntheticHand {
   bool knuckles = false;            // bumps of curled fingers on the palm edge (a fist)
 };
 
-// The mask of a synthetic hand: palm disc, fingers 0.45 r wide reaching 2.4 r from the centre (the
-// thumb 2.1 r), spread 36 deg apart over the upper side, and a forearm 1.3 r wide to the image border.
+// The mask of a synthetic hand: palm disc, fingers 0.45 r wide reaching 3 r from the centre (the
+// thumb 2.6 r; the rendered hand's reach 2.7 r and more), spread 36 deg apart over the upper side, and a forearm 1.3 r wide to the image border.
 Image<std::uint8_t> draw(const SyntheticHand& s) {
   cv::Mat m = cv::Mat::zeros(kH, kW, CV_8UC1);
   const double r = s.radius;
@@ -50,7 +50,7 @@ Image<std::uint8_t> draw(const SyntheticHand& s) {
              static_cast<int>(std::lround(r * 16)), 255, cv::FILLED, cv::LINE_8, 4);
   for (int f : s.fingers) {
     const double angle = -72.0 + 36.0 * f;
-    bar(m, s.centre, direction(angle), (f == 0 ? 2.1 : 2.4) * r, 0.45 * r);
+    bar(m, s.centre, direction(angle), (f == 0 ? 2.6 : 3.0) * r, 0.45 * r);
   }
   if (s.knuckles)
     for (int f = 1; f <= 4; ++f) {

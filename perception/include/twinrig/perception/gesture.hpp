@@ -55,11 +55,13 @@ struct GestureParams {
   double dilation_factor = 1.15;
 
   // The finger rule on the components of F_R (docs/gesture.md).
-  /// A finger's area must be at least this many (W / 4)^2: a finger is longer than it is wide.
-  double finger_min_area = 0.6;
-  /// Its farthest pixel must lie at least this many r from the palm centre: curled fingers and the
-  /// knuckles of a fist stay within about 1.5 r, an extended finger reaches beyond 2 r.
-  double finger_min_reach = 1.75;
+  /// A finger's area must be at least this many (W / 4)^2: an extended finger sticks out of R_p2 by more
+  /// than its width. Measured on the gesture_counting renders: extended fingers >= 2.1, the knuckles of
+  /// curled fingers <= 0.61 (docs/gesture.md).
+  double finger_min_area = 1.2;
+  /// Its farthest pixel must lie at least this many r from the palm centre. Measured: extended fingers
+  /// (thumb included) >= 2.7 r, curled fingers and a fist's knuckles <= 1.95 r.
+  double finger_min_reach = 2.3;
   /// Components touching the image border are the wrist and forearm (they leave the frame) and are
   /// not counted.
   bool ignore_border_components = true;

@@ -14,6 +14,7 @@
 #include "twinrig/control/squeeze_controller.hpp"
 #include "twinrig/perception/contour_dtw.hpp"
 #include "twinrig/perception/contour_tracker.hpp"
+#include "twinrig/perception/gesture.hpp"
 #include "twinrig/sim/elasto_plastic.hpp"
 #include "twinrig/sim/pneumatic_cylinder.hpp"
 #include "twinrig/sim/simulated_camera.hpp"
@@ -96,6 +97,36 @@ struct SqueezeTask {
   SqueezeRandomisation randomise;
 };
 
+/// Ranges the gesture_counting task draws every render's scene from (seeded by the scenario's seed).
+struct GestureRandomisation {
+  double distance_min_m = 0.40, distance_max_m = 0.80;  ///< palm centre in front of the webcam
+  double offset_m = 0.05;        ///< palm centre shifted up to this along each image axis
+  double roll_deg = 35.0;        ///< turn about the viewing axis, uniform in [-roll, roll]
+  double pitch_deg = 15.0;       ///< fingertips towards / away from the camera
+  double yaw_deg = 20.0;         ///< turn about the fingers' axis
+  double light = 0.3;            ///< every light's intensity times a factor in [1 - light, 1]
+  double texture_probability = 0.5;  ///< share of renders with the checker-textured backdrop
+  double background_jitter = 0.04;   ///< added to each backdrop colour component, uniform in [-j, j]
+  int distractors_max = 6;       ///< skin-coloured discs on the backdrop, 0..max per render
+  double distractor_radius_min_m = 0.015, distractor_radius_max_m = 0.045;
+};
+
+/// The gesture_counting task: the parallel-manipulator paper's finger counting (sec. 4) on webcam
+/// renders of the operator's hand showing k = 0..5 fingers, scored against the true k.
+struct GestureCountingTask {
+  std::string camera = "webcam";       ///< MJCF camera of the webcam
+  perception::CameraIntrinsics intrinsics;  ///< 640 x 480 pinhole, no distortion
+  int renders = 240;                   ///< k cycles through 0..5 in shuffled blocks of six
+  int settle_steps = 5;                ///< physics steps between posing the hand and the render
+  double colour_noise = 2.0;           ///< webcam pixel noise, standard deviation in 8-bit levels
+  std::vector<std::array<double, 3>> skin_tones;   ///< hand colours (linear RGB 0..1), light to dark
+  std::vector<std::array<double, 3>> backgrounds;  ///< backdrop colours
+  GestureRandomisation randomise;
+  perception::GestureParams perception;
+  int mosaic_tiles = 24;               ///< renders shown in gesture_mosaic.png (the first ones)
+  int mosaic_columns = 6;
+};
+
 struct Scenario {
   std::filesystem::path file;          ///< the scenario file itself
   std::string name;
@@ -109,6 +140,7 @@ struct Scenario {
   CameraAccuracyTask camera_accuracy;
   ManipulatorTrackingTask manipulator_tracking;
   SqueezeTask squeeze;
+  GestureCountingTask gesture_counting;
   std::vector<Criterion> criteria;
 
   /// Names of the metrics the task will report (criteria must name one of them).

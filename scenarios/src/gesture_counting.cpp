@@ -1,0 +1,390 @@
+// The parallel-manipulator paper's finger counting (sec. 4) as a scenario: the operator's hand shows
+// k = 0..5 fingers before a webcam, many times over, each render with its own pose, distance, roll, skin
+// tone, backdrop colour and texture, lighting and skin-coloured distractors drawn from the scenario's
+// seed. Each render goes through the perception code (count_fingers) and is scored against the true k.
+//
+// Timing: render i is posed at physics step i * settle_steps and rendered settle_steps steps later, so
+// every render also checks that the hand's pose holds while physics runs. The task owns its renderer
+// (a colour webcam, not the runner's RGB-D device).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <numeric>
+#include <random>
+#include <sstream>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "task.hpp"
+#include "twinrig/perception/atomic_file.hpp"
+#include "twinrig/perception/gesture.hpp"
+#include "twinrig/perception/image_io.hpp"
+#include "twinrig/sim/operator_hand.hpp"
+#include "twinrig/sim/rgbd_renderer.hpp"
+
+namespace twinrig::scenarios {
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr double kDistractorMarginPx = 8.0;   // clearance between a distractor and the hand in the image
+constexpr int kTileWidth = 320, kTileHeight = 240;
+constexpr std::size_t kNoiseTable = 1 << 16;   // Gaussian samples for the webcam noise
+
+struct Render {
+  int truth = 0, counted = 0;
+  bool hand_found = false;
+  int tone = 0, distractors = 0, rejected = 0;
+  double distance_m = 0, roll_deg = 0, palm_radius_px = 0;
+};
+
+class GestureCounting : public Task {
+ public:
+  GestureCounting(const Scenario& sc, sim::MujocoWorld& world)
+      : task_(sc.gesture_counting), world_(world), hand_(world),
+        renderer_(world, task_.camera, task_.intrinsics), rng_(sc.seed) {
+    const mjModel* m = world.model();
+    backdrop_material_ = world.id(mjOBJ_MATERIAL, "gesture_backdrop");
+    backdrop_texture_ = m->mat_texid[backdrop_material_];
+    for (int i = 0;; ++i) {
+      const std::string name = "gesture_distractor_" + std::to_string(i);
+      const int g = mj_name2id(m, mjOBJ_GEOM, name.c_str());
+      if (g < 0) break;
+      distractors_.push_back(g);
+      distractor_materials_.push_back(m->geom_matid[g]);
+      if (m->geom_matid[g] < 0) throw sim::ModelError(world.file().string() + ": geom '" + name + "' needs its own material");
+    }
+    if (static_cast<int>(distractors_.size()) < task_.randomise.distractors_max)
+      throw ScenarioError(sc.file.string() + ": task.randomise.distractors_max: " + std::to_string(task_.randomise.distractors_max) +
+                          " distractors asked for but the model has " + std::to_string(distractors_.size()) +
+                          " (geoms gesture_distractor_<i>)");
+    // The hand's geoms, for keeping distractors clear of it in the image.
+    for (int g = 0; g < m->ngeom; ++g) {
+      const char* body = mj_id2name(m, mjOBJ_BODY, m->geom_bodyid[g]);
+      if (body && std::string(body).rfind("operator_", 0) == 0) hand_geoms_.push_back(g);
+    }
+    // Depth of each distractor before the camera: they move on the backdrop at that depth.
+    world.forward();
+    camera_frame();
+    for (int g : distractors_) distractor_depth_.push_back(to_camera(Eigen::Vector3d(world.data()->geom_xpos + 3 * g)).z());
+    base_light_.assign(m->light_diffuse, m->light_diffuse + 3 * m->nlight);
+    for (int k = 0; k < 3; ++k) base_head_ambient_[k] = m->vis.headlight.ambient[k], base_head_diffuse_[k] = m->vis.headlight.diffuse[k];
+    // k in shuffled blocks of 0..5 (balanced), skin tones likewise.
+    for (int i = 0; i < task_.renders; i += 6) {
+      std::array<int, 6> block{0, 1, 2, 3, 4, 5};
+      std::shuffle(block.begin(), block.end(), rng_);
+      for (int k : block) truths_.push_back(k);
+    }
+    truths_.resize(task_.renders);
+    const int tones = static_cast<int>(task_.skin_tones.size());
+    for (int i = 0; i < task_.renders; i += tones) {
+      std::vector<int> block(tones);
+      std::iota(block.begin(), block.end(), 0);
+      std::shuffle(block.begin(), block.end(), rng_);
+      tones_.insert(tones_.end(), block.begin(), block.end());
+    }
+    tones_.resize(task_.renders);
+    std::normal_distribution<double> gauss(0.0, task_.colour_noise);
+    noise_table_.resize(kNoiseTable);
+    for (double& v : noise_table_) v = gauss(rng_);
+  }
+
+  void set_output(const std::filesystem::path& out_dir, bool record) override {
+    out_dir_ = out_dir;
+    record_ = record;
+    if (record_) std::filesystem::create_directories(out_dir_ / "gesture_renders");
+  }
+
+  void before_step(long long step) override {
+    if (step % task_.settle_steps != 0) return;
+    const long long i = step / task_.settle_steps;
+    if (i > 0 && i <= task_.renders) score(static_cast<int>(i - 1));
+    if (i < task_.renders) pose(static_cast<int>(i));
+  }
+
+  void finish(std::map<std::string, double>& metrics, const std::filesystem::path& out,
+              std::map<std::string, std::string>& outputs) override {
+    // The last render, when the run ended right after its settle steps.
+    if (posed_ >= 0 && static_cast<int>(results_.size()) == posed_) score(posed_);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const int n = static_cast<int>(results_.size());
+    int correct = 0, found = 0, shown = 0, rejected = 0;
+    double r_min = 1e9, r_max = 0;
+    std::array<std::array<int, 7>, 6> confusion{};
+    std::array<int, 6> per_k{}, per_k_ok{};
+    std::vector<int> per_tone(task_.skin_tones.size()), per_tone_ok(task_.skin_tones.size());
+    for (const Render& r : results_) {
+      const bool ok = r.counted == r.truth;
+      correct += ok;
+      found += r.hand_found;
+      shown += r.distractors;
+      rejected += r.rejected;
+      ++confusion[r.truth][std::min(r.counted, 6)];
+      ++per_k[r.truth], per_k_ok[r.truth] += ok;
+      ++per_tone[r.tone], per_tone_ok[r.tone] += ok;
+      if (r.hand_found) r_min = std::min(r_min, r.palm_radius_px), r_max = std::max(r_max, r.palm_radius_px);
+    }
+    metrics["gesture.renders"] = n;
+    metrics["gesture.correct"] = correct;
+    metrics["gesture.accuracy"] = n ? static_cast<double>(correct) / n : nan;
+    metrics["gesture.hand_found_fraction"] = n ? static_cast<double>(found) / n : nan;
+    metrics["gesture.palm_radius_px.min"] = found ? r_min : nan;
+    metrics["gesture.palm_radius_px.max"] = found ? r_max : nan;
+    metrics["gesture.distractors_shown"] = shown;
+    metrics["gesture.components_rejected"] = rejected;
+    std::ostringstream table;
+    table << "true\\counted 0 1 2 3 4 5 6+;";
+    for (int k = 0; k <= 5; ++k) {
+      metrics["gesture.accuracy_k" + std::to_string(k)] = per_k[k] ? static_cast<double>(per_k_ok[k]) / per_k[k] : nan;
+      table << " k" << k << ":";
+      for (int c = 0; c <= 6; ++c) {
+        metrics["gesture.confusion.k" + std::to_string(k) + "_as_" + std::to_string(c)] = confusion[k][c];
+        table << " " << confusion[k][c];
+      }
+      table << ";";
+    }
+    confusion_text_ = table.str();
+    for (std::size_t t = 0; t < per_tone.size(); ++t)
+      metrics["gesture.accuracy_tone" + std::to_string(t)] = per_tone[t] ? static_cast<double>(per_tone_ok[t]) / per_tone[t] : nan;
+
+    // Every render as a CSV row, and the mosaic.
+    std::ostringstream csv;
+    csv << "render,true_k,counted,hand_found,tone,distance_m,roll_deg,palm_radius_px,distractors,rejected_components\n";
+    for (int i = 0; i < n; ++i) {
+      const Render& r = results_[i];
+      csv << i << "," << r.truth << "," << r.counted << "," << r.hand_found << "," << r.tone << "," << r.distance_m << ","
+          << r.roll_deg << "," << r.palm_radius_px << "," << r.distractors << "," << r.rejected << "\n";
+    }
+    perception::atomic_write_file(out / "gesture_renders.csv", csv.str());
+    outputs["gesture_renders"] = "gesture_renders.csv";
+    if (!tiles_.empty()) {
+      const int cols = std::min<int>(task_.mosaic_columns, static_cast<int>(tiles_.size()));
+      const int rows = (static_cast<int>(tiles_.size()) + cols - 1) / cols;
+      perception::ColourImage mosaic(cols * kTileWidth, rows * kTileHeight, 3, 255);
+      cv::Mat view(mosaic.height, mosaic.width, CV_8UC3, mosaic.data.data());
+      for (std::size_t t = 0; t < tiles_.size(); ++t)
+        tiles_[t].copyTo(view(cv::Rect(static_cast<int>(t % cols) * kTileWidth, static_cast<int>(t / cols) * kTileHeight,
+                                       kTileWidth, kTileHeight)));
+      perception::write_colour_png(out / "gesture_mosaic.png", mosaic);
+      outputs["gesture_mosaic"] = "gesture_mosaic.png";
+    }
+    if (record_) outputs["gesture_render_frames"] = "gesture_renders/";
+  }
+
+  void annotate(std::map<std::string, std::string>& labels, std::map<std::string, double>& timing) override {
+    labels["gesture.confusion"] = confusion_text_;
+    timing["gesture.count_ms_mean"] = results_.empty() ? 0.0 : 1e3 * count_s_ / static_cast<double>(results_.size());
+    timing["gesture.render_ms_mean"] = results_.empty() ? 0.0 : 1e3 * render_s_ / static_cast<double>(results_.size());
+  }
+
+ private:
+  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng_); }
+
+  void camera_frame() {
+    double r[9], p[3];
+    renderer_.camera_pose(r, p);
+    r_wc_ = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(r);
+    p_wc_ = Eigen::Vector3d(p[0], p[1], p[2]);
+  }
+  Eigen::Vector3d to_camera(const Eigen::Vector3d& x) const { return r_wc_.transpose() * (x - p_wc_); }
+
+  // Sets up render i: the hand's pose and skin, the backdrop, the lights and the distractors.
+  void pose(int i) {
+    const GestureRandomisation& g = task_.randomise;
+    mjModel* m = world_.mutable_model();
+    Render r;
+    r.truth = truths_[i];
+    r.tone = tones_[i];
+    r.distance_m = uniform(g.distance_min_m, g.distance_max_m);
+    r.roll_deg = uniform(-g.roll_deg, g.roll_deg);
+    // The palm a quarter of the half-image below the centre, so that the fingers stay in the image.
+    const double half_height = r.distance_m * 0.5 * task_.intrinsics.height / task_.intrinsics.fy;
+    const double right = uniform(-g.offset_m, g.offset_m), up = -0.25 * half_height + uniform(-g.offset_m, g.offset_m);
+    const double pitch = uniform(-g.pitch_deg, g.pitch_deg), yaw = uniform(-g.yaw_deg, g.yaw_deg);
+    const sim::OperatorHandPose hp =
+        sim::hand_facing_camera(world_, task_.camera, r.distance_m, right, up, r.roll_deg * kDeg, pitch * kDeg, yaw * kDeg);
+    hand_.show(r.truth, hp, task_.skin_tones[r.tone]);
+
+    // Backdrop colour and texture; lights.
+    const auto& bg = task_.backgrounds[std::uniform_int_distribution<std::size_t>(0, task_.backgrounds.size() - 1)(rng_)];
+    for (int k = 0; k < 3; ++k)
+      m->mat_rgba[4 * backdrop_material_ + k] =
+          static_cast<float>(std::clamp(bg[k] + uniform(-g.background_jitter, g.background_jitter), 0.0, 1.0));
+    m->mat_texid[backdrop_material_] = uniform(0, 1) < g.texture_probability ? backdrop_texture_ : -1;
+    const double light = uniform(1.0 - g.light, 1.0);
+    for (std::size_t k = 0; k < base_light_.size(); ++k) m->light_diffuse[k] = static_cast<float>(light * base_light_[k]);
+    for (int k = 0; k < 3; ++k) {
+      m->vis.headlight.ambient[k] = static_cast<float>(light * base_head_ambient_[k]);
+      m->vis.headlight.diffuse[k] = static_cast<float>(light * base_head_diffuse_[k]);
+    }
+
+    // Distractors: skin-coloured discs on the backdrop, clear of the hand in the image.
+    r.distractors = std::uniform_int_distribution<int>(0, g.distractors_max)(rng_);
+    place_distractors(r.distractors);
+    mj_kinematics(m, world_.mutable_data());
+    results_pending_ = r;
+    posed_ = i;
+  }
+
+  // The hand's footprint in the image as projected capsules (segment + radius, px).
+  struct Segment {
+    Eigen::Vector2d a, b;
+    double radius;
+  };
+  std::vector<Segment> hand_footprint() const {
+    const mjModel* m = world_.model();
+    const mjData* d = world_.data();
+    const perception::CameraIntrinsics& k = task_.intrinsics;
+    std::vector<Segment> out;
+    for (int g : hand_geoms_) {
+      const Eigen::Vector3d c(d->geom_xpos + 3 * g);
+      const Eigen::Vector3d axis(d->geom_xmat[9 * g + 2], d->geom_xmat[9 * g + 5], d->geom_xmat[9 * g + 8]);
+      const double* s = m->geom_size + 3 * g;
+      Eigen::Vector3d a = c, b = c;
+      double radius = s[0];
+      if (m->geom_type[g] == mjGEOM_CAPSULE) a = c - s[1] * axis, b = c + s[1] * axis;
+      else radius = Eigen::Vector3d(s[0], s[1], s[2]).norm();
+      const Eigen::Vector3d ca = to_camera(a), cb = to_camera(b);
+      if (ca.z() <= 0.01 || cb.z() <= 0.01) continue;
+      out.push_back({k.project(ca), k.project(cb), k.fx * radius / std::min(ca.z(), cb.z())});
+    }
+    return out;
+  }
+
+  void place_distractors(int count) {
+    const GestureRandomisation& g = task_.randomise;
+    mjModel* m = world_.mutable_model();
+    const perception::CameraIntrinsics& k = task_.intrinsics;
+    const std::vector<Segment> hand = hand_footprint();
+    for (std::size_t j = 0; j < distractors_.size(); ++j) {
+      const int geom = distractors_[j];
+      Eigen::Vector3d world_pos(0, 0, -50.0);  // parked out of view unless placed
+      if (static_cast<int>(j) < count) {
+        const double z = distractor_depth_[j];
+        const double radius = uniform(g.distractor_radius_min_m, g.distractor_radius_max_m);
+        const double r_px = k.fx * radius / z;
+        for (int attempt = 0; attempt < 200; ++attempt) {
+          const Eigen::Vector2d p(uniform(r_px + 2, k.width - r_px - 2), uniform(r_px + 2, k.height - r_px - 2));
+          bool clear = true;
+          for (const Segment& s : hand) {
+            const Eigen::Vector2d ab = s.b - s.a;
+            const double t = ab.squaredNorm() > 0 ? std::clamp((p - s.a).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
+            if ((p - (s.a + t * ab)).norm() < r_px + s.radius + kDistractorMarginPx) clear = false;
+          }
+          if (!clear) continue;
+          world_pos = r_wc_ * k.back_project(p.x(), p.y(), z) + p_wc_;
+          m->geom_size[3 * geom] = radius;
+          const auto& tone = task_.skin_tones[std::uniform_int_distribution<std::size_t>(0, task_.skin_tones.size() - 1)(rng_)];
+          const int mat = distractor_materials_[j];
+          for (int c = 0; c < 3; ++c) m->mat_rgba[4 * mat + c] = static_cast<float>(std::clamp(tone[c] * uniform(0.9, 1.1), 0.0, 1.0));
+          break;
+        }
+      }
+      for (int c = 0; c < 3; ++c) m->geom_pos[3 * geom + c] = world_pos[c];
+    }
+  }
+
+  // Renders the posed scene, adds webcam noise, counts the fingers and records the result.
+  void score(int i) {
+    using clock = std::chrono::steady_clock;
+    Render r = results_pending_;
+    const auto t0 = clock::now();
+    sim::IdealFrame frame;
+    renderer_.render(frame);
+    if (task_.colour_noise > 0) {
+      // Webcam noise: Gaussian samples from a table, picked by a xorshift generator seeded per render.
+      std::uint64_t x = rng_() | 1u;
+      for (auto& c : frame.colour.data) {
+        x ^= x << 13, x ^= x >> 7, x ^= x << 17;
+        c = static_cast<std::uint8_t>(std::clamp(static_cast<int>(std::lround(c + noise_table_[x & (kNoiseTable - 1)])), 0, 255));
+      }
+    }
+    const auto t1 = clock::now();
+    perception::GestureParams p = task_.perception;
+    p.keep_debug = static_cast<int>(tiles_.size()) < task_.mosaic_tiles;
+    const perception::GestureResult res = perception::count_fingers(frame.colour, p);
+    const auto t2 = clock::now();
+    render_s_ += std::chrono::duration<double>(t1 - t0).count();
+    count_s_ += std::chrono::duration<double>(t2 - t1).count();
+    r.counted = res.fingers;
+    r.hand_found = res.hand_found;
+    r.rejected = res.rejected_components;
+    r.palm_radius_px = res.palm_radius_px;
+    results_.push_back(r);
+    if (p.keep_debug) tiles_.push_back(tile(frame.colour, res, r));
+    if (record_) {
+      char name[32];
+      std::snprintf(name, sizeof name, "render_%04d.png", i);
+      perception::write_colour_png(out_dir_ / "gesture_renders" / name, frame.colour);
+    }
+  }
+
+  // One mosaic tile: the render with the hand mask's outline (green), the counted fingers of F_R
+  // (magenta), the rest of F_R (grey), the palm circle (yellow) and "true -> counted".
+  static cv::Mat tile(const perception::ColourImage& rgb, const perception::GestureResult& res, const Render& r) {
+    cv::Mat img(rgb.height, rgb.width, CV_8UC3);
+    std::copy(rgb.data.begin(), rgb.data.end(), img.data);
+    if (res.hand_found) {
+      const cv::Mat hand(rgb.height, rgb.width, CV_8UC1, const_cast<std::uint8_t*>(res.hand_mask.data.data()));
+      const cv::Mat fingers(rgb.height, rgb.width, CV_8UC1, const_cast<std::uint8_t*>(res.finger_mask.data.data()));
+      cv::Mat labels;
+      cv::connectedComponents(fingers, labels, 8, CV_32S);
+      for (int v = 0; v < img.rows; ++v)
+        for (int u = 0; u < img.cols; ++u) {
+          const int l = labels.at<int>(v, u);
+          if (l == 0) continue;
+          const bool counted = res.candidates[l - 1].counted;
+          cv::Vec3b& px = img.at<cv::Vec3b>(v, u);
+          const cv::Vec3b tint = counted ? cv::Vec3b(255, 0, 255) : cv::Vec3b(160, 160, 160);
+          for (int c = 0; c < 3; ++c) px[c] = static_cast<std::uint8_t>((px[c] + 2 * tint[c]) / 3);
+        }
+      std::vector<std::vector<cv::Point>> contours;
+      cv::findContours(hand.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+      cv::drawContours(img, contours, -1, cv::Scalar(0, 255, 0), 2);
+      cv::circle(img, cv::Point(static_cast<int>(std::lround(res.palm_centre_px.x())), static_cast<int>(std::lround(res.palm_centre_px.y()))),
+                 static_cast<int>(std::lround(res.palm_radius_px)), cv::Scalar(255, 255, 0), 2);
+      cv::circle(img, cv::Point(static_cast<int>(std::lround(res.palm_centre_px.x())), static_cast<int>(std::lround(res.palm_centre_px.y()))),
+                 4, cv::Scalar(255, 255, 0), cv::FILLED);
+    }
+    const bool ok = r.counted == r.truth;
+    const std::string text = "k=" + std::to_string(r.truth) + " counted " + std::to_string(r.counted);
+    cv::putText(img, text, cv::Point(12, 40), cv::FONT_HERSHEY_SIMPLEX, 1.2, cv::Scalar(0, 0, 0), 6);
+    cv::putText(img, text, cv::Point(12, 40), cv::FONT_HERSHEY_SIMPLEX, 1.2, ok ? cv::Scalar(255, 255, 255) : cv::Scalar(255, 40, 40), 2);
+    cv::Mat small;
+    cv::resize(img, small, cv::Size(kTileWidth, kTileHeight), 0, 0, cv::INTER_AREA);
+    return small;
+  }
+
+  const GestureCountingTask& task_;
+  sim::MujocoWorld& world_;
+  sim::OperatorHand hand_;
+  sim::RgbdRenderer renderer_;
+  std::mt19937_64 rng_;
+  Eigen::Matrix3d r_wc_ = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p_wc_ = Eigen::Vector3d::Zero();
+  int backdrop_material_ = -1, backdrop_texture_ = -1;
+  std::vector<int> distractors_, distractor_materials_, hand_geoms_;
+  std::vector<double> distractor_depth_;
+  std::vector<float> base_light_;
+  float base_head_ambient_[3]{}, base_head_diffuse_[3]{};
+  std::vector<int> truths_, tones_;
+  std::vector<double> noise_table_;
+  Render results_pending_;
+  int posed_ = -1;
+  std::vector<Render> results_;
+  std::vector<cv::Mat> tiles_;
+  std::string confusion_text_;
+  std::filesystem::path out_dir_;
+  bool record_ = false;
+  double render_s_ = 0, count_s_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<Task> make_gesture_counting(const Scenario& sc, sim::MujocoWorld& world) {
+  return std::make_unique<GestureCounting>(sc, world);
+}
+
+}  // namespace twinrig::scenarios
