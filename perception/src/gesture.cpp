@@ -1,6 +1,7 @@
 #include "twinrig/perception/gesture.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -55,6 +56,21 @@ Image<std::uint8_t> skin_mask(const ColourImage& rgb, const GestureParams& p) {
   const double lo_deg = p.hue_min * 360.0 - p.hue_offset_deg, hi_deg = p.hue_max * 360.0 - p.hue_offset_deg;
   const float i_min = static_cast<float>(3.0 * 255.0 * p.intensity_min);
   const float s_min = static_cast<float>(p.saturation_min), s_max = static_cast<float>(p.saturation_max);
+  // The hue's 60-degree sector follows from the order of R, G, B: sectors outside (lo, hi) need no
+  // acos, sectors wholly inside it neither. 0: R >= G >= B [0, 60], 1: G > R >= B, 2: G >= B > R,
+  // 3: B > G >= R, 4: B >= R > G, 5: R > B > G [300, 360].
+  const auto in_interval = [&](double deg) {
+    double d = deg - lo_deg;
+    d -= 360.0 * std::floor(d / 360.0);
+    return d > 0.0 && d < hi_deg - lo_deg;
+  };
+  std::array<int, 6> sector{};  // 0 outside, 1 partly inside (an end of the interval in it), 2 wholly inside
+  const auto wrap360 = [](double deg) { return deg - 360.0 * std::floor(deg / 360.0); };
+  for (int q = 0; q < 6; ++q) {
+    const auto in_sector = [&](double deg) { return wrap360(deg) >= 60.0 * q && wrap360(deg) <= 60.0 * (q + 1); };
+    const bool end_inside = in_sector(lo_deg) || in_sector(hi_deg) || (q == 5 && (wrap360(lo_deg) == 0 || wrap360(hi_deg) == 0));
+    sector[q] = end_inside ? 1 : in_interval(60.0 * q + 30.0) ? 2 : 0;
+  }
   const std::size_t n = static_cast<std::size_t>(rgb.width) * rgb.height;
   const std::uint8_t* px = rgb.data.data();
   for (std::size_t k = 0; k < n; ++k, px += 3) {
@@ -63,15 +79,18 @@ Image<std::uint8_t> skin_mask(const ColourImage& rgb, const GestureParams& p) {
     if (sum <= i_min || sum <= 0.0f) continue;
     const float s = 1.0f - 3.0f * std::min({r, g, b}) / sum;
     if (!(s > s_min && s < s_max)) continue;
+    const int q = r >= g ? (g >= b ? 0 : (r > b ? 5 : 4)) : (r >= b ? 1 : (g >= b ? 2 : 3));
+    if (sector[q] == 0) continue;
+    if (sector[q] == 2) {
+      mask.data[k] = 255;
+      continue;
+    }
     const float num = 0.5f * ((r - g) + (r - b));
     const float den = std::sqrt((r - g) * (r - g) + (r - b) * (g - b));
     if (den <= 0.0f) continue;
     float h = std::acos(std::clamp(num / den, -1.0f, 1.0f)) * (180.0f / std::numbers::pi_v<float>);
     if (b > g) h = 360.0f - h;
-    // The hue in degrees within (lo, hi), taken modulo a turn.
-    double d = h - lo_deg;
-    d -= 360.0 * std::floor(d / 360.0);
-    if (d > 0.0 && d < hi_deg - lo_deg) mask.data[k] = 255;
+    if (in_interval(h)) mask.data[k] = 255;
   }
   return mask;
 }

@@ -3,8 +3,13 @@
 // one pixel per frame, tracked as in the squeeze task.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <array>
+#include <cmath>
+
 #include "twinrig/perception/contour_dtw.hpp"
 #include "twinrig/perception/contour_tracker.hpp"
+#include "twinrig/perception/gesture.hpp"
 
 using namespace twinrig::perception;
 
@@ -76,6 +81,48 @@ void BM_FirstFrame(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_FirstFrame)->Unit(benchmark::kMillisecond);
+
+// Finger counting (parallel-manipulator paper sec. 4) on one 640x480 webcam frame: a skin-toned hand
+// (palm disc of radius 45 px, three fingers, a forearm out of the image) on a blue backdrop with
+// skin-coloured distractor blobs; skin mask, area filter, distance transforms, F_R and the finger rule.
+ColourImage hand_frame() {
+  ColourImage img(640, 480, 3);
+  const double cx = 320, cy = 260, r = 45;
+  const auto inside_bar = [](double u, double v, double x0, double y0, double dx, double dy, double length, double half) {
+    const double t = (u - x0) * dx + (v - y0) * dy, n = -(u - x0) * dy + (v - y0) * dx;
+    return t >= 0 && t <= length && std::abs(n) <= half;
+  };
+  for (int v = 0; v < 480; ++v)
+    for (int u = 0; u < 640; ++u) {
+      bool skin = (u - cx) * (u - cx) + (v - cy) * (v - cy) <= r * r;
+      for (double deg : {-36.0, 0.0, 36.0}) {
+        const double a = deg * 3.14159265358979 / 180.0;
+        skin = skin || inside_bar(u, v, cx, cy, std::sin(a), -std::cos(a), 3.0 * r, 0.225 * r);
+      }
+      skin = skin || inside_bar(u, v, cx, cy, 0, 1, 1000, 0.65 * r);
+      for (const auto& b : {std::array<int, 3>{60, 60, 12}, {580, 90, 18}, {90, 400, 15}, {560, 420, 10}})
+        skin = skin || (u - b[0]) * (u - b[0]) + (v - b[1]) * (v - b[1]) <= b[2] * b[2];
+      const std::array<int, 3> c = skin ? std::array<int, 3>{198, 134, 96} : std::array<int, 3>{50, 80, 150};
+      // Some shading and texture so the skin test sees varied pixels.
+      const int shade = ((u / 7 + v / 5) % 9) - 4;
+      for (int k = 0; k < 3; ++k) img.at(u, v, k) = static_cast<std::uint8_t>(std::clamp(c[k] + shade, 0, 255));
+    }
+  return img;
+}
+
+void BM_CountFingers(benchmark::State& state) {
+  const ColourImage img = hand_frame();
+  if (count_fingers(img).fingers != 3) state.SkipWithError("the benchmark frame does not count 3");
+  for (auto _ : state) benchmark::DoNotOptimize(count_fingers(img));
+}
+BENCHMARK(BM_CountFingers)->Unit(benchmark::kMillisecond);
+
+// The skin mask alone (eq. 8 and 9 on every pixel).
+void BM_SkinMask(benchmark::State& state) {
+  const ColourImage img = hand_frame();
+  for (auto _ : state) benchmark::DoNotOptimize(skin_mask(img));
+}
+BENCHMARK(BM_SkinMask)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -146,6 +146,37 @@ TEST(SkinMask, ThresholdsComeFromTheParams) {
   EXPECT_THROW(skin_mask(Image<std::uint8_t>(4, 4, 1)), std::invalid_argument);
 }
 
+TEST(SkinMask, EqualsEq8AndEq9PixelByPixel) {
+  // Every pixel of a random image against rgb_to_hsi and the interval test, for several intervals
+  // (also narrow ones inside one 60-degree sector and ones across 0 deg).
+  ColourImage img(256, 256, 3);
+  std::uint32_t x = 12345;
+  for (auto& c : img.data) c = static_cast<std::uint8_t>((x = x * 1664525u + 1013904223u) >> 24);
+  for (const auto& [lo, hi, offset] : std::vector<std::array<double, 3>>{
+           {0.4, 0.6, 180}, {0.45, 0.46, 180}, {0.05, 0.3, 0}, {0.7, 0.99, 0}, {0.0, 1.0, 180}, {0.5, 0.52, 90}}) {
+    GestureParams p;
+    p.hue_min = lo, p.hue_max = hi, p.hue_offset_deg = offset;
+    const Image<std::uint8_t> m = skin_mask(img, p);
+    int mismatches = 0, skin = 0;
+    for (int v = 0; v < img.height; ++v)
+      for (int u = 0; u < img.width; ++u) {
+        const Hsi h = rgb_to_hsi(img.at(u, v, 0) / 255.0, img.at(u, v, 1) / 255.0, img.at(u, v, 2) / 255.0);
+        double f = std::fmod(h.h_deg + offset, 360.0) / 360.0;
+        if (f < 0) f += 1.0;
+        const bool chroma = std::abs(img.at(u, v, 0) - img.at(u, v, 1)) + std::abs(img.at(u, v, 1) - img.at(u, v, 2)) > 0;
+        const bool expected = chroma && h.i > p.intensity_min && h.s > p.saturation_min && h.s < p.saturation_max && f > lo && f < hi;
+        // Pixels within 0.01 deg of an interval end may fall either way (float against double).
+        const double dl = std::abs(f - lo) * 360, dh = std::abs(f - hi) * 360;
+        if ((m.at(u, v) == 255) != expected && std::min(dl, dh) > 0.01 && std::abs(h.s - p.saturation_min) > 1e-5 &&
+            std::abs(h.s - p.saturation_max) > 1e-5)
+          ++mismatches;
+        skin += expected;
+      }
+    EXPECT_EQ(mismatches, 0) << lo << " " << hi << " " << offset;
+    EXPECT_GT(skin, 0);
+  }
+}
+
 TEST(FingerCount, SyntheticHandsCountExactlyKUnderRotationAndScale) {
   int cases = 0;
   for (double radius : {18.0, 30.0, 45.0, 60.0})

@@ -1,0 +1,86 @@
+// The gesture_counting scenario, trimmed to a few renders: every render counted right, the same seed
+// gives the same metrics, the mosaic is written, and bad task keys are clear errors.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "twinrig/scenarios/runner.hpp"
+
+using namespace twinrig;
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kScenario = fs::path(TWINRIG_SOURCE_DIR) / "scenarios/gesture_counting.yaml";
+
+scenarios::Report run(int renders, std::uint64_t seed, const std::string& tag, bool keep = false) {
+  scenarios::ScenarioOverrides o;
+  o.settings = {"task.renders=" + std::to_string(renders), "duration=" + std::to_string(renders * 5 * 0.002),
+                "task.mosaic.tiles=6"};
+  const auto sc = scenarios::load_scenario(kScenario, o);
+  const fs::path out = fs::temp_directory_path() / ("twinrig_gesture_" + tag + "_" + std::to_string(::getpid()));
+  auto r = scenarios::run_scenario(sc, {out, false, false, seed});
+  if (keep) {
+    EXPECT_TRUE(fs::exists(out / "gesture_mosaic.png"));
+    EXPECT_TRUE(fs::exists(out / "gesture_renders.csv"));
+  }
+  fs::remove_all(out);
+  return r;
+}
+
+std::string load_error(const std::vector<std::string>& settings) {
+  scenarios::ScenarioOverrides o;
+  o.settings = settings;
+  try {
+    scenarios::load_scenario(kScenario, o);
+  } catch (const scenarios::ScenarioError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(GestureCounting, TwentyFourRendersAllCountedRight) {
+  const auto r = run(24, 7, "24", true);
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  EXPECT_EQ(r.metrics.at("gesture.renders"), 24);
+  EXPECT_EQ(r.metrics.at("gesture.accuracy"), 1.0);
+  for (int k = 0; k <= 5; ++k) {
+    EXPECT_EQ(r.metrics.at("gesture.accuracy_k" + std::to_string(k)), 1.0) << k;
+    EXPECT_EQ(r.metrics.at("gesture.confusion.k" + std::to_string(k) + "_as_" + std::to_string(k)), 4) << "balanced k";
+  }
+  EXPECT_EQ(r.metrics.at("gesture.hand_found_fraction"), 1.0);
+  EXPECT_GT(r.metrics.at("gesture.distractors_shown"), 0);
+  EXPECT_EQ(r.outputs.at("gesture_mosaic"), "gesture_mosaic.png");
+  EXPECT_FALSE(r.passed()) << "24 renders are below the file's gesture.renders >= 200 criterion";
+}
+
+TEST(GestureCounting, SameSeedSameMetrics) {
+  const auto a = run(12, 3, "a"), b = run(12, 3, "b"), c = run(12, 4, "c");
+  EXPECT_EQ(a.metrics, b.metrics);
+  EXPECT_NE(a.metrics.at("gesture.palm_radius_px.min"), c.metrics.at("gesture.palm_radius_px.min"));
+}
+
+TEST(GestureCounting, BadKeysAreClearErrors) {
+  EXPECT_NE(load_error({"task.renders=240", "duration=1"}).find("task.renders: 240 renders x 5 settle steps need duration >= 2.4 s"),
+            std::string::npos);
+  EXPECT_NE(load_error({"task.skin_tones=[[0.5, 0.4]]"}).find("task.skin_tones: element 0: expected [r, g, b]"), std::string::npos);
+  EXPECT_NE(load_error({"task.backgrounds=[[0.5, 0.4, 1.5]]"}).find("components must be numbers in [0, 1]"), std::string::npos);
+  EXPECT_NE(load_error({"task.randomise.distance_max=0.3"}).find("task.randomise.distance_max: must not be below distance_min"),
+            std::string::npos);
+  EXPECT_NE(load_error({"task.perception.hue_max=0.3"}).find("task.perception.hue_max: must exceed hue_min"), std::string::npos);
+  EXPECT_NE(load_error({"task.webcam.colour=red"}).find("unknown key 'task.webcam.colour'"), std::string::npos);
+  EXPECT_NE(load_error({"camera.name=webcam", "camera.fx=554", "camera.fy=554"}).find("renders through its own webcam"),
+            std::string::npos);
+  // More distractors than the model has: the run fails with a message naming the key.
+  scenarios::ScenarioOverrides o;
+  o.settings = {"task.randomise.distractors_max=40"};
+  const auto sc = scenarios::load_scenario(kScenario, o);
+  const fs::path out = fs::temp_directory_path() / ("twinrig_gesture_bad_" + std::to_string(::getpid()));
+  const auto r = scenarios::run_scenario(sc, {out, false, false, std::nullopt});
+  fs::remove_all(out);
+  EXPECT_NE(r.error.find("task.randomise.distractors_max: 40 distractors asked for but the model has 6"), std::string::npos) << r.error;
+  EXPECT_FALSE(r.passed());
+}
