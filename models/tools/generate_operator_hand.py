@@ -150,15 +150,15 @@ def stage_mjcf():
         '  <include file="operator_hand.xml"/>',
         '  <option timestep="0.002" gravity="0 0 -9.81"/>',
         '  <visual><global offwidth="640" offheight="480"/>',
-        '    <headlight ambient="0.35 0.35 0.35" diffuse="0.3 0.3 0.3" specular="0 0 0"/></visual>',
+        '    <headlight ambient="0.3 0.3 0.3" diffuse="0.25 0.25 0.25" specular="0 0 0"/></visual>',
         '  <asset>',
         '    <texture name="gesture_backdrop" type="2d" builtin="checker" rgb1="1 1 1" rgb2="0.8 0.8 0.8" width="256" height="256"/>',
         '    <material name="gesture_backdrop" texture="gesture_backdrop" texrepeat="8 6" rgba="0.25 0.35 0.6 1" specular="0"/>',
         *mats,
         '  </asset>',
         '  <worldbody>',
-        '    <light name="gesture_key" pos="0.5 -0.3 2.2" dir="-0.3 0.6 -0.6" diffuse="0.45 0.45 0.45" specular="0 0 0" castshadow="false"/>',
-        '    <light name="gesture_fill" pos="-0.6 0.2 1.6" dir="0.4 0.5 -0.2" diffuse="0.2 0.2 0.2" specular="0 0 0" castshadow="false"/>',
+        '    <light name="gesture_key" pos="0.5 -0.3 2.2" dir="-0.3 0.6 -0.6" diffuse="0.35 0.35 0.35" specular="0 0 0" castshadow="false"/>',
+        '    <light name="gesture_fill" pos="-0.6 0.2 1.6" dir="0.4 0.5 -0.2" diffuse="0.15 0.15 0.15" specular="0 0 0" castshadow="false"/>',
         f'    <camera name="webcam" pos="{WEBCAM_POS[0]} {WEBCAM_POS[1]} {WEBCAM_POS[2]}" xyaxes="1 0 0 0 0 1" fovy="46.8"/>',
         f'    <geom name="gesture_backdrop" type="plane" pos="0 {BACKDROP_Y} 1.2" quat="0.707106781 0.707106781 0 0" size="1.6 1.2 0.1" '
         'material="gesture_backdrop" '
