@@ -55,6 +55,20 @@ OperatorHandPose hand_facing_camera(const MujocoWorld& world, const std::string&
   return pose;
 }
 
+void place_gesture_booth(MujocoWorld& world, const Eigen::Vector3d& position, double yaw_rad) {
+  mjModel* m = world.mutable_model();
+  const int b = world.id(mjOBJ_BODY, "gesture_booth");
+  if (m->body_parentid[b] != 0 || m->body_jntnum[b] != 0 || m->body_mocapid[b] >= 0)
+    throw ModelError(world.file().string() + ": body 'gesture_booth' must be a static child of the world body");
+  for (int k = 0; k < 3; ++k) m->body_pos[3 * b + k] = position[k];
+  const Eigen::Quaterniond q(Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()));
+  m->body_quat[4 * b] = q.w(), m->body_quat[4 * b + 1] = q.x(), m->body_quat[4 * b + 2] = q.y(), m->body_quat[4 * b + 3] = q.z();
+  mjData* d = world.mutable_data();
+  mj_kinematics(m, d);
+  mj_comPos(m, d);
+  mj_camlight(m, d);
+}
+
 OperatorHand::OperatorHand(MujocoWorld& world) : world_(world) {
   const mjModel* m = world.model();
   const int body = world.id(mjOBJ_BODY, "operator_hand");
@@ -112,6 +126,7 @@ void OperatorHand::show(int fingers_extended, const OperatorHandPose& pose, cons
 void OperatorHand::hide() {
   set_mocap(Eigen::Vector3d(0, 0, kParkingDepthM), pose_.orientation);
   mj_kinematics(world_.model(), world_.mutable_data());
+  mj_comPos(world_.model(), world_.mutable_data());
 }
 
 double OperatorHand::max_joint_error() const {

@@ -92,6 +92,41 @@ TEST(OperatorHand, IncludedInAnotherSceneTouchesNothing) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(OperatorHand, BoothInARigSceneCountsAgainstItsBackdropNotTheTable) {
+  // A rig-like scene (a wooden, skin-coloured table top and an orange platform in the middle) with the
+  // hand and the booth included; the booth moved aside and turned, the hand before its webcam.
+  const auto dir = std::filesystem::temp_directory_path() / ("twinrig_booth_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  for (const char* f : {"operator_hand.xml", "gesture_booth.xml"})
+    std::filesystem::copy_file(kModels / f, dir / f, std::filesystem::copy_options::overwrite_existing);
+  std::ofstream(dir / "scene.xml")
+      << "<mujoco><compiler angle='degree'/><include file='operator_hand.xml'/><include file='gesture_booth.xml'/>"
+         "<visual><global offwidth='640' offheight='480'/></visual><worldbody><light pos='0 0 3'/>"
+         "<geom name='floor' type='plane' size='6 6 0.1' rgba='0.3 0.3 0.3 1'/>"
+         "<geom name='table' type='box' pos='0 0 0.7' size='0.6 0.4 0.02' rgba='0.55 0.45 0.35 1'/>"
+         "<geom name='platform' type='cylinder' pos='0 0 0.8' size='0.1 0.01' rgba='0.85 0.55 0.15 1'/>"
+         "</worldbody></mujoco>";
+  sim::MujocoWorld world(dir / "scene.xml", 0.001);
+  sim::place_gesture_booth(world, Eigen::Vector3d(1.5, -2.5, 0.0), 0.6);
+  const double* cam = world.data()->cam_xpos + 3 * world.id(mjOBJ_CAMERA, "webcam");
+  EXPECT_NEAR(cam[0], 1.5, 1e-9);
+  EXPECT_NEAR(cam[2], 1.2, 1e-9);
+  sim::OperatorHand hand(world);
+  sim::RgbdRenderer renderer(world, "webcam", webcam());
+  for (int k = 0; k <= 5; ++k) {
+    hand.show(k, sim::hand_facing_camera(world, "webcam", 0.5, 0.0, -0.04, 0.2), {0.65, 0.45, 0.32});
+    for (int s = 0; s < 20; ++s) world.step();
+    sim::IdealFrame f;
+    renderer.render(f);
+    EXPECT_EQ(perception::count_fingers(f.colour).fingers, k);
+  }
+  // The table's own colour passes the skin test (why the booth has a backdrop of its own).
+  perception::ColourImage wood(2, 2, 3);
+  for (std::size_t i = 0; i < wood.data.size(); i += 3) wood.data[i] = 140, wood.data[i + 1] = 115, wood.data[i + 2] = 89;
+  EXPECT_EQ(perception::skin_mask(wood).at(0, 0), 255);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(OperatorHand, MissingHandIsAModelError) {
   const auto dir = std::filesystem::temp_directory_path();
   const auto file = dir / ("twinrig_no_hand_" + std::to_string(::getpid()) + ".xml");

@@ -29,6 +29,12 @@ OperatorHandPose hand_facing_camera(const MujocoWorld& world, const std::string&
                                     double right_m = 0.0, double up_m = 0.0, double roll_rad = 0.0,
                                     double pitch_rad = 0.0, double yaw_rad = 0.0);
 
+/// Moves the static body "gesture_booth" of models/gesture_booth.xml (webcam, backdrop, distractors,
+/// lights) so that its origin is at `position` (world frame, m; the webcam is 1.2 m above it) and its +y
+/// axis, the webcam's viewing direction, is turned by `yaw_rad` about the world z axis from world +y.
+/// Updates the kinematics. @throws ModelError if the body is missing or is not a static child of the world.
+void place_gesture_booth(MujocoWorld& world, const Eigen::Vector3d& position, double yaw_rad = 0.0);
+
 /// Which fingers are extended for a count k (thumb, index, middle, ring, little): the natural ones,
 /// 1 = index, 2 = index + middle, 3 = + ring, 4 = + little, 5 = + thumb.
 /// @throws std::invalid_argument unless 0 <= k <= 5.
