@@ -30,3 +30,4 @@ task:
 criteria:
   gesture.accuracy: {min: 1.0}
   gesture.renders: {min: 200}
+  gesture.pose_error_rad.max: {max: 0.001}   # the hand's joints held their pose while physics ran

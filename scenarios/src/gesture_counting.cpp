@@ -38,6 +38,7 @@ struct Render {
   bool hand_found = false;
   int tone = 0, distractors = 0, rejected = 0;
   double distance_m = 0, roll_deg = 0, palm_radius_px = 0;
+  double pose_error_rad = 0;   // hand joints against their commanded angles at the render
 };
 
 class GestureCounting : public Task {
@@ -111,7 +112,7 @@ class GestureCounting : public Task {
     const double nan = std::numeric_limits<double>::quiet_NaN();
     const int n = static_cast<int>(results_.size());
     int correct = 0, found = 0, shown = 0, rejected = 0;
-    double r_min = 1e9, r_max = 0;
+    double r_min = 1e9, r_max = 0, pose_error = 0;
     std::array<std::array<int, 7>, 6> confusion{};
     std::array<int, 6> per_k{}, per_k_ok{};
     std::vector<int> per_tone(task_.skin_tones.size()), per_tone_ok(task_.skin_tones.size());
@@ -121,6 +122,7 @@ class GestureCounting : public Task {
       found += r.hand_found;
       shown += r.distractors;
       rejected += r.rejected;
+      pose_error = std::max(pose_error, r.pose_error_rad);
       ++confusion[r.truth][std::min(r.counted, 6)];
       ++per_k[r.truth], per_k_ok[r.truth] += ok;
       ++per_tone[r.tone], per_tone_ok[r.tone] += ok;
@@ -134,6 +136,7 @@ class GestureCounting : public Task {
     metrics["gesture.palm_radius_px.max"] = found ? r_max : nan;
     metrics["gesture.distractors_shown"] = shown;
     metrics["gesture.components_rejected"] = rejected;
+    metrics["gesture.pose_error_rad.max"] = pose_error;
     std::ostringstream table;
     table << "true\\counted 0 1 2 3 4 5 6+;";
     for (int k = 0; k <= 5; ++k) {
@@ -290,6 +293,7 @@ class GestureCounting : public Task {
   void score(int i) {
     using clock = std::chrono::steady_clock;
     Render r = results_pending_;
+    r.pose_error_rad = hand_.max_joint_error();
     const auto t0 = clock::now();
     sim::IdealFrame frame;
     renderer_.render(frame);

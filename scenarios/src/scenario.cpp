@@ -251,7 +251,7 @@ std::vector<std::string> Scenario::metric_names() const {
   } else if (task_type == "gesture_counting") {
     for (const char* m : {"gesture.accuracy", "gesture.renders", "gesture.correct", "gesture.hand_found_fraction",
                           "gesture.palm_radius_px.min", "gesture.palm_radius_px.max", "gesture.distractors_shown",
-                          "gesture.components_rejected"})
+                          "gesture.components_rejected", "gesture.pose_error_rad.max"})
       names.push_back(m);
     for (int k = 0; k <= 5; ++k) {
       names.push_back("gesture.accuracy_k" + std::to_string(k));
