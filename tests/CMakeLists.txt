@@ -6,6 +6,7 @@ add_executable(test_perception_control
   perception/test_contour_dtw.cpp
   perception/test_contour_tracker.cpp
   perception/test_fast_level_set.cpp
+  perception/test_gesture.cpp
   perception/test_hand_eye.cpp
   perception/test_homography.cpp
   perception/test_log_polar.cpp
@@ -37,6 +38,7 @@ if(TWINRIG_WITH_SIM)
     sim/test_barrett_hand_model.cpp
     sim/test_simulated_hand.cpp
     sim/test_elasto_plastic.cpp
+    sim/test_operator_hand.cpp
   )
   target_link_libraries(test_sim PRIVATE sim GTest::gtest_main ${OpenCV_LIBS} urdfdom::urdfdom_model)
   target_compile_definitions(test_sim PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -44,7 +46,7 @@ if(TWINRIG_WITH_SIM)
   gtest_discover_tests(test_sim DISCOVERY_TIMEOUT 60)
 
   add_executable(test_scenarios scenarios/test_scenario_files.cpp scenarios/test_runner.cpp
-                 scenarios/test_manipulator_tracking.cpp scenarios/test_squeeze.cpp)
+                 scenarios/test_manipulator_tracking.cpp scenarios/test_squeeze.cpp scenarios/test_gesture_counting.cpp)
   target_link_libraries(test_scenarios PRIVATE scenarios GTest::gtest_main)
   target_include_directories(test_scenarios PRIVATE ${PROJECT_SOURCE_DIR}/scenarios/src)
   target_compile_definitions(test_scenarios PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
