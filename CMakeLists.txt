@@ -5,6 +5,7 @@ project(twinrig VERSION 0.1.0 DESCRIPTION "Digital twin of two robot rigs with t
 # without MuJoCo or OSMesa (the `no-sim` preset); it proves those folders never need the simulator.
 option(TWINRIG_WITH_SIM "Build sim/ and scenarios/ (needs MuJoCo 2.2.2 and OSMesa)" ON)
 option(TWINRIG_BUILD_TESTS "Build unit tests and benchmarks" ON)
+option(TWINRIG_BUILD_TOOLS "Build the generators in models/tools (card faces)" ON)
 option(TWINRIG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -51,6 +52,14 @@ install(FILES cmake/twinrig_pcl.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/
 add_subdirectory(perception)
 add_subdirectory(control)
 set(twinrig_export_targets perception control)
+
+# Generators of the committed model assets (models/tools): generate_card_faces draws the card textures.
+if(TWINRIG_BUILD_TOOLS)
+  add_executable(generate_card_faces models/tools/generate_card_faces.cpp)
+  target_link_libraries(generate_card_faces PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
+  target_include_directories(generate_card_faces SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  twinrig_warnings(generate_card_faces)
+endif()
 
 if(TWINRIG_WITH_SIM)
   find_package(mujoco 2.2.2 REQUIRED)
