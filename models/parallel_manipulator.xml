@@ -14,6 +14,31 @@
     <material name="leg" rgba="0.15 0.15 0.15 1"/>
     <material name="platform" rgba="0.85 0.55 0.15 1"/>
     <material name="table" rgba="0.55 0.45 0.35 1"/>
+    <mesh name="card_slab" vertex="-0.0315 0.044 0.0003 0.0315 0.044 0.0003 0.0315 -0.044 0.0003 -0.0315 -0.044 0.0003 -0.0315 0.044 -0.0003 0.0315 0.044 -0.0003 0.0315 -0.044 -0.0003 -0.0315 -0.044 -0.0003" normal="0 0 1 0 0 1 0 0 1 0 0 1 0 0 -1 0 0 -1 0 0 -1 0 0 -1" texcoord="0 0 1 0 1 1 0 1 0 0 1 0 1 1 0 1" face="0 3 2 0 2 1 4 5 6 4 6 7 0 1 5 0 5 4 1 2 6 1 6 5 2 3 7 2 7 6 3 0 4 3 4 7"/>
+    <texture name="card_KH" type="2d" file="textures/cards/KH.png"/>
+    <texture name="card_QH" type="2d" file="textures/cards/QH.png"/>
+    <texture name="card_JH" type="2d" file="textures/cards/JH.png"/>
+    <texture name="card_KD" type="2d" file="textures/cards/KD.png"/>
+    <texture name="card_QD" type="2d" file="textures/cards/QD.png"/>
+    <texture name="card_JD" type="2d" file="textures/cards/JD.png"/>
+    <texture name="card_KS" type="2d" file="textures/cards/KS.png"/>
+    <texture name="card_QS" type="2d" file="textures/cards/QS.png"/>
+    <texture name="card_JS" type="2d" file="textures/cards/JS.png"/>
+    <texture name="card_KC" type="2d" file="textures/cards/KC.png"/>
+    <texture name="card_QC" type="2d" file="textures/cards/QC.png"/>
+    <texture name="card_JC" type="2d" file="textures/cards/JC.png"/>
+    <material name="card_KH" texture="card_KH" specular="0.1" shininess="0.1"/>
+    <material name="card_QH" texture="card_QH" specular="0.1" shininess="0.1"/>
+    <material name="card_JH" texture="card_JH" specular="0.1" shininess="0.1"/>
+    <material name="card_KD" texture="card_KD" specular="0.1" shininess="0.1"/>
+    <material name="card_QD" texture="card_QD" specular="0.1" shininess="0.1"/>
+    <material name="card_JD" texture="card_JD" specular="0.1" shininess="0.1"/>
+    <material name="card_KS" texture="card_KS" specular="0.1" shininess="0.1"/>
+    <material name="card_QS" texture="card_QS" specular="0.1" shininess="0.1"/>
+    <material name="card_JS" texture="card_JS" specular="0.1" shininess="0.1"/>
+    <material name="card_KC" texture="card_KC" specular="0.1" shininess="0.1"/>
+    <material name="card_QC" texture="card_QC" specular="0.1" shininess="0.1"/>
+    <material name="card_JC" texture="card_JC" specular="0.1" shininess="0.1"/>
   </asset>
   <worldbody>
     <light name="key" pos="0.5 -0.8 1.5" dir="-0.3 0.5 -1" diffuse="0.6 0.6 0.6"/>
@@ -22,9 +47,10 @@
     <geom name="guide_a" type="capsule" fromto="0 0.5 0.6 0 0.25 0.166987298" size="0.018" material="guide"/>
     <geom name="guide_b" type="capsule" fromto="-0.433012702 -0.25 0.6 -0.216506351 -0.125 0.166987298" size="0.018" material="guide"/>
     <geom name="guide_c" type="capsule" fromto="0.433012702 -0.25 0.6 0.216506351 -0.125 0.166987298" size="0.018" material="guide"/>
-    <geom name="camera_bracket" type="box" pos="0.08 0.53 0.66" size="0.08 0.015 0.015" rgba="0.3 0.3 0.3 1" contype="0" conaffinity="0"/>
-    <geom name="xtion_body" type="box" pos="0.16 0.56 0.7" size="0.09 0.02 0.015" rgba="0.1 0.1 0.1 1" contype="0" conaffinity="0"/>
-    <camera name="xtion" pos="0.16 0.56 0.7" xyaxes="-0.958798113 0.28408833 0 -0.24953561 -0.842182684 0.477975215" fovy="45"/>
+    <geom name="card_shelf" type="box" pos="0 0 -0.61" size="0.3 0.25 0.01" material="table"/>
+    <geom name="camera_post" type="cylinder" fromto="0.12 0.07 0.13 0.12 0.07 0.75" size="0.01" rgba="0.3 0.3 0.3 1" contype="0" conaffinity="0"/>
+    <geom name="xtion_body" type="box" pos="0.12 0.07 0.116" size="0.09 0.02 0.015" rgba="0.1 0.1 0.1 1" contype="0" conaffinity="0"/>
+    <camera name="xtion" pos="0.12 0.07 0.1" xyaxes="0 1 0 -0.997630328 0 0.0688020916" fovy="45"/>
     <!-- axis A: guide from 0 0.5 0.6 along 0 -0.5 -0.866025404; home travel 0.053773 m -->
     <body name="slider_a" pos="0 0.473113735 0.553431623">
       <joint name="rail_a" type="slide" axis="0 -0.5 -0.866025404" range="-0.0537725295 0.446227471" limited="true" damping="0" armature="0"/>
@@ -51,6 +77,78 @@
         <joint name="leg_c_ball" type="ball" damping="0.001"/>
         <geom name="leg_c" type="capsule" fromto="0 0 0 0 0 -0.65" size="0.008" mass="0.08" material="leg" contype="0" conaffinity="0"/>
       </body>
+    </body>
+    <body name="card_KH" pos="0.04 0 -0.3347" quat="0.984807753 0 0 0.173648178">
+      <freejoint name="card_KH_free"/>
+      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
+      <geom name="card_KH" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
+      <geom name="card_KH_face" type="mesh" mesh="card_slab" material="card_KH" contype="0" conaffinity="0"/>
+    </body>
+    <body name="card_QH" pos="-0.05 -0.13 -0.5997" quat="1 0 0 0">
+      <freejoint name="card_QH_free"/>
+      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
+      <geom name="card_QH" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
+      <geom name="card_QH_face" type="mesh" mesh="card_slab" material="card_QH" contype="0" conaffinity="0"/>
+    </body>
+    <body name="card_JH" pos="0.05 -0.13 -0.5997" quat="1 0 0 0">
+      <freejoint name="card_JH_free"/>
+      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
+      <geom name="card_JH" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
+      <geom name="card_JH_face" type="mesh" mesh="card_slab" material="card_JH" contype="0" conaffinity="0"/>
+    </body>
+    <body name="card_KD" pos="0.12 0.02 -0.3347" quat="0.996194698 0 0 -0.0871557427">
+      <freejoint name="card_KD_free"/>
+      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
+      <geom name="card_KD" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
+      <geom name="card_KD_face" type="mesh" mesh="card_slab" material="card_KD" contype="0" conaffinity="0"/>
+    </body>
+    <body name="card_QD" pos="-0.15 0 -0.5997" quat="1 0 0 0">
+      <freejoint name="card_QD_free"/>
+      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
+      <geom name="card_QD" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
+      <geom name="card_QD_face" type="mesh" mesh="card_slab" material="card_QD" contype="0" conaffinity="0"/>
+    </body>
+    <body name="card_JD" pos="-0.05 0 -0.5997" quat="1 0 0 0">
+      <freejoint name="card_JD_free"/>
+      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
+      <geom name="card_JD" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
+      <geom name="card_JD_face" type="mesh" mesh="card_slab" material="card_JD" contype="0" conaffinity="0"/>
+    </body>
+    <body name="card_KS" pos="0.05 0 -0.5997" quat="1 0 0 0">
+      <freejoint name="card_KS_free"/>
+      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
+      <geom name="card_KS" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
+      <geom name="card_KS_face" type="mesh" mesh="card_slab" material="card_KS" contype="0" conaffinity="0"/>
+    </body>
+    <body name="card_QS" pos="0.15 0 -0.5997" quat="1 0 0 0">
+      <freejoint name="card_QS_free"/>
+      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
+      <geom name="card_QS" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
+      <geom name="card_QS_face" type="mesh" mesh="card_slab" material="card_QS" contype="0" conaffinity="0"/>
+    </body>
+    <body name="card_JS" pos="0.07 0.12 -0.3347" quat="0.79335334 0 0 0.608761429">
+      <freejoint name="card_JS_free"/>
+      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
+      <geom name="card_JS" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
+      <geom name="card_JS_face" type="mesh" mesh="card_slab" material="card_JS" contype="0" conaffinity="0"/>
+    </body>
+    <body name="card_KC" pos="-0.05 0.13 -0.5997" quat="1 0 0 0">
+      <freejoint name="card_KC_free"/>
+      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
+      <geom name="card_KC" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
+      <geom name="card_KC_face" type="mesh" mesh="card_slab" material="card_KC" contype="0" conaffinity="0"/>
+    </body>
+    <body name="card_QC" pos="0.05 0.13 -0.5997" quat="1 0 0 0">
+      <freejoint name="card_QC_free"/>
+      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
+      <geom name="card_QC" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
+      <geom name="card_QC_face" type="mesh" mesh="card_slab" material="card_QC" contype="0" conaffinity="0"/>
+    </body>
+    <body name="card_JC" pos="0.15 0.13 -0.5997" quat="1 0 0 0">
+      <freejoint name="card_JC_free"/>
+      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
+      <geom name="card_JC" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
+      <geom name="card_JC_face" type="mesh" mesh="card_slab" material="card_JC" contype="0" conaffinity="0"/>
     </body>
     <body name="platform" pos="0 0 0">
       <joint name="platform_x" type="slide" axis="1 0 0" damping="0"/>

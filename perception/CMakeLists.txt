@@ -2,6 +2,7 @@
 # issues) the papers' perception algorithms. Depends on Eigen, OpenCV and PCL, never on the simulator.
 add_library(perception
   src/atomic_file.cpp
+  src/card_recognition.cpp
   src/contour_dtw.cpp
   src/contour_tracker.cpp
   src/fast_level_set.cpp

@@ -4,6 +4,7 @@ configure_file(${PROJECT_SOURCE_DIR}/cmake/version.hpp.in ${CMAKE_CURRENT_BINARY
 add_library(scenarios STATIC
   src/bench_material.cpp
   src/camera_accuracy.cpp
+  src/card_recognition.cpp
   src/child_process.cpp
   src/manipulator_tracking.cpp
   src/material_perception.cpp

@@ -1,6 +1,7 @@
 # twinrig::sim — MuJoCo world, OSMesa RGB-D renderer, sensor models and the simulated devices that
 # implement the perception/ and control/ device interfaces.
 add_library(sim
+  src/card_layout.cpp
   src/elasto_plastic.cpp
   src/mujoco_world.cpp
   src/pneumatic_cylinder.cpp

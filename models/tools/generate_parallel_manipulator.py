@@ -27,9 +27,30 @@ ANCHOR_HEIGHT = 0.06        # platform ball centres above the end-effector point
 # Masses (kg): DGC-25 slider and carriage, carbon leg with ball ends, platform with suction cup.
 SLIDER_MASS, LEG_MASS, PLATFORM_MASS = 0.60, 0.08, 0.35
 TABLE_HEIGHT = -0.335       # table top, below the cards' paper z (about -0.29 .. -0.32 m)
-# The Xtion on a bracket at the top of axis A, looking down at the middle of the table.
-CAMERA_POS = (0.16, 0.56, 0.70)
-CAMERA_TARGET = (0.0, 0.02, TABLE_HEIGHT)
+# The Xtion hanging from the frame on a post, looking down at the card area from 0.64 m (81 deg below
+# horizontal). Chosen (see docs/cards.md) so that the image holds the whole card area with the cards'
+# extents, the end effector over it and at both of the paper's place targets (100, 200, -150) and
+# (-150, -100, -150) mm with >= 15 px to spare, that the platform and the legs at the home pose hide no
+# part of the card area, and that a card anywhere in the area spans >= 53 x 75 px (the wider the view
+# must be, the smaller the cards; 63 x 88 mm at 0.64 m is about 57 x 80 px).
+CAMERA_POS = (0.12, 0.07, 0.10)
+CAMERA_TARGET = (0.09, 0.07, TABLE_HEIGHT)
+
+# Poker cards (63 x 88 x 0.6 mm, 1.8 g) with the faces drawn by models/tools/generate_card_faces.cpp.
+CARD_RANKS = "KQJ"
+CARD_SUITS = "HDSC"
+CARD_LABELS = [r + s for s in CARD_SUITS for r in CARD_RANKS]
+CARD_SIZE = (0.063, 0.088, 0.0006)   # m: width (body x), length (body y), thickness (body z)
+CARD_MASS = 0.0018                   # kg
+CARD_FRICTION = (0.5, 0.005, 0.0001) # paper on a wooden table top
+# The card area: card centres anywhere in this rectangle of the table (m, manipulator frame) are reached by
+# the end effector at the table top with every slider 0.05 m inside its stroke, and seen by the camera.
+CARD_AREA = (0.02, 0.14, -0.02, 0.15)  # x_min, x_max, y_min, y_max
+# Cards lying on the table in the model file (the paper's sec. 6: king of hearts, king of diamonds, jack
+# of spades); scenarios move cards with their free joints. Every other card is parked out of view on a
+# shelf under the table. (x, y, yaw in degrees)
+CARDS_ON_TABLE = {"KH": (0.04, 0.00, 20.0), "KD": (0.12, 0.02, -10.0), "JS": (0.07, 0.12, 75.0)}
+SHELF_HEIGHT = -0.60                 # shelf top, hidden from the camera by the table
 
 
 def rail(phi):
@@ -109,6 +130,51 @@ def camera_xyaxes():
     return list(x) + list(y)
 
 
+def card_mesh():
+    """A slab of the card's size with the face texture on its top (+z) face: image column -> body +x, image
+    row (downwards) -> body -y, so the image's top-left corner is at (-w/2, +h/2). The bottom face carries
+    the same coordinates (it is never seen); explicit normals keep the top face evenly lit."""
+    w, h, t = (c / 2 for c in CARD_SIZE)
+    vertex = [(-w, h, t), (w, h, t), (w, -h, t), (-w, -h, t), (-w, h, -t), (w, h, -t), (w, -h, -t), (-w, -h, -t)]
+    # MuJoCo's texture coordinate v = 0 is the first (top) row of the PNG.
+    texcoord = [(0, 0), (1, 0), (1, 1), (0, 1)] * 2
+    normal = [(0, 0, 1)] * 4 + [(0, 0, -1)] * 4
+    face = [(0, 3, 2), (0, 2, 1), (4, 5, 6), (4, 6, 7),
+            (0, 1, 5), (0, 5, 4), (1, 2, 6), (1, 6, 5), (2, 3, 7), (2, 7, 6), (3, 0, 4), (3, 4, 7)]
+    flat = lambda rows: " ".join(fmt(r) for r in rows)
+    return (f'    <mesh name="card_slab" vertex="{flat(vertex)}" normal="{flat(normal)}" '
+            f'texcoord="{flat(texcoord)}" face="{" ".join(" ".join(str(i) for i in f) for f in face)}"/>')
+
+
+def card_parking(index):
+    """Parking place of card `index` (0..11) on the shelf under the table: a 4 x 3 grid."""
+    return (-0.15 + 0.1 * (index % 4), -0.13 + 0.13 * (index // 4), SHELF_HEIGHT + CARD_SIZE[2] / 2)
+
+
+def card_bodies():
+    w, h, t = (c / 2 for c in CARD_SIZE)
+    m = CARD_MASS
+    inertia = (m / 12 * (CARD_SIZE[1] ** 2 + CARD_SIZE[2] ** 2), m / 12 * (CARD_SIZE[0] ** 2 + CARD_SIZE[2] ** 2),
+               m / 12 * (CARD_SIZE[0] ** 2 + CARD_SIZE[1] ** 2))
+    out = []
+    for i, label in enumerate(CARD_LABELS):
+        if label in CARDS_ON_TABLE:
+            x, y, yaw = CARDS_ON_TABLE[label]
+            pos = (x, y, TABLE_HEIGHT + t)
+        else:
+            pos, yaw = card_parking(i), 0.0
+        a = math.radians(yaw) / 2
+        out += [
+            f'    <body name="card_{label}" pos="{fmt(pos)}" quat="{fmt((math.cos(a), 0, 0, math.sin(a)))}">',
+            f'      <freejoint name="card_{label}_free"/>',
+            f'      <inertial pos="0 0 0" mass="{m:.9g}" diaginertia="{fmt(inertia)}"/>',
+            f'      <geom name="card_{label}" type="box" size="{fmt((w, h, t))}" friction="{fmt(CARD_FRICTION)}" group="3" rgba="1 1 1 1"/>',
+            f'      <geom name="card_{label}_face" type="mesh" mesh="card_slab" material="card_{label}" contype="0" conaffinity="0"/>',
+            '    </body>',
+        ]
+    return out
+
+
 def mjcf():
     home = (0.0, 0.0, 0.0)
     bodies, equality, actuators, rails_visual = [], [], [], []
@@ -154,16 +220,21 @@ def mjcf():
         '    <material name="leg" rgba="0.15 0.15 0.15 1"/>',
         '    <material name="platform" rgba="0.85 0.55 0.15 1"/>',
         '    <material name="table" rgba="0.55 0.45 0.35 1"/>',
+        card_mesh(),
+        *[f'    <texture name="card_{label}" type="2d" file="textures/cards/{label}.png"/>' for label in CARD_LABELS],
+        *[f'    <material name="card_{label}" texture="card_{label}" specular="0.1" shininess="0.1"/>' for label in CARD_LABELS],
         '  </asset>',
         '  <worldbody>',
         '    <light name="key" pos="0.5 -0.8 1.5" dir="-0.3 0.5 -1" diffuse="0.6 0.6 0.6"/>',
         '    <light name="fill" pos="-0.6 0.6 1.4" dir="0.3 -0.3 -1" diffuse="0.3 0.3 0.3"/>',
         f'    <geom name="table_top" type="box" pos="0 0 {TABLE_HEIGHT - 0.02:.9g}" size="0.6 0.6 0.02" material="table"/>',
         *rails_visual,
-        f'    <geom name="camera_bracket" type="box" pos="{fmt((0.08, 0.53, 0.66))}" size="0.08 0.015 0.015" rgba="0.3 0.3 0.3 1" contype="0" conaffinity="0"/>',
-        f'    <geom name="xtion_body" type="box" pos="{fmt(CAMERA_POS)}" size="0.09 0.02 0.015" rgba="0.1 0.1 0.1 1" contype="0" conaffinity="0"/>',
+        f'    <geom name="card_shelf" type="box" pos="0 0 {SHELF_HEIGHT - 0.01:.9g}" size="0.3 0.25 0.01" material="table"/>',
+        f'    <geom name="camera_post" type="cylinder" fromto="{fmt((CAMERA_POS[0], CAMERA_POS[1], CAMERA_POS[2] + 0.03))} {fmt((CAMERA_POS[0], CAMERA_POS[1], 0.75))}" size="0.01" rgba="0.3 0.3 0.3 1" contype="0" conaffinity="0"/>',
+        f'    <geom name="xtion_body" type="box" pos="{fmt((CAMERA_POS[0], CAMERA_POS[1], CAMERA_POS[2] + 0.016))}" size="0.09 0.02 0.015" rgba="0.1 0.1 0.1 1" contype="0" conaffinity="0"/>',
         f'    <camera name="xtion" pos="{fmt(CAMERA_POS)}" xyaxes="{fmt(camera_xyaxes())}" fovy="45"/>',
         *bodies,
+        *card_bodies(),
         '    <body name="platform" pos="0 0 0">',
         '      <joint name="platform_x" type="slide" axis="1 0 0" damping="0"/>',
         '      <joint name="platform_y" type="slide" axis="0 1 0" damping="0"/>',

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <numbers>
 #include <set>
 #include <sstream>
 
@@ -229,6 +230,13 @@ std::vector<std::string> Scenario::metric_names() const {
                               "deformed_vs_released.score", "deformed_vs_released.longest_run"})
           names.push_back("trial_" + std::to_string(i) + "." + m);
     }
+  } else if (task_type == "card_recognition") {
+    for (const char* m : {"recognition.rate", "recognition.rate_K", "recognition.rate_Q", "recognition.rate_J",
+                          "recognition.cards", "recognition.cards_K", "recognition.cards_Q", "recognition.cards_J",
+                          "recognition.missed", "recognition.wrong_labels", "recognition.false_detections",
+                          "centre_error_px.mean", "centre_error_px.max", "corner_error_px.max", "card_short_side_px.min",
+                          "layouts.scored", "frames.captured", "frames.dropped"})
+      names.push_back(m);
   } else if (task_type == "manipulator_tracking") {
     for (const char* axis : {"a", "b", "c"})
       for (const char* m : {"rms_error_mm", "max_error_mm"}) names.push_back(std::string("axis_") + axis + "." + m);
@@ -376,7 +384,7 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
 
   {
     Section t = top.section("task", true);
-    sc.task_type = t.choice("type", std::nullopt, {"camera_accuracy", "manipulator_tracking", "squeeze"});
+    sc.task_type = t.choice("type", std::nullopt, {"camera_accuracy", "card_recognition", "manipulator_tracking", "squeeze"});
     if (sc.task_type == "camera_accuracy") {
       if (!sc.has_camera) t.fail_key("type", "task camera_accuracy needs a camera section");
       CameraAccuracyTask& task = sc.camera_accuracy;
@@ -397,6 +405,52 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
         task.noise_settings.push_back(setting);
       }
       ns.finish();
+    } else if (sc.task_type == "card_recognition") {
+      if (!sc.has_camera) t.fail_key("type", "task card_recognition needs a camera section");
+      CardRecognitionTask& task = sc.card_recognition;
+      const std::string faces = t.text("faces", std::nullopt);
+      task.faces = std::filesystem::path(faces).is_absolute() ? std::filesystem::path(faces) : file.parent_path() / faces;
+      if (!std::filesystem::is_directory(task.faces)) t.fail_key("faces", "folder '" + task.faces.string() + "' does not exist");
+      task.labels = t.strings("labels");
+      if (task.labels.empty()) t.fail_key("labels", "expected a non-empty list of card labels (e.g. [KH, QD, JS])");
+      for (const auto& l : task.labels) {
+        if (l.size() != 2 || std::string("KQJ").find(l[0]) == std::string::npos || std::string("HDSC").find(l[1]) == std::string::npos)
+          t.fail_key("labels", "'" + l + "' is not a court-card label (rank K, Q or J then suit H, D, S or C)");
+        if (!std::filesystem::exists(task.faces / (l + ".png")))
+          t.fail_key("labels", "no face " + (task.faces / (l + ".png")).string());
+      }
+      task.layouts = static_cast<int>(t.integer("layouts", task.layouts, 1, 10000));
+      task.cards_min = static_cast<int>(t.integer("cards_min", task.cards_min, 1, 12));
+      task.cards_max = static_cast<int>(t.integer("cards_max", task.cards_max, 1, 12));
+      if (task.cards_max < task.cards_min) t.fail_key("cards_max", "must not be below cards_min");
+      if (task.cards_max > static_cast<int>(task.labels.size())) t.fail_key("cards_max", "exceeds the number of labels");
+      if (t.has("area")) {
+        const YAML::Node a = t.raw("area");
+        if (!a.IsSequence() || a.size() != 4) t.fail_key("area", "expected [x_min, x_max, y_min, y_max] in metres");
+        double v[4];
+        for (std::size_t i = 0; i < 4; ++i)
+          if (!a[i].IsScalar() || !YAML::convert<double>::decode(a[i], v[i]) || std::abs(v[i]) > 1.0)
+            t.fail_key("area", "element " + std::to_string(i) + " is not a number within [-1, 1] m");
+        if (!(v[1] > v[0]) || !(v[3] > v[2])) t.fail_key("area", "expected x_min < x_max and y_min < y_max");
+        task.area.x_min = v[0], task.area.x_max = v[1], task.area.y_min = v[2], task.area.y_max = v[3];
+      }
+      const double yaw = t.number("yaw_range_deg", 180.0, 0.0, 180.0);
+      task.area.yaw_min = -yaw * std::numbers::pi / 180.0, task.area.yaw_max = yaw * std::numbers::pi / 180.0;
+      task.area.min_gap = t.number("min_gap", task.area.min_gap, 0.0, 0.1);
+      task.colour_noise = t.number("colour_noise", task.colour_noise, 0.0, 50.0);
+      if (task.layouts / sc.camera.rate_hz > sc.duration_s + 1e-9)
+        t.fail_key("layouts", "needs layouts / camera.rate <= duration (one layout per camera frame after the first)");
+      Section r = t.section("recognition");
+      perception::CardRecognitionParams& k = task.recognition;
+      task.database.face_width_px = static_cast<int>(r.integer("face_width", task.database.face_width_px, 32, 2000));
+      k.surf.hessian_threshold = r.number("hessian_threshold", k.surf.hessian_threshold, 0.0, 1e6, true);
+      k.surf.octaves = static_cast<int>(r.integer("octaves", k.surf.octaves, 1, 6));
+      k.max_ratio = r.number("max_ratio", k.max_ratio, 0.0, 1.0, true);
+      k.ransac.threshold_px = r.number("ransac_threshold", k.ransac.threshold_px, 0.0, 50.0, true);
+      k.min_inliers = static_cast<int>(r.integer("min_inliers", k.min_inliers, 4, 10000));
+      k.min_inlier_ratio = r.number("min_inlier_ratio", k.min_inlier_ratio, 0.0, 1.0);
+      k.ransac.seed = sc.seed;
+      r.finish();
     } else if (sc.task_type == "squeeze") {
       SqueezeTask& task = sc.squeeze;
       Section mat = t.section("material", true);

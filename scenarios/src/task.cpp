@@ -6,11 +6,13 @@ namespace twinrig::scenarios {
 
 std::unique_ptr<Task> make_manipulator_tracking(const Scenario& sc, sim::MujocoWorld& world);
 std::unique_ptr<Task> make_squeeze(const Scenario& sc, sim::MujocoWorld& world);
+std::unique_ptr<Task> make_card_recognition(const Scenario& sc, sim::MujocoWorld& world);
 
 std::unique_ptr<Task> make_task(const Scenario& sc, sim::MujocoWorld& world) {
   if (sc.task_type == "camera_accuracy") return std::make_unique<CameraAccuracyScorer>(sc, world);
   if (sc.task_type == "manipulator_tracking") return make_manipulator_tracking(sc, world);
   if (sc.task_type == "squeeze") return make_squeeze(sc, world);
+  if (sc.task_type == "card_recognition") return make_card_recognition(sc, world);
   throw ScenarioError(sc.file.string() + ": task.type: unknown task '" + sc.task_type + "'");
 }
 

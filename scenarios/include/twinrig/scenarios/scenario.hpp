@@ -12,8 +12,10 @@
 
 #include "twinrig/control/pneumatic_servo.hpp"
 #include "twinrig/control/squeeze_controller.hpp"
+#include "twinrig/perception/card_recognition.hpp"
 #include "twinrig/perception/contour_dtw.hpp"
 #include "twinrig/perception/contour_tracker.hpp"
+#include "twinrig/sim/card_layout.hpp"
 #include "twinrig/sim/elasto_plastic.hpp"
 #include "twinrig/sim/pneumatic_cylinder.hpp"
 #include "twinrig/sim/simulated_camera.hpp"
@@ -96,6 +98,20 @@ struct SqueezeTask {
   SqueezeRandomisation randomise;
 };
 
+/// The card-recognition task (parallel-manipulator paper, sec. 3 and 6): cards laid out at random poses
+/// on the manipulator's table, one layout per camera frame, recognised with SURF + RANSAC against the
+/// card database and scored from the true card poses (docs/cards.md).
+struct CardRecognitionTask {
+  std::filesystem::path faces;               ///< folder of the reference faces <label>.png
+  std::vector<std::string> labels;           ///< cards that may be laid out (each must be in the model and the folder)
+  int layouts = 20;                          ///< layouts, one per camera frame after the first
+  int cards_min = 3, cards_max = 4;          ///< cards per layout, uniform in [min, max]
+  sim::CardLayoutParams area;                ///< card area, yaw range, gap
+  double colour_noise = 2.0;                 ///< std of Gaussian noise added to every colour value (8-bit levels)
+  perception::CardDatabaseParams database;
+  perception::CardRecognitionParams recognition;
+};
+
 struct Scenario {
   std::filesystem::path file;          ///< the scenario file itself
   std::string name;
@@ -109,6 +125,7 @@ struct Scenario {
   CameraAccuracyTask camera_accuracy;
   ManipulatorTrackingTask manipulator_tracking;
   SqueezeTask squeeze;
+  CardRecognitionTask card_recognition;
   std::vector<Criterion> criteria;
 
   /// Names of the metrics the task will report (criteria must name one of them).

@@ -1,0 +1,294 @@
+#include "twinrig/perception/card_recognition.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+namespace twinrig::perception {
+namespace {
+
+// Corners of a w x h image: the outer corners of its corner pixels, TL, TR, BR, BL.
+std::array<Eigen::Vector2d, 4> image_corners(double w, double h) {
+  return {Eigen::Vector2d(-0.5, -0.5), Eigen::Vector2d(w - 0.5, -0.5), Eigen::Vector2d(w - 0.5, h - 0.5),
+          Eigen::Vector2d(-0.5, h - 0.5)};
+}
+
+double cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+// True if the quadrilateral is strictly convex with the orientation of TL, TR, BR, BL in image
+// coordinates (clockwise on screen, positive cross products with y down).
+bool convex_same_orientation(const std::array<Eigen::Vector2d, 4>& q) {
+  for (int i = 0; i < 4; ++i) {
+    const Eigen::Vector2d e0 = q[(i + 1) % 4] - q[i], e1 = q[(i + 2) % 4] - q[(i + 1) % 4];
+    if (!(cross(e0, e1) > 0.0)) return false;
+  }
+  return true;
+}
+
+double quad_area(const std::array<Eigen::Vector2d, 4>& q) {
+  double a = 0.0;
+  for (int i = 0; i < 4; ++i) a += cross(q[i], q[(i + 1) % 4]);
+  return 0.5 * std::abs(a);
+}
+
+bool inside_convex(const std::array<Eigen::Vector2d, 4>& q, const Eigen::Vector2d& p) {
+  for (int i = 0; i < 4; ++i)
+    if (cross(q[(i + 1) % 4] - q[i], p - q[i]) < 0.0) return false;
+  return true;
+}
+
+float distance_squared(const SurfDescriptor& a, const SurfDescriptor& b) {
+  float s = 0.0f;
+  for (int k = 0; k < kSurfDescriptorLength; ++k) {
+    const float d = a[static_cast<std::size_t>(k)] - b[static_cast<std::size_t>(k)];
+    s += d * d;
+  }
+  return s;
+}
+
+cv::Mat to_mat(const ColourImage& img) {
+  return cv::Mat(img.height, img.width, CV_8UC3, const_cast<std::uint8_t*>(img.data.data()));
+}
+
+}  // namespace
+
+Image<std::uint8_t> to_grey(const ColourImage& rgb) {
+  if (rgb.empty() || rgb.channels != 3) throw std::invalid_argument("to_grey: need a non-empty 3-channel image");
+  Image<std::uint8_t> g(rgb.width, rgb.height, 1);
+  for (std::size_t i = 0, n = g.data.size(); i < n; ++i) {
+    const double v = 0.299 * rgb.data[3 * i] + 0.587 * rgb.data[3 * i + 1] + 0.114 * rgb.data[3 * i + 2];
+    g.data[i] = static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0, 255.0)));
+  }
+  return g;
+}
+
+ColourImage read_colour_image(const std::filesystem::path& file) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec))
+    throw CardDatabaseError("card database: " + file.string() + ": no such file");
+  const cv::Mat bgr = cv::imread(file.string(), cv::IMREAD_COLOR);
+  if (bgr.empty()) throw CardDatabaseError("card database: " + file.string() + ": cannot be read as an image");
+  cv::Mat rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  ColourImage out(rgb.cols, rgb.rows, 3);
+  for (int v = 0; v < rgb.rows; ++v) std::copy_n(rgb.ptr<std::uint8_t>(v), 3 * rgb.cols, &out.at(0, v));
+  return out;
+}
+
+void CardDatabase::add(const std::string& label, const ColourImage& face, const CardDatabaseParams& params) {
+  if (label.empty()) throw CardDatabaseError("card database: empty label");
+  if (find(label) >= 0) throw CardDatabaseError("card database: label '" + label + "' added twice");
+  if (face.channels != 3 || face.width < 32 || face.height < 32)
+    throw CardDatabaseError("card database: face '" + label + "' must be RGB and at least 32 x 32 px");
+  if (params.face_width_px < 32 || params.twin_tolerance < 0.0)
+    throw CardDatabaseError("card database: face_width_px >= 32 and twin_tolerance >= 0 expected");
+
+  CardReference ref;
+  ref.label = label;
+  ref.width = face.width;
+  ref.height = face.height;
+  const int w = params.face_width_px;
+  const int h = static_cast<int>(std::lround(static_cast<double>(face.height) * w / face.width));
+  ref.scale_x = static_cast<double>(w) / face.width;
+  ref.scale_y = static_cast<double>(h) / face.height;
+  ref.corners = image_corners(face.width, face.height);
+
+  // Resize (area averaging, as a camera integrates) and describe.
+  cv::Mat grey, small;
+  cv::cvtColor(to_mat(face), grey, cv::COLOR_RGB2GRAY);
+  cv::resize(grey, small, cv::Size(w, h), 0, 0, w < face.width ? cv::INTER_AREA : cv::INTER_LINEAR);
+  // Turned views: the face on a canvas as large as its diagonal (table-coloured border does not matter:
+  // keypoints outside the face are dropped), SURF, keypoints mapped back into the face.
+  const int side = static_cast<int>(std::ceil(std::hypot(w, h))) + 8;
+  const cv::Point2f face_centre((w - 1) / 2.0f, (h - 1) / 2.0f), canvas_centre((side - 1) / 2.0f, (side - 1) / 2.0f);
+  for (double angle : params.view_angles_deg) {
+    cv::Mat rot = cv::getRotationMatrix2D(face_centre, angle, 1.0);
+    rot.at<double>(0, 2) += canvas_centre.x - face_centre.x;
+    rot.at<double>(1, 2) += canvas_centre.y - face_centre.y;
+    cv::Mat view;
+    cv::warpAffine(small, view, rot, cv::Size(side, side), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(128));
+    Image<std::uint8_t> g(side, side, 1);
+    for (int v = 0; v < side; ++v) std::copy_n(view.ptr<std::uint8_t>(v), side, &g.at(0, v));
+    const SurfFeatures f = detect_and_describe_surf(g, params.surf);
+    cv::Mat inv;
+    cv::invertAffineTransform(rot, inv);
+    for (std::size_t i = 0; i < f.keypoints.size(); ++i) {
+      SurfKeypoint k = f.keypoints[i];
+      const double x = inv.at<double>(0, 0) * k.x + inv.at<double>(0, 1) * k.y + inv.at<double>(0, 2);
+      const double y = inv.at<double>(1, 0) * k.x + inv.at<double>(1, 1) * k.y + inv.at<double>(1, 2);
+      // Keep keypoints whose neighbourhood lies on the face.
+      const double margin = 0.5 * k.size;
+      if (x < margin || y < margin || x > w - 1 - margin || y > h - 1 - margin) continue;
+      k.x = x, k.y = y;
+      ref.features.keypoints.push_back(k);
+      ref.features.descriptors.push_back(f.descriptors[i]);
+    }
+  }
+
+  // Point-symmetric features: a keypoint with the same Laplacian at the mirrored position.
+  const auto& kp = ref.features.keypoints;
+  ref.twin.assign(kp.size(), 0);
+  for (std::size_t i = 0; i < kp.size(); ++i) {
+    const double mx = (w - 1) - kp[i].x, my = (h - 1) - kp[i].y;
+    const double tol = std::max(1.0, params.twin_tolerance * kp[i].scale);
+    for (std::size_t j = 0; j < kp.size() && !ref.twin[i]; ++j) {
+      if (kp[j].laplacian != kp[i].laplacian) continue;
+      const double ratio = kp[j].scale / kp[i].scale;
+      if (ratio > 1.5 || ratio < 1.0 / 1.5) continue;
+      if (std::hypot(kp[j].x - mx, kp[j].y - my) < tol) ref.twin[i] = 1;
+    }
+  }
+  cards_.push_back(std::move(ref));
+}
+
+int CardDatabase::find(const std::string& label) const {
+  for (std::size_t i = 0; i < cards_.size(); ++i)
+    if (cards_[i].label == label) return static_cast<int>(i);
+  return -1;
+}
+
+CardDatabase CardDatabase::load_folder(const std::filesystem::path& folder, const std::vector<std::string>& labels,
+                                       const CardDatabaseParams& params) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(folder, ec))
+    throw CardDatabaseError("card database: " + folder.string() + ": no such folder");
+  std::vector<std::filesystem::path> files;
+  if (labels.empty()) {
+    for (const auto& entry : std::filesystem::directory_iterator(folder, ec))
+      if (entry.path().extension() == ".png") files.push_back(entry.path());
+    if (ec) throw CardDatabaseError("card database: " + folder.string() + ": " + ec.message());
+    std::sort(files.begin(), files.end());
+    if (files.empty()) throw CardDatabaseError("card database: " + folder.string() + ": no .png faces");
+  } else {
+    for (const auto& l : labels) files.push_back(folder / (l + ".png"));
+  }
+  CardDatabase db;
+  for (const auto& f : files) db.add(f.stem().string(), read_colour_image(f), params);
+  return db;
+}
+
+std::vector<CardDetection> recognise_cards(const ColourImage& frame, const CardDatabase& db,
+                                           const CardRecognitionParams& p) {
+  if (frame.empty() || frame.channels != 3) throw std::invalid_argument("recognise_cards: need a non-empty RGB frame");
+  const SurfFeatures scene = detect_and_describe_surf(to_grey(frame), p.surf);
+  const auto& skp = scene.keypoints;
+  const double ratio2 = p.max_ratio * p.max_ratio;
+
+  // Ratio-test matching over the whole database: a frame feature goes to the card of its nearest database
+  // feature if the nearest rival is far enough; the same face point seen in another view, and its mirror
+  // image on the point-symmetric face, are not rivals.
+  const std::size_t ncards = db.cards().size();
+  std::vector<std::vector<Eigen::Vector2d>> srcs(ncards), dsts(ncards);
+  std::vector<std::vector<int>> frame_indices(ncards);
+  std::vector<int> matched_count(ncards, 0);
+  constexpr int kKeep = 16;
+  for (std::size_t q = 0; q < skp.size(); ++q) {
+    std::array<float, kKeep> d;
+    std::array<int, kKeep> card, idx;
+    d.fill(std::numeric_limits<float>::infinity());
+    card.fill(-1);
+    idx.fill(-1);
+    for (std::size_t c = 0; c < ncards; ++c) {
+      const auto& rf = db.cards()[c].features;
+      for (std::size_t t = 0; t < rf.keypoints.size(); ++t) {
+        if (rf.keypoints[t].laplacian != skp[q].laplacian) continue;
+        const float dist = distance_squared(scene.descriptors[q], rf.descriptors[t]);
+        if (dist >= d[kKeep - 1]) continue;
+        std::size_t k = kKeep - 1;
+        while (k > 0 && dist < d[k - 1]) {
+          d[k] = d[k - 1], card[k] = card[k - 1], idx[k] = idx[k - 1];
+          --k;
+        }
+        d[k] = dist, card[k] = static_cast<int>(c), idx[k] = static_cast<int>(t);
+      }
+    }
+    if (idx[0] < 0) continue;
+    const CardReference& ref = db.cards()[static_cast<std::size_t>(card[0])];
+    const double ref_w = std::lround(ref.width * ref.scale_x), ref_h = std::lround(ref.height * ref.scale_y);
+    const SurfKeypoint& best = ref.features.keypoints[static_cast<std::size_t>(idx[0])];
+    const Eigen::Vector2d p1(best.x, best.y), m1(ref_w - 1 - best.x, ref_h - 1 - best.y);
+    const double tol = std::max(2.0, 1.5 * best.scale);
+    float second = std::numeric_limits<float>::infinity();
+    for (std::size_t k = 1; k < kKeep && idx[k] >= 0; ++k) {
+      if (card[k] == card[0]) {
+        const SurfKeypoint& o = ref.features.keypoints[static_cast<std::size_t>(idx[k])];
+        const Eigen::Vector2d pj(o.x, o.y);
+        if ((pj - p1).norm() < tol || (pj - m1).norm() < tol) continue;
+      }
+      second = d[k];
+      break;
+    }
+    if (!(d[0] < ratio2 * second)) continue;
+    const auto c = static_cast<std::size_t>(card[0]);
+    ++matched_count[c];
+    const Eigen::Vector2d at(skp[q].x, skp[q].y);
+    srcs[c].push_back(p1), dsts[c].push_back(at), frame_indices[c].push_back(static_cast<int>(q));
+    if (ref.twin[static_cast<std::size_t>(idx[0])])
+      srcs[c].push_back(m1), dsts[c].push_back(at), frame_indices[c].push_back(static_cast<int>(q));
+  }
+
+  std::vector<CardDetection> candidates;
+  for (std::size_t c = 0; c < ncards; ++c) {
+    const CardReference& ref = db.cards()[c];
+    const auto& src = srcs[c];
+    const auto& dst = dsts[c];
+    const auto& frame_index = frame_indices[c];
+    const int matched = matched_count[c];
+    if (matched < std::max(4, p.min_inliers)) continue;
+
+    HomographyRansacParams rp = p.ransac;
+    rp.seed = p.ransac.seed + c;
+    const HomographyFit fit = ransac_homography(src, dst, rp);
+    if (!fit.ok) continue;
+    std::vector<int> inlier_frames;
+    for (std::size_t i = 0; i < fit.inliers.size(); ++i)
+      if (fit.inliers[i]) inlier_frames.push_back(frame_index[i]);
+    std::sort(inlier_frames.begin(), inlier_frames.end());
+    const int inliers = static_cast<int>(std::unique(inlier_frames.begin(), inlier_frames.end()) - inlier_frames.begin());
+    if (inliers < p.min_inliers || inliers < p.min_inlier_ratio * matched) continue;
+
+    // The homography in the face image's own pixels: loaded -> resized -> frame.
+    Eigen::Matrix3d a = Eigen::Matrix3d::Identity();
+    a(0, 0) = ref.scale_x;
+    a(1, 1) = ref.scale_y;
+    a(0, 2) = 0.5 * ref.scale_x - 0.5;
+    a(1, 2) = 0.5 * ref.scale_y - 0.5;
+    CardDetection det;
+    det.label = ref.label;
+    det.database_index = static_cast<int>(c);
+    det.homography = fit.h * a;
+    if (std::abs(det.homography(2, 2)) > 1e-12) det.homography /= det.homography(2, 2);
+    for (int k = 0; k < 4; ++k) det.corners_px[static_cast<std::size_t>(k)] = apply_homography(det.homography, ref.corners[static_cast<std::size_t>(k)]);
+    det.centre_px = projected_centre(det.homography, ref.corners);
+    det.inliers = inliers;
+    det.matches = matched;
+
+    // Plausible card: convex with the face's orientation, long enough sides, not too large, aspect kept.
+    const auto& q = det.corners_px;
+    if (!convex_same_orientation(q)) continue;
+    const double s0 = (q[1] - q[0]).norm(), s1 = (q[2] - q[1]).norm(), s2 = (q[3] - q[2]).norm(), s3 = (q[0] - q[3]).norm();
+    if (std::min({s0, s1, s2, s3}) < p.min_side_px) continue;
+    if (quad_area(q) > p.max_area_fraction * frame.width * frame.height) continue;
+    const double aspect = (s1 + s3) / (s0 + s2), face_aspect = static_cast<double>(ref.height) / ref.width;
+    if (aspect > face_aspect * p.max_aspect_factor || aspect < face_aspect / p.max_aspect_factor) continue;
+    candidates.push_back(std::move(det));
+  }
+
+  // Most inliers first; a candidate centred inside an accepted card is the same card seen as another face.
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const CardDetection& x, const CardDetection& y) { return x.inliers > y.inliers; });
+  std::vector<CardDetection> accepted;
+  for (auto& cand : candidates) {
+    bool clash = false;
+    for (const auto& a : accepted)
+      if (inside_convex(a.corners_px, cand.centre_px) || inside_convex(cand.corners_px, a.centre_px)) clash = true;
+    if (!clash) accepted.push_back(std::move(cand));
+  }
+  return accepted;
+}
+
+}  // namespace twinrig::perception
