@@ -3,6 +3,7 @@ include(GoogleTest)
 
 # Unit tests of perception/ and control/: these build and pass without MuJoCo (no-sim preset).
 add_executable(test_perception_control
+  perception/test_card_recognition.cpp
   perception/test_contour_dtw.cpp
   perception/test_contour_tracker.cpp
   perception/test_fast_level_set.cpp
@@ -21,6 +22,10 @@ add_executable(test_perception_control
 target_link_libraries(test_perception_control PRIVATE perception control GTest::gtest_main ${OpenCV_LIBS})
 target_compile_definitions(test_perception_control PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 twinrig_warnings(test_perception_control)
+if(TARGET generate_card_faces)
+  target_compile_definitions(test_perception_control PRIVATE TWINRIG_CARD_GENERATOR="$<TARGET_FILE:generate_card_faces>")
+  add_dependencies(test_perception_control generate_card_faces)
+endif()
 gtest_discover_tests(test_perception_control DISCOVERY_TIMEOUT 60)
 
 if(TWINRIG_WITH_SIM)
@@ -34,6 +39,7 @@ if(TWINRIG_WITH_SIM)
     sim/test_barrett_hand_model.cpp
     sim/test_simulated_hand.cpp
     sim/test_elasto_plastic.cpp
+    sim/test_card_layout.cpp
   )
   target_link_libraries(test_sim PRIVATE sim GTest::gtest_main ${OpenCV_LIBS} urdfdom::urdfdom_model)
   target_compile_definitions(test_sim PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -58,6 +64,7 @@ if(TWINRIG_WITH_SIM)
 
   add_executable(bench_perception bench/bench_perception.cpp)
   target_link_libraries(bench_perception PRIVATE perception benchmark::benchmark)
+  target_compile_definitions(bench_perception PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   twinrig_warnings(bench_perception)
 
   add_executable(bench_scenarios bench/bench_scenarios.cpp)

@@ -79,4 +79,25 @@ BENCHMARK(BM_FirstFrame)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
+
+// Card recognition (parallel-manipulator paper sec. 3 / 6) on one 640 x 480 Xtion frame of the
+// card_recognition scenario (4 cards) against the 12-face database: SURF, matching, RANSAC, checks.
+#include <filesystem>
+
+#include "twinrig/perception/card_recognition.hpp"
+
+static void BM_RecogniseCards(benchmark::State& state) {
+  const std::filesystem::path src = TWINRIG_SOURCE_DIR;
+  const CardDatabase db = CardDatabase::load_folder(src / "models/textures/cards");
+  const ColourImage frame = read_colour_image(src / "tests/data/card_frame.png");
+  std::size_t found = 0;
+  for (auto _ : state) {
+    const auto d = recognise_cards(frame, db);
+    found = d.size();
+    benchmark::DoNotOptimize(d.data());
+  }
+  state.counters["cards"] = static_cast<double>(found);
+}
+BENCHMARK(BM_RecogniseCards)->Unit(benchmark::kMillisecond);
+
 BENCHMARK_MAIN();

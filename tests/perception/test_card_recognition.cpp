@@ -1,0 +1,214 @@
+// Card recognition (perception/card_recognition.hpp) on synthetic scenes with known homographies, and the
+// card-face generator against its committed output.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+#include "twinrig/perception/card_recognition.hpp"
+
+using namespace twinrig::perception;
+namespace fs = std::filesystem;
+
+namespace {
+const fs::path kFaces = fs::path(TWINRIG_SOURCE_DIR) / "models/textures/cards";
+
+const CardDatabase& database() {
+  static const CardDatabase db = CardDatabase::load_folder(kFaces);
+  return db;
+}
+
+cv::Mat to_mat(const ColourImage& img) {
+  cv::Mat m(img.height, img.width, CV_8UC3);
+  std::copy(img.data.begin(), img.data.end(), m.data);
+  return m;
+}
+ColourImage from_mat(const cv::Mat& m) {
+  ColourImage img(m.cols, m.rows, 3);
+  std::copy(m.data, m.data + img.data.size(), img.data.begin());
+  return img;
+}
+
+// A table-like background: smooth brown shading with fine deterministic noise.
+cv::Mat background() {
+  cv::Mat bg(480, 640, CV_8UC3);
+  unsigned s = 12345;
+  for (int v = 0; v < 480; ++v)
+    for (int u = 0; u < 640; ++u) {
+      s = s * 1103515245u + 12345u;
+      const int n = static_cast<int>((s >> 16) % 7) - 3;
+      const int base = 150 + static_cast<int>(20 * std::sin(u * 0.01) + 15 * std::cos(v * 0.013));
+      bg.at<cv::Vec3b>(v, u) = cv::Vec3b(static_cast<uchar>(base + n + 40), static_cast<uchar>(base + n), static_cast<uchar>(base + n - 40));
+    }
+  return bg;
+}
+
+// Pastes card `label` into `scene` with its centre at (cx, cy) px, turned by `deg`, `width_px` wide and a
+// slight perspective tilt; returns the homography face-image px -> scene px.
+Eigen::Matrix3d paste(cv::Mat& scene, const std::string& label, double cx, double cy, double deg, double width_px,
+                      double tilt = 0.0) {
+  const ColourImage face = read_colour_image(kFaces / (label + ".png"));
+  const cv::Mat f = to_mat(face);
+  const double s = width_px / f.cols, a = deg * M_PI / 180.0;
+  Eigen::Matrix3d centre_face;  // face centre to the origin
+  centre_face << 1, 0, -(f.cols - 1) / 2.0, 0, 1, -(f.rows - 1) / 2.0, 0, 0, 1;
+  Eigen::Matrix3d rs;
+  rs << s * std::cos(a), -s * std::sin(a), cx, s * std::sin(a), s * std::cos(a), cy, tilt, 0, 1;
+  const Eigen::Matrix3d h = rs * centre_face;
+  // Render by super-sampling: warp at 4x and shrink with area averaging (a camera integrates).
+  Eigen::Matrix3d up = Eigen::Matrix3d::Identity();
+  up(0, 0) = up(1, 1) = 4.0;
+  up(0, 2) = up(1, 2) = 1.5;  // pixel centres: x_4 = 4 x + 1.5
+  const Eigen::Matrix3d h4 = up * h;
+  cv::Mat hm(3, 3, CV_64F);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) hm.at<double>(r, c) = h4(r, c);
+  cv::Mat big, mask_big, ones(f.rows, f.cols, CV_8UC1, cv::Scalar(255));
+  cv::warpPerspective(f, big, hm, cv::Size(scene.cols * 4, scene.rows * 4), cv::INTER_LINEAR);
+  cv::warpPerspective(ones, mask_big, hm, big.size(), cv::INTER_LINEAR);
+  cv::Mat small, mask;
+  cv::resize(big, small, scene.size(), 0, 0, cv::INTER_AREA);
+  cv::resize(mask_big, mask, scene.size(), 0, 0, cv::INTER_AREA);
+  for (int v = 0; v < scene.rows; ++v)
+    for (int u = 0; u < scene.cols; ++u) {
+      const double w = mask.at<uchar>(v, u) / 255.0;
+      if (w <= 0) continue;
+      cv::Vec3b& p = scene.at<cv::Vec3b>(v, u);
+      const cv::Vec3b q = small.at<cv::Vec3b>(v, u);
+      // `small` is premultiplied by the coverage w (black outside the face).
+      for (int k = 0; k < 3; ++k) p[k] = static_cast<uchar>(std::clamp(std::lround((1 - w) * p[k] + q[k]), 0L, 255L));
+    }
+  return h;
+}
+
+const CardDetection* find(const std::vector<CardDetection>& d, const std::string& label) {
+  for (const auto& x : d)
+    if (x.label == label) return &x;
+  return nullptr;
+}
+}  // namespace
+
+TEST(CardFaces, GeneratorReproducesTheCommittedFaces) {
+#ifndef TWINRIG_CARD_GENERATOR
+  GTEST_SKIP() << "generate_card_faces not built (TWINRIG_BUILD_TOOLS=OFF)";
+#else
+  const fs::path out = fs::temp_directory_path() / ("twinrig_cards_" + std::to_string(::getpid()));
+  const std::string cmd = std::string(TWINRIG_CARD_GENERATOR) + " " + out.string() + " > /dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(kFaces)) {
+    if (e.path().extension() != ".png") continue;
+    ++n;
+    const cv::Mat a = cv::imread(e.path().string(), cv::IMREAD_UNCHANGED), b = cv::imread((out / e.path().filename()).string(), cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(b.empty()) << e.path().filename() << " not regenerated";
+    ASSERT_EQ(a.size(), b.size());
+    EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0) << e.path().filename() << ": regenerate with generate_card_faces";
+  }
+  EXPECT_EQ(n, 12);
+  fs::remove_all(out);
+#endif
+}
+
+TEST(CardRecognition, DatabaseHoldsTwelveFacesWithSymmetricTwins) {
+  const CardDatabase& db = database();
+  ASSERT_EQ(db.size(), 12u);
+  for (const auto& c : db.cards()) {
+    EXPECT_EQ(c.width, 252);
+    EXPECT_EQ(c.height, 352);
+    EXPECT_GT(c.features.keypoints.size(), 200u) << c.label;
+    int twins = 0;
+    for (auto t : c.twin) twins += t;
+    // The faces are point symmetric: nearly every feature has its mirror partner.
+    EXPECT_GT(twins, 0.9 * static_cast<double>(c.twin.size())) << c.label;
+  }
+  EXPECT_EQ(db.find("KH"), db.find("KH"));
+  EXPECT_LT(db.find("XX"), 0);
+}
+
+TEST(CardRecognition, OneCardUnderAKnownHomographyIsFoundWithSubPixelCentre) {
+  cv::Mat scene = background();
+  const Eigen::Matrix3d h = paste(scene, "KH", 300.5, 220.25, 33.0, 85.0, 2e-4);
+  const auto dets = recognise_cards(from_mat(scene), database());
+  ASSERT_EQ(dets.size(), 1u);
+  EXPECT_EQ(dets[0].label, "KH");
+  const auto& ref = database().cards()[static_cast<std::size_t>(database().find("KH"))];
+  const Eigen::Vector2d truth = projected_centre(h, ref.corners);
+  EXPECT_LT((dets[0].centre_px - truth).norm(), 1.0) << dets[0].centre_px.transpose() << " vs " << truth.transpose();
+  // Corners up to the face's 180-degree symmetry.
+  double e0 = 0, e1 = 0;
+  for (std::size_t k = 0; k < 4; ++k) {
+    e0 = std::max(e0, (dets[0].corners_px[k] - apply_homography(h, ref.corners[k])).norm());
+    e1 = std::max(e1, (dets[0].corners_px[k] - apply_homography(h, ref.corners[(k + 2) % 4])).norm());
+  }
+  EXPECT_LT(std::min(e0, e1), 3.0);
+  EXPECT_GE(dets[0].inliers, 10);
+}
+
+TEST(CardRecognition, SeveralCardsAtOnceEachWithItsLabel) {
+  cv::Mat scene = background();
+  struct P { std::string label; double x, y, deg; };
+  const std::vector<P> cards = {{"QD", 150, 140, -20}, {"JS", 470, 130, 95}, {"KC", 200, 360, 160}, {"QH", 480, 350, 60}};
+  std::vector<Eigen::Matrix3d> hs;
+  for (const auto& c : cards) hs.push_back(paste(scene, c.label, c.x, c.y, c.deg, 88.0));
+  const auto dets = recognise_cards(from_mat(scene), database());
+  EXPECT_EQ(dets.size(), cards.size());
+  for (std::size_t i = 0; i < cards.size(); ++i) {
+    const CardDetection* d = find(dets, cards[i].label);
+    ASSERT_NE(d, nullptr) << cards[i].label << " not found";
+    const auto& ref = database().cards()[static_cast<std::size_t>(d->database_index)];
+    EXPECT_LT((d->centre_px - projected_centre(hs[i], ref.corners)).norm(), 1.0) << cards[i].label;
+  }
+}
+
+TEST(CardRecognition, NoCardAndDistractorsGiveNoDetection) {
+  cv::Mat scene = background();
+  EXPECT_TRUE(recognise_cards(from_mat(scene), database()).empty());
+  // Distractors: coloured blobs, a white rectangle with a red border and text (a card-like object).
+  cv::circle(scene, {100, 100}, 20, cv::Scalar(200, 30, 30), cv::FILLED);
+  cv::rectangle(scene, {300, 200}, {380, 310}, cv::Scalar(250, 250, 250), cv::FILLED);
+  cv::rectangle(scene, {305, 205}, {375, 305}, cv::Scalar(200, 20, 20), 2);
+  cv::putText(scene, "A", {320, 270}, cv::FONT_HERSHEY_TRIPLEX, 1.5, cv::Scalar(20, 20, 20), 2);
+  cv::ellipse(scene, {500, 380}, {40, 25}, 30, 0, 360, cv::Scalar(30, 60, 200), cv::FILLED);
+  EXPECT_TRUE(recognise_cards(from_mat(scene), database()).empty());
+  // A mirrored card is not the card (SURF is not mirror invariant, the quadrilateral test rejects it).
+  cv::Mat mirrored = background();
+  paste(mirrored, "JD", 320, 240, 10, 88.0);
+  cv::flip(mirrored, mirrored, 1);
+  EXPECT_TRUE(recognise_cards(from_mat(mirrored), database()).empty());
+}
+
+TEST(CardRecognition, LoadingErrorsNameTheFile) {
+  const fs::path dir = fs::temp_directory_path() / ("twinrig_carddb_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  try {
+    CardDatabase::load_folder(dir / "nope");
+    FAIL();
+  } catch (const CardDatabaseError& e) {
+    EXPECT_NE(std::string(e.what()).find("nope"), std::string::npos);
+  }
+  EXPECT_THROW(CardDatabase::load_folder(dir), CardDatabaseError);  // no PNG
+  std::ofstream(dir / "KH.png") << "not a png";
+  try {
+    CardDatabase::load_folder(dir);
+    FAIL();
+  } catch (const CardDatabaseError& e) {
+    EXPECT_NE(std::string(e.what()).find("KH.png"), std::string::npos) << e.what();
+  }
+  try {
+    CardDatabase::load_folder(kFaces, {"KH", "QX"});
+    FAIL();
+  } catch (const CardDatabaseError& e) {
+    EXPECT_NE(std::string(e.what()).find("QX.png"), std::string::npos) << e.what();
+  }
+  CardDatabase db;
+  db.add("KH", read_colour_image(kFaces / "KH.png"));
+  EXPECT_THROW(db.add("KH", read_colour_image(kFaces / "KH.png")), CardDatabaseError);
+  EXPECT_THROW(recognise_cards(ColourImage(), db), std::invalid_argument);
+  fs::remove_all(dir);
+}
