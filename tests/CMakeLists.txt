@@ -47,7 +47,8 @@ if(TWINRIG_WITH_SIM)
   gtest_discover_tests(test_sim DISCOVERY_TIMEOUT 60)
 
   add_executable(test_scenarios scenarios/test_scenario_files.cpp scenarios/test_runner.cpp
-                 scenarios/test_manipulator_tracking.cpp scenarios/test_squeeze.cpp)
+                 scenarios/test_manipulator_tracking.cpp scenarios/test_squeeze.cpp
+                 scenarios/test_card_recognition.cpp)
   target_link_libraries(test_scenarios PRIVATE scenarios GTest::gtest_main)
   target_include_directories(test_scenarios PRIVATE ${PROJECT_SOURCE_DIR}/scenarios/src)
   target_compile_definitions(test_scenarios PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

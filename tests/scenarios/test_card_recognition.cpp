@@ -1,0 +1,58 @@
+// The card_recognition scenario: random layouts of court cards on the manipulator table, recognised
+// through the simulated Xtion and scored from the true card poses; and its validation errors.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "twinrig/scenarios/runner.hpp"
+#include "twinrig/scenarios/scenario.hpp"
+
+using namespace twinrig;
+namespace fs = std::filesystem;
+
+namespace {
+const fs::path kScenario = fs::path(TWINRIG_SOURCE_DIR) / "scenarios/card_recognition.yaml";
+
+std::string error_of(const std::vector<std::string>& settings) {
+  scenarios::ScenarioOverrides o;
+  o.settings = settings;
+  try {
+    scenarios::load_scenario(kScenario, o);
+  } catch (const scenarios::ScenarioError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(CardRecognitionScenario, EightLayoutsAreRecognisedAndScored) {
+  const fs::path out = fs::temp_directory_path() / ("twinrig_cards_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  scenarios::ScenarioOverrides o;
+  o.settings = {"task.layouts=8", "duration=1.6"};
+  auto sc = scenarios::load_scenario(kScenario, o);
+  std::erase_if(sc.criteria, [](const scenarios::Criterion& c) { return c.metric == "layouts.scored"; });
+  const scenarios::Report r = scenarios::run_scenario(sc, {out, false, false, std::nullopt});
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  EXPECT_TRUE(r.passed());
+  EXPECT_EQ(r.metrics.at("layouts.scored"), 8);
+  EXPECT_GE(r.metrics.at("recognition.cards"), 24);
+  EXPECT_EQ(r.metrics.at("recognition.rate"), 1.0);
+  EXPECT_EQ(r.metrics.at("recognition.wrong_labels"), 0);
+  EXPECT_LT(r.metrics.at("centre_error_px.mean"), 1.0);
+  // The camera was placed so that every card spans at least 78 px (docs/cards.md).
+  EXPECT_GT(r.metrics.at("card_short_side_px.min"), 75.0);
+  EXPECT_TRUE(fs::exists(out / "cards_detected.png"));
+  fs::remove_all(out);
+}
+
+TEST(CardRecognitionScenario, BadTaskKeysNameTheKey) {
+  EXPECT_NE(error_of({"task.labels=[KH, XZ]"}).find("task.labels: 'XZ' is not a court-card label"), std::string::npos)
+      << error_of({"task.labels=[KH, XZ]"});
+  EXPECT_NE(error_of({"task.labels=[KH, QH]"}).find("task.cards_max: exceeds the number of labels"), std::string::npos);
+  EXPECT_NE(error_of({"task.faces=nowhere"}).find("task.faces: folder"), std::string::npos);
+  EXPECT_NE(error_of({"task.area=[0.1, 0.0, 0, 0.1]"}).find("task.area: expected x_min < x_max"), std::string::npos);
+  EXPECT_NE(error_of({"task.layouts=100"}).find("task.layouts: needs layouts / camera.rate <= duration"), std::string::npos);
+  EXPECT_NE(error_of({"task.recognition.max_ratio=2"}).find("task.recognition.max_ratio: value 2 out of range"), std::string::npos);
+  EXPECT_NE(error_of({"task.colour=1"}).find("unknown key 'task.colour'"), std::string::npos);
+}
