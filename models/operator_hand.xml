@@ -10,7 +10,7 @@
     <body name="operator_hand" mocap="true" pos="0 0.4 1.2" quat="0.707106781 0.707106781 0 0">
       <geom name="operator_palm" type="box" size="0.041 0.013 0.047" material="operator_skin" contype="0" conaffinity="0" density="100.0"/>
       <geom name="operator_forearm" type="capsule" fromto="0 0 -0.035 0 0 -0.595" size="0.028" material="operator_skin" contype="0" conaffinity="0" density="100.0"/>
-      <body name="operator_index_1" pos="0.0275 0 0.044" quat="0.996917334 0 0.0784590957 0">
+      <body name="operator_index_1" pos="0.0275 0 0.044" quat="0.994521895 0 0.104528463 0">
         <joint name="operator_index_1" type="hinge" axis="-1 0 0" stiffness="20.0" damping="1.0" armature="0.002" springref="0"/>
         <geom name="operator_index_1" type="capsule" fromto="0 0 0 0 0 0.045" size="0.0085" material="operator_skin" contype="0" conaffinity="0" density="100.0"/>
         <body name="operator_index_2" pos="0 0 0.045">
@@ -22,7 +22,7 @@
           </body>
         </body>
       </body>
-      <body name="operator_middle_1" pos="0.0085 0 0.044" quat="0.999961923 0 0.0087265355 0">
+      <body name="operator_middle_1" pos="0.0085 0 0.044" quat="0.999847695 0 0.0174524064 0">
         <joint name="operator_middle_1" type="hinge" axis="-1 0 0" stiffness="20.0" damping="1.0" armature="0.002" springref="0"/>
         <geom name="operator_middle_1" type="capsule" fromto="0 0 0 0 0 0.05" size="0.009" material="operator_skin" contype="0" conaffinity="0" density="100.0"/>
         <body name="operator_middle_2" pos="0 0 0.05">
@@ -34,7 +34,7 @@
           </body>
         </body>
       </body>
-      <body name="operator_ring_1" pos="-0.011 0 0.044" quat="0.99756405 0 -0.0697564737 0">
+      <body name="operator_ring_1" pos="-0.011 0 0.044" quat="0.996917334 0 -0.0784590957 0">
         <joint name="operator_ring_1" type="hinge" axis="-1 0 0" stiffness="20.0" damping="1.0" armature="0.002" springref="0"/>
         <geom name="operator_ring_1" type="capsule" fromto="0 0 0 0 0 0.046" size="0.0085" material="operator_skin" contype="0" conaffinity="0" density="100.0"/>
         <body name="operator_ring_2" pos="0 0 0.046">
@@ -46,7 +46,7 @@
           </body>
         </body>
       </body>
-      <body name="operator_little_1" pos="-0.0295 0 0.044" quat="0.989015863 0 -0.147809411 0">
+      <body name="operator_little_1" pos="-0.0295 0 0.044" quat="0.984807753 0 -0.173648178 0">
         <joint name="operator_little_1" type="hinge" axis="-1 0 0" stiffness="20.0" damping="1.0" armature="0.002" springref="0"/>
         <geom name="operator_little_1" type="capsule" fromto="0 0 0 0 0 0.036" size="0.0075" material="operator_skin" contype="0" conaffinity="0" density="100.0"/>
         <body name="operator_little_2" pos="0 0 0.036">

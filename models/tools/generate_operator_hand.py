@@ -34,12 +34,13 @@ PALM_HALF = (0.041, 0.013, 0.047)   # half sizes x (width 8.2 cm), y (thickness)
 FOREARM_RADIUS = 0.028              # narrower than the palm: the distance-transform maximum stays in the palm
 FOREARM_LENGTH = 0.56               # long enough to leave a webcam's image at 0.4-0.8 m
 
-# name, base x, abduction about the palm normal (deg, + towards the thumb), phalanx lengths, radius
+# name, base x, abduction about the palm normal (deg, + towards the thumb; spread as when counting),
+# phalanx lengths, radius
 FINGERS = [
-    ("index", 0.0275, 9.0, (0.045, 0.026, 0.022), 0.0085),
-    ("middle", 0.0085, 1.0, (0.050, 0.030, 0.023), 0.0090),
-    ("ring", -0.0110, -8.0, (0.046, 0.028, 0.022), 0.0085),
-    ("little", -0.0295, -17.0, (0.036, 0.021, 0.020), 0.0075),
+    ("index", 0.0275, 12.0, (0.045, 0.026, 0.022), 0.0085),
+    ("middle", 0.0085, 2.0, (0.050, 0.030, 0.023), 0.0090),
+    ("ring", -0.0110, -9.0, (0.046, 0.028, 0.022), 0.0085),
+    ("little", -0.0295, -20.0, (0.036, 0.021, 0.020), 0.0075),
 ]
 THUMB_BASE = (0.030, 0.006, -0.040)
 THUMB = ((0.045, 0.011), (0.033, 0.0095), (0.027, 0.009))   # metacarpal, proximal, distal: length, radius

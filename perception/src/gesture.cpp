@@ -45,6 +45,7 @@ void validate(const GestureParams& p) {
   if (!(p.dilation_factor >= 0.5 && p.dilation_factor <= 3)) fail("dilation_factor must be in [0.5, 3]");
   if (!(p.finger_min_area >= 0 && p.finger_min_area <= 100)) fail("finger_min_area must be in [0, 100]");
   if (!(p.finger_min_reach >= 0 && p.finger_min_reach <= 20)) fail("finger_min_reach must be in [0, 20]");
+  if (!(p.wrist_side_deg >= 0 && p.wrist_side_deg <= 180)) fail("wrist_side_deg must be in [0, 180]");
 }
 
 Image<std::uint8_t> skin_mask(const ColourImage& rgb, const GestureParams& p) {
@@ -208,6 +209,19 @@ GestureResult count_fingers_in_mask(const Image<std::uint8_t>& mask, const Gestu
       if (u == 0 || v == 0 || u == w - 1 || v == h - 1) res.candidates[c - 1].touches_border = true;
     }
   }
+  // The forearm's direction: from the palm centre to the mean of the hand's pixels on the image border.
+  {
+    double su = 0, sv = 0;
+    long long cnt = 0;
+    const auto visit = [&](int u, int v) {
+      if (labels.at<int>(v, u) == hand) su += u, sv += v, ++cnt;
+    };
+    for (int u = 0; u < w; ++u) visit(u, 0), visit(u, h - 1);
+    for (int v = 1; v + 1 < h; ++v) visit(0, v), visit(w - 1, v);
+    const Eigen::Vector2d d = cnt ? Eigen::Vector2d(Eigen::Vector2d(su / cnt, sv / cnt) - res.palm_centre_px) : Eigen::Vector2d::Zero();
+    if (d.norm() > 1e-9) res.forearm_found = true, res.forearm_direction = d.normalized();
+  }
+  const double cos_wrist = std::cos(p.wrist_side_deg * std::numbers::pi / 180.0);
   const double min_area = p.finger_min_area * finger_width * finger_width;
   const double min_reach = p.finger_min_reach * r_max;
   for (int c = 1; c < nf; ++c) {
@@ -215,7 +229,11 @@ GestureResult count_fingers_in_mask(const Image<std::uint8_t>& mask, const Gestu
     f.area_px = f_stats.at<int>(c, cv::CC_STAT_AREA);
     f.reach_px = std::sqrt(reach2[c - 1]);
     f.centroid_px = Eigen::Vector2d(f_centroids.at<double>(c, 0) + x0 - 1, f_centroids.at<double>(c, 1) + y0 - 1);
-    f.counted = f.area_px >= min_area && f.reach_px >= min_reach && !(p.ignore_border_components && f.touches_border);
+    const Eigen::Vector2d to_centroid = f.centroid_px - res.palm_centre_px;
+    f.wrist_side = res.forearm_found && p.wrist_side_deg > 0 && to_centroid.norm() > 0 &&
+                   to_centroid.normalized().dot(res.forearm_direction) > cos_wrist;
+    f.counted = f.area_px >= min_area && f.reach_px >= min_reach && !(p.ignore_border_components && f.touches_border) &&
+                !f.wrist_side;
     if (f.counted) ++res.fingers;
   }
 

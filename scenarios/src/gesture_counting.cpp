@@ -285,7 +285,12 @@ class GestureCounting : public Task {
           break;
         }
       }
-      for (int c = 0; c < 3; ++c) m->geom_pos[3 * geom + c] = world_pos[c];
+      // geom_pos is in the frame of the geom's body (the booth).
+      const mjData* d = world_.data();
+      const int body = m->geom_bodyid[geom];
+      const Eigen::Matrix3d r_body = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->xmat + 9 * body);
+      const Eigen::Vector3d local = r_body.transpose() * (world_pos - Eigen::Vector3d(d->xpos + 3 * body));
+      for (int c = 0; c < 3; ++c) m->geom_pos[3 * geom + c] = local[c];
     }
   }
 

@@ -580,6 +580,7 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
         g.finger_min_area = p.number("finger_min_area", g.finger_min_area, 0.0, 100.0);
         g.finger_min_reach = p.number("finger_min_reach", g.finger_min_reach, 0.0, 20.0);
         g.ignore_border_components = p.boolean("ignore_border_components", g.ignore_border_components);
+        g.wrist_side_deg = p.number("wrist_side_deg", g.wrist_side_deg, 0.0, 180.0);
         p.finish();
       }
       {

@@ -215,7 +215,36 @@ TEST(FingerCount, ForearmIsNotAFingerAndWithoutTheBorderRuleItWouldBe) {
   GestureParams p;
   EXPECT_EQ(count_fingers_in_mask(mask, p).fingers, 0);
   p.ignore_border_components = false;
+  EXPECT_EQ(count_fingers_in_mask(mask, p).fingers, 0) << "the wrist-side rule alone also drops it";
+  p.wrist_side_deg = 0;
   EXPECT_EQ(count_fingers_in_mask(mask, p).fingers, 1);
+}
+
+TEST(FingerCount, ForearmPiecesOnTheWristSideAreNotFingers) {
+  // A ragged forearm: narrower than S (so it lands in F_R) with a wide lump that survives the opening, so
+  // the piece between the palm and the lump does not touch the border. The wrist-side rule drops that
+  // piece; the fingers, thumb included, still count.
+  cv::Mat m = cv::Mat::zeros(kH, kW, CV_8UC1);
+  const cv::Point2d c(320, 200);
+  cv::circle(m, cv::Point(320, 200), 40, 255, cv::FILLED);
+  bar(m, c, cv::Point2d(0, 1), 1000, 18);
+  cv::rectangle(m, cv::Rect(290, 330, 60, 50), 255, cv::FILLED);  // the lump
+  for (double deg : {-90.0, 0.0, 36.0}) {                         // thumb, index, middle
+    const double a = deg * std::numbers::pi / 180.0;
+    bar(m, c, cv::Point2d(std::sin(a), -std::cos(a)), (deg == -90.0 ? 2.6 : 3.0) * 40, 18);
+  }
+  Image<std::uint8_t> mask(kW, kH, 1, 0);
+  std::copy(m.data, m.data + kW * kH, mask.data.begin());
+  GestureParams p;
+  const GestureResult r = count_fingers_in_mask(mask, p);
+  EXPECT_EQ(r.fingers, 3);
+  EXPECT_TRUE(r.forearm_found);
+  EXPECT_NEAR(r.forearm_direction.y(), 1.0, 1e-6);
+  int wrist = 0;
+  for (const auto& f : r.candidates) wrist += f.wrist_side && !f.touches_border && f.area_px > 100;
+  EXPECT_EQ(wrist, 1) << "the forearm piece between the palm and the gap";
+  p.wrist_side_deg = 0;
+  EXPECT_EQ(count_fingers_in_mask(mask, p).fingers, 4);
 }
 
 TEST(FingerCount, DistanceTransformMaximumIsThePalmRadiusAndCentre) {

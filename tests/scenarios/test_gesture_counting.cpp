@@ -57,6 +57,23 @@ TEST(GestureCounting, TwentyFourRendersAllCountedRight) {
   EXPECT_FALSE(r.passed()) << "24 renders are below the file's gesture.renders >= 200 criterion";
 }
 
+TEST(GestureCounting, DistractorsAreSeenAndRejected) {
+  // Without webcam noise the only skin components besides the hand are the distractor discs: each one
+  // shown must appear (a few may overlap one another) and be rejected by the area filter.
+  scenarios::ScenarioOverrides o;
+  o.settings = {"task.renders=12", "duration=0.12", "task.colour_noise=0", "task.mosaic.tiles=0"};
+  const auto sc = scenarios::load_scenario(kScenario, o);
+  const fs::path out = fs::temp_directory_path() / ("twinrig_gesture_distractors_" + std::to_string(::getpid()));
+  const auto r = scenarios::run_scenario(sc, {out, false, false, 5});
+  fs::remove_all(out);
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  const double shown = r.metrics.at("gesture.distractors_shown"), rejected = r.metrics.at("gesture.components_rejected");
+  EXPECT_GT(shown, 12);
+  EXPECT_GE(rejected, 0.8 * shown);
+  EXPECT_LE(rejected, shown);
+  EXPECT_EQ(r.metrics.at("gesture.accuracy"), 1.0);
+}
+
 TEST(GestureCounting, SameSeedSameMetrics) {
   const auto a = run(12, 3, "a"), b = run(12, 3, "b"), c = run(12, 4, "c");
   EXPECT_EQ(a.metrics, b.metrics);

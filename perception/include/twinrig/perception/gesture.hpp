@@ -65,6 +65,11 @@ struct GestureParams {
   /// Components touching the image border are the wrist and forearm (they leave the frame) and are
   /// not counted.
   bool ignore_border_components = true;
+  /// Wrist side: where the hand leaves the image (the mean of its pixels on the image border) is the
+  /// forearm's direction from the palm centre; components whose centroid lies within this angle (deg) of
+  /// it are pieces of the wrist or forearm, not fingers (the thumb sits at 90 deg or more). 0: off; the
+  /// rule is also off when the hand does not touch the border.
+  double wrist_side_deg = 60.0;
   /// Keep the intermediate masks in GestureResult (costs copies).
   bool keep_debug = false;
 };
@@ -75,6 +80,7 @@ struct FingerCandidate {
   double reach_px = 0.0;           ///< farthest pixel's distance from the palm centre
   Eigen::Vector2d centroid_px{0, 0};
   bool touches_border = false;
+  bool wrist_side = false;         ///< centroid within wrist_side_deg of the forearm's direction
   bool counted = false;            ///< passed the finger rule
 };
 
@@ -84,6 +90,8 @@ struct GestureResult {
   int fingers = 0;                            ///< extended fingers, 0..5 (more if the mask holds more)
   Eigen::Vector2d palm_centre_px{0, 0};       ///< distance-transform maximum (u, v), pixels
   double palm_radius_px = 0.0;                ///< its value: distance to the nearest non-hand pixel
+  bool forearm_found = false;                 ///< the hand touches the image border
+  Eigen::Vector2d forearm_direction{0, 1};    ///< unit vector from the palm centre to where the hand leaves the image
   double hand_width_px = 0.0;                 ///< 2 x palm_radius_px (paper Fig. 9)
   double structuring_diameter_px = 0.0;       ///< of the eroding disc S
   int hand_area_px = 0;                       ///< area of the hand component (eq. 10), after hole filling
