@@ -39,6 +39,7 @@
     <material name="card_KC" texture="card_KC" specular="0.1" shininess="0.1"/>
     <material name="card_QC" texture="card_QC" specular="0.1" shininess="0.1"/>
     <material name="card_JC" texture="card_JC" specular="0.1" shininess="0.1"/>
+    <material name="marker" rgba="0.85 0.05 0.05 1" specular="0.2"/>
   </asset>
   <worldbody>
     <light name="key" pos="0.5 -0.8 1.5" dir="-0.3 0.5 -1" diffuse="0.6 0.6 0.6"/>
@@ -156,6 +157,7 @@
       <joint name="platform_z" type="slide" axis="0 0 1" damping="0"/>
       <geom name="platform" type="cylinder" pos="0 0 0.06" size="0.06 0.008" mass="0.35" material="platform" contype="0" conaffinity="0"/>
       <geom name="suction_cup" type="cylinder" pos="0 0 0.03" size="0.01 0.03" mass="0.02" rgba="0.2 0.2 0.2 1" contype="0" conaffinity="0"/>
+      <geom name="marker" type="sphere" pos="0 0 0.08" size="0.012" mass="0.005" material="marker" contype="0" conaffinity="0"/>
       <site name="tcp" pos="0 0 0" size="0.005"/>
     </body>
   </worldbody>
@@ -163,6 +165,19 @@
     <connect name="loop_a" body1="leg_a" body2="platform" anchor="0 0 -0.65" solref="0.002 1" solimp="0.99 0.999 0.001"/>
     <connect name="loop_b" body1="leg_b" body2="platform" anchor="0 0 -0.65" solref="0.002 1" solimp="0.99 0.999 0.001"/>
     <connect name="loop_c" body1="leg_c" body2="platform" anchor="0 0 -0.65" solref="0.002 1" solimp="0.99 0.999 0.001"/>
+    <!-- The suction cup holding a card: switched on by sim/ when the cup has sealed on the card's face. -->
+    <weld name="suction_card_KH" body1="platform" body2="card_KH" active="false"/>
+    <weld name="suction_card_QH" body1="platform" body2="card_QH" active="false"/>
+    <weld name="suction_card_JH" body1="platform" body2="card_JH" active="false"/>
+    <weld name="suction_card_KD" body1="platform" body2="card_KD" active="false"/>
+    <weld name="suction_card_QD" body1="platform" body2="card_QD" active="false"/>
+    <weld name="suction_card_JD" body1="platform" body2="card_JD" active="false"/>
+    <weld name="suction_card_KS" body1="platform" body2="card_KS" active="false"/>
+    <weld name="suction_card_QS" body1="platform" body2="card_QS" active="false"/>
+    <weld name="suction_card_JS" body1="platform" body2="card_JS" active="false"/>
+    <weld name="suction_card_KC" body1="platform" body2="card_KC" active="false"/>
+    <weld name="suction_card_QC" body1="platform" body2="card_QC" active="false"/>
+    <weld name="suction_card_JC" body1="platform" body2="card_JC" active="false"/>
   </equality>
   <actuator>
     <motor name="cylinder_a" joint="rail_a" gear="1" ctrllimited="true" ctrlrange="-1000 1000"/>

@@ -9,6 +9,7 @@ add_library(scenarios STATIC
   src/gesture_counting.cpp
   src/manipulator_tracking.cpp
   src/material_perception.cpp
+  src/pick_and_place.cpp
   src/plot.cpp
   src/report.cpp
   src/runner.cpp

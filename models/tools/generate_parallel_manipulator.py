@@ -51,6 +51,10 @@ CARD_AREA = (0.02, 0.14, -0.02, 0.15)  # x_min, x_max, y_min, y_max
 # shelf under the table. (x, y, yaw in degrees)
 CARDS_ON_TABLE = {"KH": (0.04, 0.00, 20.0), "KD": (0.12, 0.02, -10.0), "JS": (0.07, 0.12, 75.0)}
 SHELF_HEIGHT = -0.60                 # shelf top, hidden from the camera by the table
+# The hand-eye calibration's red marker (paper sec. 5.3): a sphere on top of the platform, above the
+# suction cup's centre line, its centre this far above the end-effector point.
+MARKER_RADIUS = 0.012
+MARKER_HEIGHT = ANCHOR_HEIGHT + 0.008 + MARKER_RADIUS
 
 
 def rail(phi):
@@ -223,6 +227,7 @@ def mjcf():
         card_mesh(),
         *[f'    <texture name="card_{label}" type="2d" file="textures/cards/{label}.png"/>' for label in CARD_LABELS],
         *[f'    <material name="card_{label}" texture="card_{label}" specular="0.1" shininess="0.1"/>' for label in CARD_LABELS],
+        '    <material name="marker" rgba="0.85 0.05 0.05 1" specular="0.2"/>',
         '  </asset>',
         '  <worldbody>',
         '    <light name="key" pos="0.5 -0.8 1.5" dir="-0.3 0.5 -1" diffuse="0.6 0.6 0.6"/>',
@@ -241,11 +246,14 @@ def mjcf():
         '      <joint name="platform_z" type="slide" axis="0 0 1" damping="0"/>',
         f'      <geom name="platform" type="cylinder" pos="0 0 {ANCHOR_HEIGHT:.9g}" size="{ANCHOR_RADIUS + 0.01:.9g} 0.008" mass="{PLATFORM_MASS}" material="platform" contype="0" conaffinity="0"/>',
         f'      <geom name="suction_cup" type="cylinder" pos="0 0 {ANCHOR_HEIGHT / 2:.9g}" size="0.01 {ANCHOR_HEIGHT / 2:.9g}" mass="0.02" rgba="0.2 0.2 0.2 1" contype="0" conaffinity="0"/>',
+        f'      <geom name="marker" type="sphere" pos="0 0 {MARKER_HEIGHT:.9g}" size="{MARKER_RADIUS}" mass="0.005" material="marker" contype="0" conaffinity="0"/>',
         '      <site name="tcp" pos="0 0 0" size="0.005"/>',
         '    </body>',
         '  </worldbody>',
         '  <equality>',
         *equality,
+        '    <!-- The suction cup holding a card: switched on by sim/ when the cup has sealed on the card\'s face. -->',
+        *[f'    <weld name="suction_card_{label}" body1="platform" body2="card_{label}" active="false"/>' for label in CARD_LABELS],
         '  </equality>',
         '  <actuator>',
         *actuators,

@@ -18,15 +18,15 @@ class ManipulatorTracking : public Task {
  public:
   ManipulatorTracking(const Scenario& sc, sim::MujocoWorld& world)
       : sc_(sc), task_(sc.manipulator_tracking), world_(world),
-        geometry_(control::load_parallel_manipulator(task_.urdf)),
+        geometry_(control::load_parallel_manipulator(task_.rig.urdf)),
         device_(world, device_config(sc)),
         path_(vec(task_.start), 0.0),
-        controller_(geometry_, task_.gains, task_.cylinder.piston_area, 1.0 / task_.control_rate_hz) {
+        controller_(geometry_, task_.rig.gains, task_.rig.cylinder.piston_area, 1.0 / task_.rig.control_rate_hz) {
     for (const auto* p : {&task_.start, &task_.goal})
       if (!control::inverse_kinematics(geometry_, vec(*p)))
         throw ScenarioError(sc.file.string() + ": task: point (" + std::to_string((*p)[0]) + ", " + std::to_string((*p)[1]) +
                             ", " + std::to_string((*p)[2]) + ") m is outside the manipulator's workspace");
-    control_every_ = std::max(1LL, std::llround(1.0 / (task_.control_rate_hz * world.timestep())));
+    control_every_ = std::max(1LL, std::llround(1.0 / (task_.rig.control_rate_hz * world.timestep())));
     path_.hold(task_.hold_before_s);
     path_.move_to(vec(task_.goal), task_.move_time_s);
     device_.place_at(geometry_, vec(task_.start));
@@ -82,8 +82,8 @@ class ManipulatorTracking : public Task {
 
   static sim::SimulatedManipulatorConfig device_config(const Scenario& sc) {
     sim::SimulatedManipulatorConfig c;
-    c.cylinder = sc.manipulator_tracking.cylinder;
-    c.pressure_noise_pa = sc.manipulator_tracking.pressure_noise_pa;
+    c.cylinder = sc.manipulator_tracking.rig.cylinder;
+    c.pressure_noise_pa = sc.manipulator_tracking.rig.pressure_noise_pa;
     c.seed = sc.seed;
     return c;
   }

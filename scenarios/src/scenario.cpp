@@ -164,6 +164,35 @@ class Section {
     return out;
   }
 
+  /// A required list of two numbers [x, y], each within [-limit, limit].
+  std::array<double, 2> point2(const std::string& key, double limit) {
+    used_.insert(key);
+    const YAML::Node n = node_[key];
+    if (!n || !n.IsSequence() || n.size() != 2) fail_key(key, "expected a list of two numbers [x, y]");
+    std::array<double, 2> out{};
+    for (std::size_t i = 0; i < 2; ++i)
+      if (!n[i].IsScalar() || !YAML::convert<double>::decode(n[i], out[i]) || !std::isfinite(out[i]) || std::abs(out[i]) > limit)
+        fail_key(key, "element " + std::to_string(i) + " is not a number within +-" + std::to_string(limit));
+    return out;
+  }
+
+  /// A list of points [x, y, z], each element within [-limit, limit].
+  std::vector<std::array<double, 3>> points(const std::string& key, double limit) {
+    used_.insert(key);
+    const YAML::Node n = node_[key];
+    if (!n || !n.IsSequence()) fail_key(key, "expected a list of points [x, y, z]");
+    std::vector<std::array<double, 3>> out;
+    for (const auto& e : n) {
+      std::array<double, 3> p{};
+      if (!e.IsSequence() || e.size() != 3) fail(e, full(key) + ": expected [x, y, z]");
+      for (std::size_t i = 0; i < 3; ++i)
+        if (!e[i].IsScalar() || !YAML::convert<double>::decode(e[i], p[i]) || !std::isfinite(p[i]) || std::abs(p[i]) > limit)
+          fail(e, full(key) + ": element " + std::to_string(i) + " is not a number within +-" + std::to_string(limit));
+      out.push_back(p);
+    }
+    return out;
+  }
+
   /// Every key not asked for is an error (typos must not be silently ignored).
   void finish() const {
     for (const auto& kv : node_) {
@@ -199,6 +228,39 @@ bool is_identifier(const std::string& s, std::string_view extra) {
   return !s.empty() && std::all_of(s.begin(), s.end(), [&](char c) {
     return std::isalnum(static_cast<unsigned char>(c)) || extra.find(c) != std::string_view::npos;
   });
+}
+
+// The manipulator keys shared by every task that drives it.
+void read_manipulator_rig(Section& t, const std::filesystem::path& file, double timestep_s, ManipulatorRig& rig) {
+  const std::string urdf = t.text("urdf", std::nullopt);
+  rig.urdf = std::filesystem::path(urdf).is_absolute() ? std::filesystem::path(urdf) : file.parent_path() / urdf;
+  if (!std::filesystem::exists(rig.urdf)) t.fail_key("urdf", "URDF file '" + rig.urdf.string() + "' does not exist");
+  rig.control_rate_hz = t.number("control_rate", rig.control_rate_hz, 0.0, 100000.0, true);
+  if (rig.control_rate_hz * timestep_s > 1.0 + 1e-9)
+    t.fail_key("control_rate", "control rate exceeds the physics rate (1 / physics.timestep)");
+  rig.pressure_noise_pa = t.number("pressure_noise", rig.pressure_noise_pa, 0.0, 1e5);
+  Section g = t.section("gains");
+  control::PneumaticServoGains& k = rig.gains;
+  k.kp = g.number("kp", k.kp, 0.0, 1e6);
+  k.ki = g.number("ki", k.ki, 0.0, 1e8);
+  k.kv = g.number("kv", k.kv, 0.0, 1e5);
+  k.kvff = g.number("kvff", k.kvff, 0.0, 1e5);
+  k.kaff = g.number("kaff", k.kaff, 0.0, 1e4);
+  k.kf = g.number("kf", k.kf, 0.0, 10.0);
+  k.dead_zone_comp = g.number("dead_zone_comp", k.dead_zone_comp, 0.0, 5.0);
+  k.integral_limit = g.number("integral_limit", k.integral_limit, 0.0, 1.0);
+  k.velocity_filter_hz = g.number("velocity_filter_hz", k.velocity_filter_hz, 0.0, 1e4, true);
+  k.pressure_highpass_hz = g.number("pressure_highpass_hz", k.pressure_highpass_hz, 0.0, 1e3, true);
+  g.finish();
+  Section p = t.section("pneumatics");
+  sim::PneumaticCylinderParams& c = rig.cylinder;
+  c.supply_pressure = p.number("supply_pressure", c.supply_pressure, 1.5e5, 1.2e6);
+  c.coulomb_friction = p.number("coulomb_friction", c.coulomb_friction, 0.0, 500.0);
+  c.static_friction = p.number("static_friction", c.static_friction, 0.0, 500.0);
+  if (c.static_friction < c.coulomb_friction) p.fail_key("static_friction", "must not be below coulomb_friction");
+  c.spool_time_constant = p.number("spool_time_constant", c.spool_time_constant, 0.0, 1.0, true);
+  c.dead_volume_1 = c.dead_volume_2 = p.number("dead_volume", c.dead_volume_1, 0.0, 1e-3, true);
+  p.finish();
 }
 
 sim::StructuredLightConfig read_sensor(Section& s, sim::StructuredLightConfig c) {
@@ -266,6 +328,13 @@ std::vector<std::string> Scenario::metric_names() const {
                           "recognition.missed", "recognition.wrong_labels", "recognition.false_detections",
                           "centre_error_px.mean", "centre_error_px.max", "corner_error_px.max", "card_short_side_px.min",
                           "layouts.scored", "frames.captured", "frames.dropped"})
+      names.push_back(m);
+  } else if (task_type == "pick_and_place") {
+    for (const char* m : {"hand_eye.poses_used", "hand_eye.rms_residual_mm", "hand_eye.max_residual_mm", "hand_eye.rotation_error_deg",
+                          "hand_eye.translation_error_mm", "hand_eye.mapping_error_mm.max", "hand_eye.rms_residual_rigid_mm",
+                          "cards.on_table", "cards.recognised", "cards.wrong_label", "cards.missed", "cards.centre_error_px.max",
+                          "gesture.correct", "gesture.shown", "selection.correct", "localisation.error_mm.max", "localisation.error_mm.mean",
+                          "picks.attempted", "picks.held", "placement.error_mm.max", "placement.error_mm.mean", "placement.placed"})
       names.push_back(m);
   } else if (task_type == "manipulator_tracking") {
     for (const char* axis : {"a", "b", "c"})
@@ -414,7 +483,7 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
 
   {
     Section t = top.section("task", true);
-    sc.task_type = t.choice("type", std::nullopt, {"camera_accuracy", "card_recognition", "gesture_counting", "manipulator_tracking", "squeeze"});
+    sc.task_type = t.choice("type", std::nullopt, {"camera_accuracy", "card_recognition", "gesture_counting", "manipulator_tracking", "pick_and_place", "squeeze"});
     if (sc.task_type == "camera_accuracy") {
       if (!sc.has_camera) t.fail_key("type", "task camera_accuracy needs a camera section");
       CameraAccuracyTask& task = sc.camera_accuracy;
@@ -643,41 +712,61 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
         task.mosaic_columns = static_cast<int>(mo.integer("columns", task.mosaic_columns, 1, 40));
         mo.finish();
       }
-    } else {
+    } else if (sc.task_type == "manipulator_tracking") {
       ManipulatorTrackingTask& task = sc.manipulator_tracking;
-      const std::string urdf = t.text("urdf", std::nullopt);
-      task.urdf = std::filesystem::path(urdf).is_absolute() ? std::filesystem::path(urdf) : file.parent_path() / urdf;
-      if (!std::filesystem::exists(task.urdf)) t.fail_key("urdf", "URDF file '" + task.urdf.string() + "' does not exist");
+      read_manipulator_rig(t, file, sc.timestep_s, task.rig);
       task.start = t.point("start", task.start, 2.0);
       task.goal = t.point("goal", task.goal, 2.0);
       task.hold_before_s = t.number("hold_before", task.hold_before_s, 0.0, 60.0);
       task.move_time_s = t.number("move_time", task.move_time_s, 0.0, 60.0, true);
-      task.control_rate_hz = t.number("control_rate", task.control_rate_hz, 0.0, 100000.0, true);
-      if (task.control_rate_hz * sc.timestep_s > 1.0 + 1e-9)
-        t.fail_key("control_rate", "control rate exceeds the physics rate (1 / physics.timestep)");
-      task.pressure_noise_pa = t.number("pressure_noise", task.pressure_noise_pa, 0.0, 1e5);
-      Section g = t.section("gains");
-      control::PneumaticServoGains& k = task.gains;
-      k.kp = g.number("kp", k.kp, 0.0, 1e6);
-      k.ki = g.number("ki", k.ki, 0.0, 1e8);
-      k.kv = g.number("kv", k.kv, 0.0, 1e5);
-      k.kvff = g.number("kvff", k.kvff, 0.0, 1e5);
-      k.kaff = g.number("kaff", k.kaff, 0.0, 1e4);
-      k.kf = g.number("kf", k.kf, 0.0, 10.0);
-      k.dead_zone_comp = g.number("dead_zone_comp", k.dead_zone_comp, 0.0, 5.0);
-      k.integral_limit = g.number("integral_limit", k.integral_limit, 0.0, 1.0);
-      k.velocity_filter_hz = g.number("velocity_filter_hz", k.velocity_filter_hz, 0.0, 1e4, true);
-      k.pressure_highpass_hz = g.number("pressure_highpass_hz", k.pressure_highpass_hz, 0.0, 1e3, true);
-      g.finish();
-      Section p = t.section("pneumatics");
-      sim::PneumaticCylinderParams& c = task.cylinder;
-      c.supply_pressure = p.number("supply_pressure", c.supply_pressure, 1.5e5, 1.2e6);
-      c.coulomb_friction = p.number("coulomb_friction", c.coulomb_friction, 0.0, 500.0);
-      c.static_friction = p.number("static_friction", c.static_friction, 0.0, 500.0);
-      if (c.static_friction < c.coulomb_friction) p.fail_key("static_friction", "must not be below coulomb_friction");
-      c.spool_time_constant = p.number("spool_time_constant", c.spool_time_constant, 0.0, 1.0, true);
-      c.dead_volume_1 = c.dead_volume_2 = p.number("dead_volume", c.dead_volume_1, 0.0, 1e-3, true);
-      p.finish();
+    } else {
+      PickAndPlaceTask& task = sc.pick_and_place;
+      if (!sc.has_camera) t.fail_at(t.node().Mark().line, "task type pick_and_place needs a 'camera' section (the Xtion)");
+      read_manipulator_rig(t, file, sc.timestep_s, task.rig);
+      {
+        Section c = t.section("calibration", true);
+        HandEyeCalibration& cal = task.calibration;
+        cal.poses = c.points("poses", 2.0);
+        if (cal.poses.size() < 4) c.fail_key("poses", "the hand-eye fit needs at least 4 poses (the paper uses 10)");
+        cal.move_time_s = c.number("move_time", cal.move_time_s, 0.0, 60.0, true);
+        cal.settle_s = c.number("settle", cal.settle_s, 0.0, 60.0);
+        cal.marker_offset = c.point("marker_offset", cal.marker_offset, 1.0);
+        cal.marker_radius_m = c.number("marker_radius", cal.marker_radius_m, 0.0, 0.1);
+        cal.method = c.choice("method", "least_squares", {"least_squares", "rigid"}) == "rigid" ? perception::HandEyeMethod::kRigid
+                                                                                              : perception::HandEyeMethod::kLeastSquares;
+        c.finish();
+      }
+      task.park = t.point("park", task.park, 2.0);
+      task.move_time_s = t.number("move_time", task.move_time_s, 0.0, 60.0, true);
+      task.approach_height_m = t.number("approach_height", task.approach_height_m, 0.0, 0.5, true);
+      task.descend_time_s = t.number("descend_time", task.descend_time_s, 0.0, 60.0, true);
+      task.search_depth_m = t.number("search_depth", task.search_depth_m, 0.0, 0.1);
+      task.search_speed_m_s = t.number("search_speed", task.search_speed_m_s, 0.0, 1.0, true);
+      task.vacuum_wait_s = t.number("vacuum_wait", task.vacuum_wait_s, 0.0, 10.0, true);
+      task.release_wait_s = t.number("release_wait", task.release_wait_s, 0.0, 10.0, true);
+      task.cards_on_table = t.strings("cards_on_table");
+      if (task.cards_on_table.empty() || task.cards_on_table.size() > 5)
+        t.fail_key("cards_on_table", "expected 1 to 5 card labels (the operator counts at most five fingers)");
+      for (const auto& c : task.cards_on_table)
+        if (std::count(task.cards_on_table.begin(), task.cards_on_table.end(), c) > 1) t.fail_key("cards_on_table", "card '" + c + "' is listed twice");
+      const std::string db = t.text("card_database", std::nullopt);
+      task.card_database = std::filesystem::path(db).is_absolute() ? std::filesystem::path(db) : file.parent_path() / db;
+      if (!std::filesystem::is_directory(task.card_database))
+        t.fail_key("card_database", "folder '" + task.card_database.string() + "' does not exist");
+      task.webcam = t.text("webcam", task.webcam);
+      const YAML::Node picks = t.raw("picks");
+      if (!picks || !picks.IsSequence() || picks.size() == 0) t.fail_key("picks", "expected a list of {card: <label>, place: [x, y]}");
+      for (const auto& e : picks) {
+        Section one(file.string(), e, t.full("picks"), true);
+        PickAndPlaceTask::Pick pick;
+        pick.card = one.text("card", std::nullopt);
+        if (std::find(task.cards_on_table.begin(), task.cards_on_table.end(), pick.card) == task.cards_on_table.end())
+          one.fail_key("card", "card '" + pick.card + "' is not in cards_on_table");
+        const auto place = one.point2("place", 2.0);
+        pick.place = place;
+        one.finish();
+        task.picks.push_back(pick);
+      }
     }
     t.finish();
   }

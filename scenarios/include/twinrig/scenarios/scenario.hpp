@@ -17,6 +17,7 @@
 #include "twinrig/perception/contour_tracker.hpp"
 #include "twinrig/perception/gesture.hpp"
 #include "twinrig/sim/card_layout.hpp"
+#include "twinrig/perception/hand_eye.hpp"
 #include "twinrig/sim/elasto_plastic.hpp"
 #include "twinrig/sim/pneumatic_cylinder.hpp"
 #include "twinrig/sim/simulated_camera.hpp"
@@ -49,18 +50,64 @@ struct CameraAccuracyTask {
   int edge_margin_px = 3;              ///< table pixels this close to another geom are not scored
 };
 
-/// The manipulator-tracking task: the parallel-manipulator paper's test move under the pneumatic
-/// servo at the DAQ rate, scored on per-axis and end-effector tracking error.
-struct ManipulatorTrackingTask {
+/// The pneumatic manipulator as a scenario drives it: its kinematic description, the DAQ rate, the
+/// servo gains and the cylinders (task keys urdf, control_rate, gains, pneumatics, pressure_noise).
+struct ManipulatorRig {
   std::filesystem::path urdf;                 ///< kinematic description read by control/
-  std::array<double, 3> start{-0.150, -0.100, -0.150};  ///< m, manipulator frame (paper sec. 6)
-  std::array<double, 3> goal{0.0, 0.0, 0.0};
-  double hold_before_s = 0.5;                 ///< hold at the start before the move
-  double move_time_s = 2.0;                   ///< quintic move duration (paper sec. 6: 2 s)
   double control_rate_hz = 1000.0;            ///< DAQ / controller rate (paper sec. 2.2: 1 kHz)
   control::PneumaticServoGains gains;
   sim::PneumaticCylinderParams cylinder;
   double pressure_noise_pa = 500.0;
+};
+
+/// The manipulator-tracking task: the parallel-manipulator paper's test move under the pneumatic
+/// servo at the DAQ rate, scored on per-axis and end-effector tracking error.
+struct ManipulatorTrackingTask {
+  ManipulatorRig rig;
+  std::array<double, 3> start{-0.150, -0.100, -0.150};  ///< m, manipulator frame (paper sec. 6)
+  std::array<double, 3> goal{0.0, 0.0, 0.0};
+  double hold_before_s = 0.5;                 ///< hold at the start before the move
+  double move_time_s = 2.0;                   ///< quintic move duration (paper sec. 6: 2 s)
+};
+
+/// The hand-eye calibration of the parallel-manipulator paper (sec. 5.3): the end effector visits
+/// `poses`, the Xtion finds the red marker at each and eq. 17 is solved by least squares.
+struct HandEyeCalibration {
+  std::vector<std::array<double, 3>> poses;   ///< end-effector points, m (paper: ten)
+  double move_time_s = 0.8;                   ///< quintic move between poses
+  double settle_s = 0.4;                      ///< rest before the frame is taken
+  std::array<double, 3> marker_offset{0.0, 0.0, 0.088};  ///< marker centre from the end-effector point, m
+  double marker_radius_m = 0.012;
+  perception::HandEyeMethod method = perception::HandEyeMethod::kLeastSquares;
+};
+
+/// The card pick-and-place task (parallel-manipulator paper sec. 6): hand-eye calibration, cards
+/// recognised with SURF against the card database, the operator's finger count choosing each card,
+/// its 3-D position from raw depth, quintic moves, the suction cup, placement at the targets.
+struct PickAndPlaceTask {
+  ManipulatorRig rig;
+  HandEyeCalibration calibration;
+  std::array<double, 3> park{-0.15, 0.20, -0.05};  ///< end effector out of the camera's view of the cards, m
+  double move_time_s = 1.0;                   ///< each transfer move
+  double approach_height_m = 0.05;            ///< above a card / target before descending
+  double descend_time_s = 0.5;
+  double search_depth_m = 0.008;              ///< guarded descent below the expected face before giving up
+  double search_speed_m_s = 0.01;             ///< guarded descent speed
+  double vacuum_wait_s = 0.3;                 ///< longest wait for the vacuum switch
+  double release_wait_s = 0.3;
+  /// One pick: the card the operator wants (by its face, e.g. KD) and where it goes. The operator reads
+  /// the label numbers perception drew on the recognised cards (the paper's Fig. 18) and shows that
+  /// many fingers.
+  struct Pick {
+    std::string card;
+    std::array<double, 2> place{};  ///< card centre x, y on the table, m
+  };
+  std::vector<Pick> picks;
+  /// Cards laid on the table at random from the seed (labels of model bodies card_<label>); the rest
+  /// stay where the model parks them.
+  std::vector<std::string> cards_on_table;
+  std::filesystem::path card_database;        ///< folder of card face PNGs <label>.png
+  std::string webcam = "webcam";              ///< MJCF camera the operator's hand is shown to
 };
 
 /// The squeeze task: the material paper's squeeze-release cycles of the Barrett hand on a deformable
@@ -155,6 +202,7 @@ struct Scenario {
   std::string task_type;
   CameraAccuracyTask camera_accuracy;
   ManipulatorTrackingTask manipulator_tracking;
+  PickAndPlaceTask pick_and_place;
   SqueezeTask squeeze;
   GestureCountingTask gesture_counting;
   CardRecognitionTask card_recognition;
