@@ -12,6 +12,10 @@ add_library(scenarios STATIC
   src/runner.cpp
   src/scenario.cpp
   src/squeeze.cpp
+  src/sweep.cpp
+  src/sweep_report.cpp
+  src/sweep_run.cpp
+  src/sweep_slurm.cpp
   src/task.cpp
   src/tune.cpp
 )

@@ -11,6 +11,9 @@
 #include <chrono>
 #include <cstring>
 #include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 
@@ -86,6 +89,96 @@ fs::path this_executable() {
   fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (ec) throw std::runtime_error("/proc/self/exe: cannot find the twinrig executable: " + ec.message());
   return exe;
+}
+
+const char* to_string(ChildStatus s) {
+  switch (s) {
+    case ChildStatus::kPassed: return "passed";
+    case ChildStatus::kFailed: return "failed";
+    case ChildStatus::kError: return "error";
+    case ChildStatus::kCrashed: return "crashed";
+    case ChildStatus::kTimeout: return "timeout";
+  }
+  return "crashed";
+}
+
+ChildStatus child_status_from_string(const std::string& text) {
+  for (ChildStatus s : {ChildStatus::kPassed, ChildStatus::kFailed, ChildStatus::kError, ChildStatus::kCrashed,
+                        ChildStatus::kTimeout})
+    if (text == to_string(s)) return s;
+  throw std::invalid_argument("unknown run status '" + text + "'");
+}
+
+ChildRunResult run_scenario_child(const fs::path& exe, const ChildRun& run, double timeout_s) {
+  std::vector<std::string> argv{exe.string(), "run", run.scenario.string()};
+  for (const auto& o : run.overlays) argv.insert(argv.end(), {"--overlay", o.string()});
+  for (const auto& s : run.settings) argv.insert(argv.end(), {"--set", s});
+  if (run.seed) argv.insert(argv.end(), {"--seed", std::to_string(*run.seed)});
+  argv.insert(argv.end(), {"--out", run.folder.string()});
+  if (run.record) argv.push_back("--record");
+
+  ChildRunResult r;
+  std::error_code ec;
+  fs::create_directories(run.folder, ec);
+  if (ec) {
+    r.reason = run.folder.string() + ": cannot create the run folder: " + ec.message();
+    return r;
+  }
+  // A report left by an earlier, interrupted attempt must not be taken for this one's.
+  fs::remove(run.folder / "report.json", ec);
+  const ChildOutcome child = run_child(argv, run.folder / "run.log", timeout_s);
+  r.wall_s = child.wall_s;
+
+  // How the child ended.
+  if (!child.started || !child.error.empty()) {
+    r.reason = child.error;
+    return r;
+  }
+  if (child.timed_out) {
+    r.status = ChildStatus::kTimeout;
+    std::ostringstream m;
+    m << "no result after " << timeout_s << " s: killed";
+    r.reason = m.str();
+    return r;
+  }
+  if (WIFSIGNALED(child.status)) {
+    r.reason = std::string("killed by signal ") + std::to_string(WTERMSIG(child.status)) + " (" +
+               ::strsignal(WTERMSIG(child.status)) + ")";
+    return r;
+  }
+  const int code = WIFEXITED(child.status) ? WEXITSTATUS(child.status) : -1;
+  if (code != 0 && code != 1) {
+    const std::string why = log_message(run.folder / "run.log");
+    r.status = ChildStatus::kError;
+    r.reason = "exit status " + std::to_string(code) + (why.empty() ? "" : ": " + why);
+    return r;
+  }
+
+  // Its report: metrics, criteria, an error.
+  try {
+    std::ifstream in(run.folder / "report.json");
+    if (!in) throw std::runtime_error("no report.json");
+    const nlohmann::json report = nlohmann::json::parse(in);
+    for (const auto& [name, value] : report.at("metrics").items())
+      r.metrics[name] = value.is_number() ? value.get<double>() : std::numeric_limits<double>::quiet_NaN();
+    r.has_report = true;
+    if (report.contains("error") && report["error"].is_string() && !report["error"].get<std::string>().empty()) {
+      r.status = ChildStatus::kError;
+      r.reason = report["error"].get<std::string>();
+      return r;
+    }
+    std::string failed;
+    for (const auto& c : report.value("criteria", nlohmann::json::array()))
+      if (!c.value("passed", false)) failed += (failed.empty() ? "" : ", ") + c.value("metric", std::string("?"));
+    const bool passed = report.value("passed", code == 0);
+    r.status = passed ? ChildStatus::kPassed : ChildStatus::kFailed;
+    if (!passed) r.reason = failed.empty() ? "the run did not pass" : "criteria failed: " + failed;
+  } catch (const std::exception& e) {
+    r.status = ChildStatus::kCrashed;
+    r.has_report = false;
+    r.reason = std::string(std::string_view(e.what()) == "no report.json" ? "" : "unreadable report.json: ") + e.what();
+  }
+  return r;
 }
 
 }  // namespace twinrig::scenarios

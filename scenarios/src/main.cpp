@@ -8,6 +8,7 @@
 #include "twinrig/perception/image_io.hpp"
 #include "twinrig/perception/tum_dataset.hpp"
 #include "twinrig/scenarios/runner.hpp"
+#include "twinrig/scenarios/sweep.hpp"
 #include "twinrig/version.hpp"
 #include "bench_material.hpp"
 #include "tune.hpp"
@@ -85,6 +86,56 @@ int replay_command(const fs::path& folder) {
   return 0;
 }
 
+struct SweepCommand {
+  fs::path file;
+  scenarios::SweepOptions options;
+  std::string shard;
+  bool list = false;
+  bool check = false;
+  bool slurm = false;
+  scenarios::SlurmOptions slurm_options;
+};
+
+// `twinrig sweep`: --list prints the expansion; --slurm submits a job array; else runs locally.
+int sweep_command(SweepCommand c) {
+  if (!c.shard.empty()) c.options.shard = scenarios::parse_shard(c.shard);
+  const scenarios::Sweep sw = scenarios::load_sweep(c.file);
+  if (c.list) {
+    const auto runs = scenarios::shard_runs(sw, c.options.shard);
+    std::size_t points = 0;
+    for (const auto& r : sw.runs) points = std::max(points, r.point + 1);
+    std::cout << "sweep " << sw.name << ": " << sw.runs.size() << " runs (" << points << (points == 1 ? " point" : " points") << " x "
+              << sw.runs.size() / points << (sw.runs.size() / points == 1 ? " seed" : " seeds") << ")";
+    if (c.options.shard.count > 1) std::cout << ", shard " << c.options.shard.index << "/" << c.options.shard.count << ": " << runs.size() << " runs";
+    std::cout << "\n";
+    for (const auto& s : sw.fixed) std::cout << "  set " << s << "\n";
+    for (const auto* r : runs) {
+      std::cout << "  " << std::setw(5) << r->index << "  " << r->id << "  seed " << std::left << std::setw(6) << r->seed << std::right;
+      for (const auto& [k, v] : r->parameters) std::cout << "  " << k << "=" << v;
+      std::cout << "\n";
+    }
+    return 0;
+  }
+  if (c.slurm) {
+    c.slurm_options.jobs_per_task = c.options.jobs > 0 ? c.options.jobs : 1;
+    return scenarios::submit_sweep_to_slurm(sw, c.options, c.slurm_options);
+  }
+  const scenarios::SweepTally t = scenarios::run_sweep(sw, c.options);
+  const fs::path out = scenarios::sweep_out_dir(sw, c.options);
+  std::cout << "sweep " << sw.name << ": " << t.runs << " runs (" << t.executed << " run now, " << t.resumed << " already done): " << t.passed
+            << " passed, " << t.not_passed << " not passed -> "
+            << (c.options.shard.count == 1 ? (out / "report.html").string() : out.string() + " (merge with: twinrig merge " + out.string() + ")")
+            << "\n";
+  return c.check && t.not_passed > 0 ? 1 : 0;
+}
+
+int merge_command(const fs::path& dir) {
+  const scenarios::MergeTally m = scenarios::merge_sweep(dir);
+  std::cout << "merged " << m.runs << " runs: " << m.passed << " passed, " << m.not_passed << " not passed, " << m.missing << " missing -> "
+            << (dir / "summary.json").string() << ", junit.xml, report.html\n";
+  return m.missing == 0 ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -136,6 +187,30 @@ int main(int argc, char** argv) {
   bench_material->add_option("--scenarios", bench_opt.scenarios_dir, "folder of squeeze_<material>.yaml (default scenarios)");
   bench_material->add_option("--out", bench_opt.out_dir, "output folder (default renders/bench_material/<date-time>)");
 
+  SweepCommand sweep_cmd;
+  auto* sweep = app.add_subcommand("sweep", "Run a sweep file (grid, random draws, seeds over one scenario) locally or as a Slurm job array");
+  sweep->add_option("sweep", sweep_cmd.file, "sweep YAML file (docs/sweeps.md)")->required();
+  sweep->add_option("--jobs", sweep_cmd.options.jobs, "runs at once (default: one per hardware thread; with --slurm: per array task, default 1)");
+  sweep->add_option("--shard", sweep_cmd.shard, "i/N: only the runs whose index % N == i (0 <= i < N)");
+  sweep->add_option("--out", sweep_cmd.options.out_dir, "output folder (default renders/sweeps/<name>); finished runs there are not redone");
+  sweep->add_option("--timeout", sweep_cmd.options.timeout_s, "s per run (default: the file's timeout, else 900)");
+  sweep->add_flag("--record", sweep_cmd.options.record, "footage for every run");
+  sweep->add_flag("--quiet", sweep_cmd.options.quiet, "no progress lines");
+  sweep->add_flag("--list,--dry-run", sweep_cmd.list, "print the expansion (validated) and run nothing");
+  sweep->add_flag("--check", sweep_cmd.check, "exit status 1 when a run did not pass");
+  sweep->add_flag("--slurm", sweep_cmd.slurm, "submit a Slurm job array (sbatch) of --array-tasks shards");
+  sweep->add_option("--array-tasks", sweep_cmd.slurm_options.array_tasks, "with --slurm: tasks of the array (default 1)");
+  sweep->add_flag("--wait", sweep_cmd.slurm_options.wait, "with --slurm: wait for the array (sbatch --wait), then merge");
+  sweep->add_option("--partition", sweep_cmd.slurm_options.partition, "with --slurm: sbatch --partition");
+  sweep->add_option("--time-limit", sweep_cmd.slurm_options.time_limit, "with --slurm: sbatch --time per task, e.g. 02:00:00");
+  sweep->add_option("--sbatch-arg", sweep_cmd.slurm_options.sbatch_args, "with --slurm: one more #SBATCH option (repeatable), e.g. --account=x");
+  bool no_submit = false;
+  sweep->add_flag("--no-submit", no_submit, "with --slurm: write the sbatch script and stop");
+
+  fs::path merge_dir;
+  auto* merge = app.add_subcommand("merge", "Merge a sweep's output folder (shards) into summary.json, junit.xml and report.html");
+  merge->add_option("folder", merge_dir, "the sweep's --out folder")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -147,6 +222,11 @@ int main(int argc, char** argv) {
     if (*replay) return replay_command(replay_folder);
     if (*tune) return scenarios::tune_command(tune_opt);
     if (*bench_material) return scenarios::bench_material_command(bench_opt);
+    if (*sweep) {
+      sweep_cmd.slurm_options.submit = !no_submit;
+      return sweep_command(sweep_cmd);
+    }
+    if (*merge) return merge_command(merge_dir);
   } catch (const std::exception& e) {
     std::cerr << "twinrig: " << e.what() << "\n";
     return 2;
