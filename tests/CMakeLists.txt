@@ -74,4 +74,18 @@ if(TWINRIG_WITH_SIM)
   add_dependencies(test_tune twinrig)
   twinrig_warnings(test_tune)
   gtest_discover_tests(test_tune DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+  # twinrig sweep / merge: expansion, validation, shards, resume, faults, reports.
+  add_executable(test_sweep scenarios/test_sweep.cpp)
+  target_link_libraries(test_sweep PRIVATE scenarios nlohmann_json::nlohmann_json GTest::gtest_main)
+  target_include_directories(test_sweep PRIVATE ${PROJECT_SOURCE_DIR}/scenarios/src)
+  target_compile_definitions(test_sweep PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             TWINRIG_BINARY="$<TARGET_FILE:twinrig>")
+  add_dependencies(test_sweep twinrig)
+  twinrig_warnings(test_sweep)
+  gtest_discover_tests(test_sweep DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+  # A real single-node Slurm cluster on localhost: a sweep as a job array, merged, equals a local run.
+  add_test(NAME slurm_sweep COMMAND ${PROJECT_SOURCE_DIR}/tests/scenarios/slurm_test.sh $<TARGET_FILE:twinrig> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(slurm_sweep PROPERTIES LABELS slurm TIMEOUT 900 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 endif()

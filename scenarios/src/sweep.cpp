@@ -135,7 +135,7 @@ std::vector<std::string> probe_values(const SweepParameter& p) {
   switch (p.kind) {
     case SweepParameter::Kind::kGrid:
     case SweepParameter::Kind::kChoice: return p.values;
-    case SweepParameter::Kind::kUniform: return {shortest(p.lo), number_text(0.5 * (p.lo + p.hi), 6), shortest(p.hi)};
+    case SweepParameter::Kind::kUniform: return {shortest(p.lo), shortest(p.hi), number_text(0.5 * (p.lo + p.hi), 6)};
     case SweepParameter::Kind::kInt: return {integer_text(p.lo), integer_text(p.hi)};
   }
   return {};

@@ -92,6 +92,9 @@ bool finished(const fs::path& folder) {
   }
 }
 
+// When this process started (the Slurm overhead of a task includes loading and validating the sweep).
+const double kProcessStartUnix = unix_now();
+
 }  // namespace
 
 void write_sweep_expansion(const Sweep& sw, const fs::path& out) {
@@ -144,7 +147,7 @@ SweepTally run_sweep(const Sweep& sw, const SweepOptions& o) {
   std::atomic<std::size_t> next{0};
   double run_wall_sum = 0.0;
   const auto t0 = Clock::now();
-  const double started_unix = unix_now();
+  const double started_unix = kProcessStartUnix;
   auto last_line = Clock::now() - std::chrono::hours(1);
   const auto progress = [&](bool final) {  // under the mutex
     if (o.quiet) return;
@@ -219,7 +222,7 @@ SweepTally run_sweep(const Sweep& sw, const SweepOptions& o) {
                       {"resumed", tally.resumed},
                       {"started_unix", started_unix},
                       {"finished_unix", unix_now()},
-                      {"wall_s", std::chrono::duration<double>(Clock::now() - t0).count()},
+                      {"wall_s", unix_now() - started_unix},
                       {"run_wall_s", run_wall_sum},
                       {"slurm_job_id", env("SLURM_JOB_ID")},
                       {"slurm_array_job_id", env("SLURM_ARRAY_JOB_ID")},

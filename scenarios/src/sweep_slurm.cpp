@@ -4,7 +4,9 @@
 
 #include <cctype>
 
+#include <algorithm>
 #include <chrono>
+#include <thread>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -20,7 +22,6 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr double kSubmitTimeout_s = 120.0;
-constexpr double kWaitTimeout_s = 30.0 * 24 * 3600;  // sbatch --wait: as long as the array takes
 
 // A word for bash, in single quotes.
 std::string quote(const std::string& s) {
@@ -34,6 +35,16 @@ std::string read_text(const fs::path& p) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
+}
+
+// A program on PATH (or the path given). Empty when not found.
+fs::path find_program(const fs::path& name) {
+  if (name.has_parent_path()) return fs::exists(name) ? name : fs::path();
+  const char* path = std::getenv("PATH");
+  std::stringstream dirs(path ? path : "/usr/bin:/bin");
+  for (std::string d; std::getline(dirs, d, ':');)
+    if (!d.empty() && fs::exists(fs::path(d) / name)) return fs::path(d) / name;
+  return {};
 }
 
 }  // namespace
@@ -77,45 +88,49 @@ int submit_sweep_to_slurm(const Sweep& sw, const SweepOptions& o, const SlurmOpt
     std::cout << "wrote " << file.string() << " (not submitted)\n";
     return 0;
   }
-  std::vector<std::string> argv{s.sbatch.string(), "--parsable"};
-  if (s.wait) argv.push_back("--wait");
-  argv.push_back(file.string());
-  const double submitted = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-  // The child's first line is the job id; with --wait it then blocks until every task ended.
-  fs::path exe = s.sbatch;
-  if (exe.is_relative() && exe.string().find('/') == std::string::npos) {
-    // run_child takes a path: find sbatch on PATH.
-    const char* path = std::getenv("PATH");
-    std::stringstream dirs(path ? path : "/usr/bin:/bin");
-    for (std::string d; std::getline(dirs, d, ':');)
-      if (!d.empty() && fs::exists(fs::path(d) / exe)) {
-        exe = fs::path(d) / exe;
-        break;
-      }
-  }
-  if (!fs::exists(exe)) {
+  const fs::path sbatch = find_program(s.sbatch);
+  if (sbatch.empty()) {
     std::cerr << "twinrig: " << s.sbatch.string() << ": not found (is Slurm installed? the script is " << file.string() << ")\n";
     return 1;
   }
-  argv[0] = exe.string();
+  const double submitted = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
   const fs::path log = out / "slurm" / "sbatch.log";
-  const ChildOutcome child = run_child(argv, log, s.wait ? kWaitTimeout_s : kSubmitTimeout_s);
-  std::string text = read_text(log);
+  const ChildOutcome child = run_child({sbatch.string(), "--parsable", file.string()}, log, kSubmitTimeout_s);
+  const std::string text = read_text(log);
   const std::string job_id = text.substr(0, text.find_first_of(";\n"));
-  const bool ok = child.started && !child.timed_out && WIFEXITED(child.status) && WEXITSTATUS(child.status) == 0;
-  if (!job_id.empty() && std::isdigit(static_cast<unsigned char>(job_id[0]))) {
-    const nlohmann::json sub = {{"job_id", job_id}, {"submitted_unix", submitted}, {"array_tasks", s.array_tasks}, {"runs", sw.runs.size()}};
-    perception::atomic_write_file(out / "slurm" / "submit.json", sub.dump(1) + "\n");
-  }
+  const bool ok = child.started && !child.timed_out && WIFEXITED(child.status) && WEXITSTATUS(child.status) == 0 &&
+                  !job_id.empty() && std::all_of(job_id.begin(), job_id.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); });
   if (!ok) {
     std::cerr << "twinrig: sbatch failed" << (child.timed_out ? " (timed out)" : "") << ": " << log_message(log) << " (script "
               << file.string() << ")\n";
     return 1;
   }
+  const nlohmann::json sub = {{"job_id", job_id}, {"submitted_unix", submitted}, {"array_tasks", s.array_tasks}, {"runs", sw.runs.size()}};
+  perception::atomic_write_file(out / "slurm" / "submit.json", sub.dump(1) + "\n");
   std::cout << "submitted job array " << job_id << ": " << s.array_tasks << " tasks, " << sw.runs.size() << " runs -> " << out.string() << "\n";
   if (!s.wait) {
     std::cout << "when it has finished: twinrig merge " << out.string() << "\n";
     return 0;
+  }
+  // Wait: poll squeue until no task of the array is left (sbatch --wait polls too slowly for short tasks).
+  const fs::path squeue = find_program(s.squeue);
+  if (squeue.empty()) {
+    std::cerr << "twinrig: " << s.squeue.string() << ": not found; cannot wait for the array\n";
+    return 1;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int failures = 0;;) {
+    const ChildOutcome q = run_child({squeue.string(), "-h", "-j", job_id, "-o", "%i %T"}, out / "slurm" / "squeue.log", kSubmitTimeout_s);
+    const bool q_ok = q.started && !q.timed_out && WIFEXITED(q.status) && WEXITSTATUS(q.status) == 0;
+    const std::string left = read_text(out / "slurm" / "squeue.log");
+    if (q_ok && left.find_first_not_of(" \n") == std::string::npos) break;
+    // squeue fails for a job that has left the controller's memory: done, if it happened before.
+    if (!q_ok && ++failures >= 3) break;
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > s.wait_timeout_s) {
+      std::cerr << "twinrig: job array " << job_id << " still queued or running after " << s.wait_timeout_s << " s; merge later\n";
+      return 1;
+    }
+    std::this_thread::sleep_for(std::chrono::duration<double>(s.poll_s));
   }
   const MergeTally m = merge_sweep(out);
   std::cout << "merged " << m.runs << " runs: " << m.passed << " passed, " << m.not_passed << " not passed, " << m.missing

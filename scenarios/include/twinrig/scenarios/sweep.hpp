@@ -122,15 +122,20 @@ struct SlurmOptions {
   std::string time_limit;                 ///< sbatch --time; empty = the partition's
   std::vector<std::string> sbatch_args;   ///< more sbatch options, verbatim
   bool submit = true;                     ///< false: only write the script
-  bool wait = false;                      ///< sbatch --wait, then merge
-  std::filesystem::path sbatch = "sbatch";
+  bool wait = false;                      ///< wait for the array (squeue polls), then merge
+  double poll_s = 2.0;                    ///< squeue interval while waiting, s
+  double wait_timeout_s = 30.0 * 24 * 3600;  ///< give up waiting after this, s (the array keeps running)
+  std::filesystem::path sbatch = "sbatch";  ///< program names or paths
+  std::filesystem::path squeue = "squeue";
 };
 
 /// The sbatch script of a sweep's job array (writes nothing).
 std::string slurm_script(const Sweep& sweep, const SweepOptions& options, const SlurmOptions& slurm);
 
-/// Writes <out>/slurm/sweep.sbatch, submits it (sbatch --parsable [--wait]) and, after --wait, merges.
-/// @returns 0 when submitted (and, with wait, when the array finished), 1 when sbatch failed.
+/// Writes <out>/sweep.json and <out>/slurm/sweep.sbatch, submits it (sbatch --parsable), records
+/// <out>/slurm/submit.json (job id, submission time) and, with `wait`, polls squeue until the array has
+/// left the queue and merges. @returns 0 when submitted (with wait: finished and no run missing), 1 when
+/// sbatch failed, the wait timed out or runs are missing.
 int submit_sweep_to_slurm(const Sweep& sweep, const SweepOptions& options, const SlurmOptions& slurm);
 
 }  // namespace twinrig::scenarios
