@@ -1,10 +1,6 @@
 #include "bench_material.hpp"
 
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -12,7 +8,6 @@
 #include <fstream>
 #include <iostream>
 #include <map>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
@@ -20,8 +15,8 @@
 #include <thread>
 #include <vector>
 
-#include "child_process.hpp"
 #include "twinrig/scenarios/runner.hpp"
+#include "twinrig/scenarios/sweep.hpp"
 #include "twinrig/perception/atomic_file.hpp"
 
 namespace twinrig::scenarios {
@@ -50,38 +45,13 @@ struct Run {
   int material = 0;
   int repetition = 0;
   std::uint64_t seed = 0;
-  fs::path folder;
-  bool finished = false;  // the child exited with 0 or 1 and wrote its report
+  std::string folder;      // relative to the output folder
+  bool finished = false;   // the run wrote its report (whatever it recognised)
   std::string recognised;  // the voted class, empty if none
   std::vector<std::string> trials;
   std::string error;
   double wall_s = 0;
 };
-
-
-void read_report(Run& r) {
-  std::ifstream in(r.folder / "report.json");
-  if (!in) {
-    r.error = "no report.json";
-    return;
-  }
-  nlohmann::json j;
-  try {
-    in >> j;
-  } catch (const std::exception& e) {
-    r.error = std::string("unreadable report.json: ") + e.what();
-    return;
-  }
-  if (j.contains("error") && j["error"].is_string() && !j["error"].get<std::string>().empty()) {
-    r.error = j["error"].get<std::string>();
-    return;
-  }
-  r.finished = true;
-  const auto labels = j.value("labels", nlohmann::json::object());
-  if (labels.contains("material.class")) r.recognised = labels["material.class"].get<std::string>();
-  for (int t = 1; labels.contains("trial_" + std::to_string(t) + ".class"); ++t)
-    r.trials.push_back(labels["trial_" + std::to_string(t) + ".class"].get<std::string>());
-}
 
 }  // namespace
 
@@ -93,79 +63,58 @@ int bench_material_command(const BenchMaterialOptions& o) {
     if (!fs::exists(o.scenarios_dir / (std::string(c.file) + ".yaml")))
       throw std::invalid_argument((o.scenarios_dir / (std::string(c.file) + ".yaml")).string() +
                                   ": scenario file not found (run from the repository root or pass --scenarios)");
-  const fs::path exe = o.executable.empty() ? this_executable() : fs::absolute(o.executable);
   const fs::path out = o.out_dir.empty() ? fs::path("renders") / "bench_material" / utc_stamp() : o.out_dir;
   fs::create_directories(out);
   const int jobs = o.jobs > 0 ? static_cast<int>(o.jobs) : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 
-  // Repetition-major order, so an interrupted or partial run has covered every material evenly.
-  std::vector<Run> runs;
-  for (int rep = 0; rep < o.repetitions; ++rep)
-    for (int m = 0; m < 4; ++m) {
-      Run r;
-      r.material = m;
-      r.repetition = rep;
-      r.seed = o.seed + static_cast<std::uint64_t>(rep);
-      r.folder = out / kCases[m].name / ("rep_" + std::to_string(rep + 1));
-      runs.push_back(r);
-    }
-
-  std::atomic<std::size_t> next{0};
-  std::mutex mutex;
-  int done = 0, failed = 0;
-  int correct[4] = {0, 0, 0, 0}, seen[4] = {0, 0, 0, 0};
+  // The experiment is a sweep: the four scenarios x the repetitions' seeds (seed-major, so an
+  // interrupted or partial run has covered every material evenly). The sweep file stays beside the
+  // results: `twinrig sweep <out>/material.sweep.yaml --out <out>` resumes or repeats it.
+  std::ostringstream file;
+  file << "# twinrig bench material: " << o.repetitions << " repetitions x 4 materials (Hui et al., sec. IV)\n"
+       << "name: bench_material\ngrid:\n  scenario:\n";
+  for (const auto& c : kCases) file << "    - " << fs::absolute(o.scenarios_dir / (std::string(c.file) + ".yaml")).string() << "\n";
+  file << "seed: " << o.seed << "\nseeds: " << o.repetitions << "\ntimeout: " << kRunTimeout_s << "\n";
+  perception::atomic_write_file(out / "material.sweep.yaml", file.str());
+  const Sweep sweep = load_sweep(out / "material.sweep.yaml");
+  SweepOptions so;
+  so.out_dir = out;
+  so.jobs = jobs;
+  so.executable = o.executable;
+  so.quiet = o.quiet;
   const auto t0 = Clock::now();
-  const bool tty = ::isatty(STDERR_FILENO) == 1;
-  const auto progress = [&](bool final) {
-    if (o.quiet) return;
-    const double el = std::chrono::duration<double>(Clock::now() - t0).count();
-    const double rate = done > 0 ? done / el : 0.0;
-    std::ostringstream line;
-    line << "bench material: " << done << "/" << runs.size() << " runs, " << failed << " failed";
-    if (rate > 0) {
-      char buf[64];
-      std::snprintf(buf, sizeof buf, ", %.1f runs/min, ~%.0f s left", 60 * rate, (runs.size() - done) / rate);
-      line << buf;
-    }
-    line << "; recognised so far:";
-    for (int m = 0; m < 4; ++m) line << " " << kCases[m].name << " " << correct[m] << "/" << seen[m];
-    std::cerr << (tty ? "\r" : "") << line.str() << (tty && !final ? "" : "\n") << std::flush;
-  };
-  progress(false);
-
-  const auto worker = [&] {
-    for (;;) {
-      const std::size_t i = next.fetch_add(1);
-      if (i >= runs.size()) return;
-      Run& r = runs[i];
-      fs::create_directories(r.folder);
-      const std::vector<std::string> argv = {exe.string(), "run",  (o.scenarios_dir / (std::string(kCases[r.material].file) + ".yaml")).string(),
-                                             "--seed",     std::to_string(r.seed), "--out", r.folder.string()};
-      const ChildOutcome child = run_child(argv, r.folder / "run.log", kRunTimeout_s);
-      r.wall_s = child.wall_s;
-      if (!child.started) {
-        r.error = child.error;
-      } else if (child.timed_out) {
-        r.error = "timed out after " + std::to_string(static_cast<int>(kRunTimeout_s)) + " s";
-      } else if (!WIFEXITED(child.status) || WEXITSTATUS(child.status) > 1) {
-        // Exit 1 is a run whose criteria failed: still a result. Anything else is a failure.
-        r.error = WIFEXITED(child.status) ? log_message(r.folder / "run.log") : "killed by signal " + std::to_string(WTERMSIG(child.status));
-      } else {
-        read_report(r);
-      }
-      std::lock_guard lock(mutex);
-      ++done;
-      if (!r.finished) ++failed;
-      ++seen[r.material];
-      if (r.recognised == kCases[r.material].name) ++correct[r.material];
-      progress(false);
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int k = 0; k < jobs; ++k) pool.emplace_back(worker);
-  for (auto& t : pool) t.join();
-  progress(true);
+  run_sweep(sweep, so);
   const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+
+  // The table and the confusion matrix, on top of the sweep's summary.
+  nlohmann::json summary;
+  {
+    std::ifstream in(out / "summary.json");
+    summary = nlohmann::json::parse(in);
+  }
+  std::vector<Run> runs;
+  int failed = 0;
+  int correct[4] = {0, 0, 0, 0};
+  for (const auto& e : summary["runs"]) {
+    Run r;
+    const std::string stem = fs::path(e["parameters"]["scenario"].get<std::string>()).stem().string();
+    for (int m = 0; m < 4; ++m)
+      if (stem == kCases[m].file) r.material = m;
+    r.seed = e["seed"].get<std::uint64_t>();
+    r.repetition = static_cast<int>(r.seed - o.seed);
+    r.folder = "runs/" + e["id"].get<std::string>();
+    const std::string status = e["status"];
+    r.finished = status == "passed" || status == "failed";
+    if (!r.finished) r.error = e["reason"].get<std::string>().empty() ? status : e["reason"].get<std::string>();
+    if (e["wall_s"].is_number()) r.wall_s = e["wall_s"].get<double>();
+    const nlohmann::json& labels = e["labels"];
+    if (labels.contains("material.class")) r.recognised = labels["material.class"].get<std::string>();
+    for (int t = 1; labels.contains("trial_" + std::to_string(t) + ".class"); ++t)
+      r.trials.push_back(labels["trial_" + std::to_string(t) + ".class"].get<std::string>());
+    if (!r.finished) ++failed;
+    if (r.recognised == kCases[r.material].name) ++correct[r.material];
+    runs.push_back(r);
+  }
 
   // Confusion matrix: rows the true material, columns the voted class (or "none").
   std::map<std::string, std::map<std::string, int>> confusion;
@@ -186,7 +135,7 @@ int bench_material_command(const BenchMaterialOptions& o) {
                      {"trials", r.trials},
                      {"correct", r.recognised == truth},
                      {"error", r.error.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.error)},
-                     {"folder", fs::relative(r.folder, out).string()},
+                     {"folder", r.folder},
                      {"wall_s", r.wall_s}});
   }
   nlohmann::json rates = nlohmann::json::object();
@@ -219,6 +168,7 @@ int bench_material_command(const BenchMaterialOptions& o) {
                            {"trial_confusion", trial_confusion},
                            {"runs", jruns},
                            {"failed_runs", failed},
+                           {"sweep_summary", "summary.json"},
                            {"wall_s", wall}};
   perception::atomic_write_file(out / "bench_report.json", report.dump(2) + "\n");
   std::cout << "\n" << runs.size() << " runs in " << std::lround(wall) << " s (" << jobs << " at a time) -> "

@@ -118,18 +118,6 @@ std::string draw_value(const SweepParameter& p, std::uint64_t seed, std::size_t 
   return {};
 }
 
-// Flattens `set:` mappings into dotted key=value settings (nested keys merge like an overlay).
-void flatten(const std::string& file, const YAML::Node& node, const std::string& prefix, std::vector<std::string>& out) {
-  for (const auto& kv : node) {
-    const std::string key = prefix.empty() ? kv.first.as<std::string>() : prefix + "." + kv.first.as<std::string>();
-    if (!is_key_path(key)) fail(file, kv.first, "set", "'" + key + "' is not a key path (letters, digits and '_' joined by '.')");
-    if (kv.second.IsMap() && kv.second.size() > 0)
-      flatten(file, kv.second, key, out);
-    else
-      out.push_back(key + "=" + yaml_text(kv.second));
-  }
-}
-
 // The swept values that are checked one at a time: a grid's or choice's values, a range's ends and middle.
 std::vector<std::string> probe_values(const SweepParameter& p) {
   switch (p.kind) {
@@ -189,7 +177,12 @@ Sweep load_sweep(const fs::path& file, bool validate) {
   // set: fixed settings
   if (const YAML::Node n = root["set"]) {
     if (!n.IsMap()) fail(f, n, "set", "expected a mapping of scenario keys to values, got " + describe(n));
-    flatten(f, n, "", sw.fixed);
+    // Each entry is one --set: a dotted key path and a YAML value that replaces the scenario's.
+    for (const auto& kv : n) {
+      const std::string key = kv.first.as<std::string>();
+      if (!is_key_path(key)) fail(f, kv.first, "set", "'" + key + "' is not a key path (letters, digits and '_' joined by '.')");
+      sw.fixed.push_back(key + "=" + yaml_text(kv.second));
+    }
   }
   std::set<std::string> fixed_keys;
   for (const auto& s : sw.fixed) fixed_keys.insert(s.substr(0, s.find('=')));

@@ -14,6 +14,7 @@
 #include <set>
 #include <sstream>
 
+#include "bench_material.hpp"
 #include "twinrig/scenarios/sweep.hpp"
 
 using namespace twinrig;
@@ -52,7 +53,7 @@ fs::path write_sweep(const fs::path& dir, const std::string& body, const std::st
 }
 
 // A short, fast version of the manipulator move (~0.4 s per run).
-const std::string kShort = "set: {duration: 0.4, task: {hold_before: 0.1, move_time: 0.25}}\n";
+const std::string kShort = "set: {duration: 0.4, task.hold_before: 0.1, task.move_time: 0.25}\n";
 
 std::string value_of(const scenarios::SweepRun& r, const std::string& key) {
   for (const auto& [k, v] : r.parameters)
@@ -470,5 +471,63 @@ TEST(Sweep, SlurmScriptRunsOneShardPerArrayTask) {
   EXPECT_EQ(scenarios::submit_sweep_to_slurm(sw, o, s), 1);
   s.array_tasks = 0;
   EXPECT_THROW(scenarios::slurm_script(sw, o, s), std::invalid_argument);
+  fs::remove_all(dir);
+}
+
+// `twinrig bench material` on the sweep engine, with a stand-in for `twinrig run` that recognises every
+// material but calls plastic "elastic" and crashes on one repetition: the table, the confusion
+// matrix and bench_report.json come out of the sweep's summary.
+TEST(Sweep, BenchMaterialIsASweepWithItsTableOnTop) {
+  const fs::path dir = scratch("bench");
+  const fs::path fake = dir / "fake_twinrig";
+  std::ofstream(fake) << R"(#!/bin/bash
+scenario="$2"; out=""; seed=0
+while [ $# -gt 0 ]; do
+  case "$1" in --out) out="$2"; shift ;; --seed) seed="$2"; shift ;; esac
+  shift
+done
+mkdir -p "$out"
+name=$(basename "$scenario" .yaml); name=${name#squeeze_}; name=${name//_/-}
+[ "$name" = plastic ] && name=elastic
+[ "$name" = rigid ] && [ "$seed" = 6 ] && kill -SEGV $$
+printf '{"passed": true, "metrics": {}, "criteria": [], "labels": {"material.class": "%s", "trial_1.class": "%s"}}\n' "$name" "$name" > "$out/report.json"
+)";
+  fs::permissions(fake, fs::perms::owner_all);
+  scenarios::BenchMaterialOptions o;
+  o.repetitions = 2;
+  o.seed = 5;
+  o.jobs = 2;
+  o.scenarios_dir = kSource / "scenarios";
+  o.out_dir = dir / "out";
+  o.executable = fake;
+  o.quiet = true;
+  EXPECT_EQ(scenarios::bench_material_command(o), 1) << "a crashed run makes the experiment incomplete";
+  const json r = read_json(o.out_dir / "bench_report.json");
+  EXPECT_EQ(r["repetitions"], 2);
+  EXPECT_EQ(r["first_seed"], 5);
+  EXPECT_EQ(r["failed_runs"], 1);
+  ASSERT_EQ(r["runs"].size(), 8u);
+  EXPECT_EQ(r["rates"]["rigid"]["correct"], 1);
+  EXPECT_EQ(r["rates"]["elastic"]["correct"], 2);
+  EXPECT_EQ(r["rates"]["elasto-plastic"]["correct"], 2);
+  EXPECT_EQ(r["rates"]["plastic"]["correct"], 0);
+  EXPECT_EQ(r["confusion"]["plastic"]["elastic"], 2);
+  EXPECT_EQ(r["confusion"]["rigid"]["none"], 1);
+  EXPECT_EQ(r["trial_confusion"]["elasto-plastic"]["elasto-plastic"], 2);
+  for (const auto& run : r["runs"]) {
+    EXPECT_TRUE(fs::exists(o.out_dir / run["folder"].get<std::string>() / "report.json") || !run["error"].is_null()) << run;
+    EXPECT_EQ(run["repetition"], run["seed"].get<int>() - 5 + 1);
+  }
+  // The sweep underneath: its summary and its file, which repeats (here: resumes) the experiment.
+  const json s = read_json(o.out_dir / "summary.json");
+  EXPECT_EQ(s["runs_total"], 8);
+  EXPECT_EQ(s["counts"]["crashed"], 1);
+  scenarios::SweepOptions so;
+  so.out_dir = o.out_dir;
+  so.executable = fake;
+  so.quiet = true;
+  const auto t = scenarios::run_sweep(scenarios::load_sweep(o.out_dir / "material.sweep.yaml"), so);
+  EXPECT_EQ(t.resumed, 8u);
+  EXPECT_EQ(t.executed, 0u);
   fs::remove_all(dir);
 }
