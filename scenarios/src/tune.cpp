@@ -418,58 +418,31 @@ class Tuner {
 Trial Tuner::evaluate(Trial t) {
   const fs::path folder = trial_folder(t.index);
   fs::create_directories(folder);
-  std::vector<std::string> argv{plan_.executable.string(), "run", plan_.scenario_file.string()};
-  if (plan_.seed_overridden) argv.insert(argv.end(), {"--seed", std::to_string(plan_.seed)});
+  ChildRun run;
+  run.scenario = plan_.scenario_file;
+  if (plan_.seed_overridden) run.seed = plan_.seed;
   for (std::size_t k = 0; k < plan_.keys.size(); ++k)
-    if (!t.texts[k].empty()) argv.insert(argv.end(), {"--set", plan_.keys[k].param.key + "=" + t.texts[k]});
-  argv.insert(argv.end(), {"--out", folder.string()});
+    if (!t.texts[k].empty()) run.settings.push_back(plan_.keys[k].param.key + "=" + t.texts[k]);
+  run.folder = folder;
 
+  // The same child-run code as every sweep: a crash, an error or a hang is this trial's result.
   const double timeout = timeout_s();
   slots_.acquire();
-  const ChildOutcome child = run_child(argv, folder / "run.log", timeout);
+  const ChildRunResult child = run_scenario_child(plan_.executable, run, timeout);
   slots_.release();
   t.wall_s = child.wall_s;
   t.done = true;
-
-  // How the child ended.
-  if (!child.started || !child.error.empty()) {
-    t.message = child.error;
-    return t;
-  }
-  if (child.timed_out) {
+  t.metrics = child.metrics;
+  if (child.status == ChildStatus::kTimeout) {
     t.status = TrialStatus::kTimeout;
-    std::ostringstream m;
-    m << "no result after " << timeout << " s: killed";
-    t.message = m.str();
+    t.message = child.reason;
     return t;
   }
-  if (WIFSIGNALED(child.status)) {
-    t.message = std::string("killed by signal ") + std::to_string(WTERMSIG(child.status)) + " (" +
-                ::strsignal(WTERMSIG(child.status)) + ")";
-    return t;
-  }
-  const int code = WIFEXITED(child.status) ? WEXITSTATUS(child.status) : -1;
-  if (code != 0 && code != 1) {
-    const std::string why = log_message(folder / "run.log");
-    t.message = "exit status " + std::to_string(code) + (why.empty() ? "" : ": " + why);
+  if (child.status != ChildStatus::kPassed && child.status != ChildStatus::kFailed) {
+    t.message = child.reason;
     return t;
   }
 
-  // Its report: metrics and the objective.
-  try {
-    std::ifstream in(folder / "report.json");
-    if (!in) throw std::runtime_error("no report.json");
-    const nlohmann::json report = nlohmann::json::parse(in);
-    for (const auto& [name, value] : report.at("metrics").items())
-      t.metrics[name] = value.is_number() ? value.get<double>() : std::numeric_limits<double>::quiet_NaN();
-    if (report.contains("error")) {
-      t.message = report["error"].get<std::string>();
-      return t;
-    }
-  } catch (const std::exception& e) {
-    t.message = std::string("unreadable report.json: ") + e.what();
-    return t;
-  }
   const auto metric = [&](const std::string& name) {
     const auto it = t.metrics.find(name);
     return it == t.metrics.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
