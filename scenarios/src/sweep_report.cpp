@@ -150,7 +150,7 @@ std::string svg_pass_rate(const std::vector<std::string>& labels, const std::vec
 // A strip plot of one metric over the runs: a dot per run (green passed, red not), the criterion's
 // bounds as dashed lines.
 std::string svg_strip(const std::vector<std::pair<double, bool>>& points, std::optional<double> min, std::optional<double> max) {
-  const int w = 640, h = 86, left = 10, right = 10, top = 14, band = 36;
+  const int w = 640, h = 86, left = 10, right = 10, top = 16, band = 36;
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (const auto& [v, ok] : points) lo = std::min(lo, v), hi = std::max(hi, v);
   if (min) lo = std::min(lo, *min), hi = std::max(hi, *min);
@@ -172,8 +172,11 @@ std::string svg_strip(const std::vector<std::pair<double, bool>>& points, std::o
   }
   const auto bound = [&](double v, const char* name) {
     s << "<line x1=\"" << x(v) << "\" y1=\"" << top - 4 << "\" x2=\"" << x(v) << "\" y2=\"" << top + band + 8
-      << "\" stroke=\"#ff7f0e\" stroke-dasharray=\"4 3\"/><text x=\"" << x(v) + 3 << "\" y=\"" << top - 4 << "\" fill=\"#ff7f0e\">"
-      << name << " " << fmt(v) << "</text>";
+      << "\" stroke=\"#ff7f0e\" stroke-dasharray=\"4 3\"/>";
+    // The label on the side of the line with room for it.
+    const bool right_half = x(v) > w / 2.0;
+    s << "<text x=\"" << x(v) + (right_half ? -3 : 3) << "\" y=\"" << top - 4 << "\" text-anchor=\"" << (right_half ? "end" : "start")
+      << "\" fill=\"#ff7f0e\">" << name << " " << fmt(v) << "</text>";
   };
   if (min) bound(*min, "min");
   if (max) bound(*max, "max");
