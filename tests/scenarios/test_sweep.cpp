@@ -531,3 +531,18 @@ printf '{"passed": true, "metrics": {}, "criteria": [], "labels": {"material.cla
   EXPECT_EQ(t.executed, 0u);
   fs::remove_all(dir);
 }
+
+// Every shipped example sweep expands and validates (every run loads as a scenario).
+TEST(Sweep, ShippedSweepsExpandAndValidate) {
+  const std::map<std::string, std::size_t> expected = {
+      {"manipulator_gains.yaml", 18}, {"camera_noise.yaml", 24}, {"squeeze_lighting.yaml", 60}, {"material.yaml", 80}};
+  std::size_t seen = 0;
+  for (const auto& f : fs::directory_iterator(kSource / "scenarios" / "sweeps")) {
+    if (f.path().extension() != ".yaml") continue;
+    ++seen;
+    const auto sw = scenarios::load_sweep(f.path());
+    ASSERT_TRUE(expected.count(f.path().filename().string())) << f.path() << ": add it here";
+    EXPECT_EQ(sw.runs.size(), expected.at(f.path().filename().string())) << f.path();
+  }
+  EXPECT_EQ(seen, expected.size());
+}
