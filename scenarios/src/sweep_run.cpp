@@ -9,6 +9,7 @@
 #include <ctime>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -92,8 +93,24 @@ bool finished(const fs::path& folder) {
   }
 }
 
-// When this process started (the Slurm overhead of a task includes loading and validating the sweep).
-const double kProcessStartUnix = unix_now();
+// When this process started, from the kernel (exec and loading the shared libraries included), so the
+// Slurm overhead of a task covers everything but its runs; now, if /proc cannot tell.
+double process_start_unix() {
+  std::ifstream stat("/proc/self/stat"), boot("/proc/stat");
+  std::string text((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
+  const auto paren = text.rfind(')');
+  double btime = -1;
+  for (std::string line; std::getline(boot, line);)
+    if (line.rfind("btime ", 0) == 0) btime = std::stod(line.substr(6));
+  if (paren == std::string::npos || btime < 0) return unix_now();
+  // Fields after the command name: state is field 3, starttime field 22.
+  std::istringstream fields(text.substr(paren + 2));
+  std::string f;
+  for (int i = 3; i <= 22 && fields >> f; ++i)
+    if (i == 22) return btime + std::stod(f) / static_cast<double>(::sysconf(_SC_CLK_TCK));
+  return unix_now();
+}
+const double kProcessStartUnix = process_start_unix();
 
 }  // namespace
 

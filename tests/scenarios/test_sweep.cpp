@@ -6,6 +6,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <csignal>
+#include <map>
+#include <thread>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -545,4 +548,65 @@ TEST(Sweep, ShippedSweepsExpandAndValidate) {
     EXPECT_EQ(sw.runs.size(), expected.at(f.path().filename().string())) << f.path();
   }
   EXPECT_EQ(seen, expected.size());
+}
+
+// A sweep killed in the middle (Ctrl-C, a lost node): its run in flight dies with it, leaves no
+// outcome, and the next invocation redoes exactly that run.
+TEST(Sweep, AnInterruptedRunIsRedoneAndTheFinishedOnesAreNot) {
+  const fs::path dir = scratch("interrupt");
+  const fs::path fake = dir / "fake_twinrig";
+  std::ofstream(fake) << R"(#!/bin/bash
+out=""; kp=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --out) out="$2"; shift ;;
+    --set) case "$2" in task.gains.kp=*) kp="${2#*=}" ;; esac; shift ;;
+  esac
+  shift
+done
+mkdir -p "$out"
+echo $$ > "$out/pid"
+if [ "$kp" = 300 ] && [ ! -f "$out/../../go" ]; then exec sleep 60; fi
+echo '{"passed": true, "metrics": {"kp": '"$kp"'}, "criteria": []}' > "$out/report.json"
+)";
+  fs::permissions(fake, fs::perms::owner_all);
+  const auto sw = scenarios::load_sweep(write_sweep(dir, "grid:\n  task.gains.kp: [200, 300]\n"));
+  scenarios::SweepOptions o;
+  o.out_dir = dir / "out";
+  o.jobs = 2;
+  o.executable = fake;
+  o.quiet = true;
+  const fs::path hung = o.out_dir / "runs" / sw.runs[1].id;
+  const pid_t sweeper = ::fork();
+  ASSERT_GE(sweeper, 0);
+  if (sweeper == 0) {
+    scenarios::run_sweep(sw, o);
+    ::_exit(0);
+  }
+  // Wait until the first run is recorded and the second is running, then kill the sweep.
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!(fs::exists(o.out_dir / "runs" / sw.runs[0].id / "outcome.json") && fs::exists(hung / "pid")) &&
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(15))
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ::kill(sweeper, SIGKILL);
+  int status = 0;
+  ::waitpid(sweeper, &status, 0);
+  ASSERT_TRUE(fs::exists(hung / "pid")) << "the second run never started";
+  const pid_t child = std::stoi(read_text(hung / "pid"));
+  bool gone = false;
+  for (int i = 0; i < 200 && !gone; ++i) {
+    gone = ::kill(child, 0) != 0;
+    if (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_TRUE(gone) << "the run in flight dies with the sweep";
+  EXPECT_FALSE(fs::exists(hung / "outcome.json"));
+  EXPECT_EQ(scenarios::merge_sweep(o.out_dir).missing, 1u);
+  // Resume: only the interrupted run, and this time it finishes.
+  std::ofstream(o.out_dir / "go") << "";
+  const auto t = scenarios::run_sweep(sw, o);
+  EXPECT_EQ(t.resumed, 1u);
+  EXPECT_EQ(t.executed, 1u);
+  EXPECT_EQ(t.passed, 2u);
+  EXPECT_EQ(read_json(o.out_dir / "summary.json")["runs"][1]["metrics"]["kp"], 300);
+  fs::remove_all(dir);
 }
