@@ -136,7 +136,10 @@ std::string svg_pass_rate(const std::vector<std::string>& labels, const std::vec
   for (std::size_t i = 0; i < labels.size(); ++i) {
     const int y = static_cast<int>(i) * row;
     const double rate = runs[i] > 0 ? static_cast<double>(passed[i]) / runs[i] : 0.0;
-    s << "<text x=\"" << label_w - 6 << "\" y=\"" << y + 15 << "\" text-anchor=\"end\">" << esc(labels[i]) << "</text>";
+    // Long values (scenario paths) keep their end, which tells them apart.
+    const std::string shown = labels[i].size() > 34 ? "..." + labels[i].substr(labels[i].size() - 31) : labels[i];
+    s << "<text x=\"" << label_w - 6 << "\" y=\"" << y + 15 << "\" text-anchor=\"end\"><title>" << esc(labels[i]) << "</title>"
+      << esc(shown) << "</text>";
     s << "<rect x=\"" << label_w << "\" y=\"" << y + 3 << "\" width=\"" << bar_w << "\" height=\"" << row - 6 << "\" fill=\"#f3f3f3\"/>";
     if (runs[i] > 0)
       s << "<rect x=\"" << label_w << "\" y=\"" << y + 3 << "\" width=\"" << std::lround(bar_w * rate) << "\" height=\"" << row - 6
@@ -193,6 +196,14 @@ std::string run_label(const json& run) {
   std::string s;
   for (const auto& [k, v] : run["parameters"].items()) s += (s.empty() ? "" : " ") + k + "=" + v.get<std::string>();
   return s + (s.empty() ? "" : " ") + "seed=" + std::to_string(run["seed"].get<std::uint64_t>());
+}
+
+// The run's text results (e.g. material.class: elastic), short.
+std::string labels_text(const json& run) {
+  std::string s;
+  for (const auto& [k, v] : run["labels"].items())
+    if (v.is_string()) s += (s.empty() ? "" : ", ") + k + ": " + v.get<std::string>();
+  return s.size() > 160 ? s.substr(0, 157) + "..." : s;
 }
 
 std::string links(const json& run) {
@@ -278,12 +289,13 @@ std::string html_report(const json& summary) {
   }
   h << "</table>\n";
 
-  h << "<h2>All runs</h2>\n<table><tr><th>#</th><th>run</th><th>settings</th><th>status</th><th>wall s</th><th>files</th></tr>\n";
+  h << "<h2>All runs</h2>\n<table><tr><th>#</th><th>run</th><th>settings</th><th>status</th><th>results</th><th>wall s</th><th>files</th></tr>\n";
   std::size_t rows = 0;
   for (const auto& r : summary["runs"]) {
     if (rows++ == kMaxRunRows) break;
     h << "<tr><td>" << r["index"].get<std::size_t>() << "</td><td>" << esc(r["id"]) << "</td><td>" << esc(run_label(r))
-      << "</td><td class=\"" << esc(r["status"]) << "\">" << esc(r["status"]) << "</td><td>" << fmt(num(r["wall_s"]), 3) << "</td><td>"
+      << "</td><td class=\"" << esc(r["status"]) << "\">" << esc(r["status"]) << "</td><td>" << esc(labels_text(r)) << "</td><td>"
+      << fmt(num(r["wall_s"]), 3) << "</td><td>"
       << links(r) << "</td></tr>\n";
   }
   h << "</table>\n";
