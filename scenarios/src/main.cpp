@@ -198,15 +198,18 @@ int main(int argc, char** argv) {
   sweep->add_flag("--quiet", sweep_cmd.options.quiet, "no progress lines");
   sweep->add_flag("--list,--dry-run", sweep_cmd.list, "print the expansion (validated) and run nothing");
   sweep->add_flag("--check", sweep_cmd.check, "exit status 1 when a run did not pass");
-  sweep->add_flag("--slurm", sweep_cmd.slurm, "submit a Slurm job array (sbatch) of --array-tasks shards");
-  sweep->add_option("--array-tasks", sweep_cmd.slurm_options.array_tasks, "with --slurm: tasks of the array (default 1)");
-  sweep->add_flag("--wait", sweep_cmd.slurm_options.wait, "with --slurm: wait for the array (squeue polls), then merge");
-  sweep->add_option("--wait-timeout", sweep_cmd.slurm_options.wait_timeout_s, "with --wait: give up waiting after this many s (default 30 days)");
-  sweep->add_option("--partition", sweep_cmd.slurm_options.partition, "with --slurm: sbatch --partition");
-  sweep->add_option("--time-limit", sweep_cmd.slurm_options.time_limit, "with --slurm: sbatch --time per task, e.g. 02:00:00");
-  sweep->add_option("--sbatch-arg", sweep_cmd.slurm_options.sbatch_args, "with --slurm: one more #SBATCH option (repeatable), e.g. --account=x");
+  auto* slurm_flag = sweep->add_flag("--slurm", sweep_cmd.slurm, "submit a Slurm job array (sbatch) of --array-tasks shards");
   bool no_submit = false;
-  sweep->add_flag("--no-submit", no_submit, "with --slurm: write the sbatch script and stop");
+  for (CLI::Option* o : {
+           sweep->add_option("--array-tasks", sweep_cmd.slurm_options.array_tasks, "with --slurm: tasks of the array (default 1)"),
+           sweep->add_flag("--wait", sweep_cmd.slurm_options.wait, "with --slurm: wait for the array (squeue polls), then merge"),
+           sweep->add_option("--wait-timeout", sweep_cmd.slurm_options.wait_timeout_s, "with --wait: give up waiting after this many s (default 30 days)"),
+           sweep->add_option("--partition", sweep_cmd.slurm_options.partition, "with --slurm: sbatch --partition"),
+           sweep->add_option("--time-limit", sweep_cmd.slurm_options.time_limit, "with --slurm: sbatch --time per task, e.g. 02:00:00"),
+           sweep->add_option("--sbatch-arg", sweep_cmd.slurm_options.sbatch_args, "with --slurm: one more #SBATCH option (repeatable), e.g. --account=x"),
+           sweep->add_flag("--no-submit", no_submit, "with --slurm: write the sbatch script and stop")})
+    o->needs(slurm_flag);
+  slurm_flag->excludes("--shard")->excludes("--list");
 
   fs::path merge_dir;
   auto* merge = app.add_subcommand("merge", "Merge a sweep's output folder (shards) into summary.json, junit.xml and report.html");
