@@ -13,7 +13,6 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <regex>
 #include <set>
 #include <sstream>
 
@@ -422,7 +421,7 @@ esac
   EXPECT_EQ(h.find("<script"), std::string::npos);
   EXPECT_EQ(h.find("<link"), std::string::npos);
   EXPECT_EQ(h.find("<img"), std::string::npos);
-  EXPECT_EQ(std::regex_search(h, std::regex("(src|href)=\"(https?:)?//")), false);
+  for (const char* remote : {"src=\"http", "src=\"//", "href=\"http", "href=\"//", "url("}) EXPECT_EQ(h.find(remote), std::string::npos) << remote;
   std::size_t plots = 0;
   for (auto at = h.find("<svg "); at != std::string::npos; at = h.find("<svg ", at + 1)) ++plots;
   EXPECT_EQ(plots, 2u) << "a pass-rate plot and a metric plot";
