@@ -131,8 +131,8 @@ TEST(Sweep, GridRandomAndSeedsExpandDeterministicallyWithStableIds) {
   const auto& r5 = a.runs[5];
   const auto sc = scenarios::load_scenario(r5.scenario, r5.overrides());
   EXPECT_EQ(sc.duration_s, 0.4);
-  EXPECT_EQ(sc.manipulator_tracking.gains.kp, std::stod(value_of(r5, "task.gains.kp")));
-  EXPECT_EQ(sc.manipulator_tracking.pressure_noise_pa, std::stod(value_of(r5, "task.pressure_noise")));
+  EXPECT_EQ(sc.manipulator_tracking.rig.gains.kp, std::stod(value_of(r5, "task.gains.kp")));
+  EXPECT_EQ(sc.manipulator_tracking.rig.pressure_noise_pa, std::stod(value_of(r5, "task.pressure_noise")));
 
   // The same file expands the same way.
   const auto b = scenarios::load_sweep(write_sweep(dir, body));
