@@ -47,5 +47,5 @@ criteria:
   recognition.wrong_labels: {max: 0}
   recognition.false_detections: {max: 0}
   centre_error_px.mean: {max: 1.0}
-  centre_error_px.max: {max: 5.0}
+  centre_error_px.max: {max: 3.0}
   layouts.scored: {min: 20}

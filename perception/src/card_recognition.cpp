@@ -251,6 +251,36 @@ std::vector<CardDetection> recognise_cards(const ColourImage& frame, const CardD
     const int inliers = static_cast<int>(std::unique(inlier_frames.begin(), inlier_frames.end()) - inlier_frames.begin());
     if (inliers < p.min_inliers || inliers < p.min_inlier_ratio * matched) continue;
 
+    // Guided re-matching: with the card located, every frame feature near the projection of a face feature
+    // of the same Laplacian sign and with a close descriptor is a correspondence (the ratio test has
+    // dropped many of them); the homography re-fitted on these spreads over the whole face.
+    Eigen::Matrix3d h = fit.h;
+    if (p.guided_radius_px > 0) {
+      const auto& rkp = ref.features.keypoints;
+      std::vector<Eigen::Vector2d> projected(rkp.size());
+      for (std::size_t t = 0; t < rkp.size(); ++t) projected[t] = apply_homography(h, {rkp[t].x, rkp[t].y});
+      std::vector<Eigen::Vector2d> gsrc, gdst;
+      const double r2 = p.guided_radius_px * p.guided_radius_px;
+      const float max_d2 = static_cast<float>(p.guided_max_distance * p.guided_max_distance);
+      for (std::size_t q = 0; q < skp.size(); ++q) {
+        const Eigen::Vector2d at(skp[q].x, skp[q].y);
+        float best = max_d2;
+        int bi = -1;
+        for (std::size_t t = 0; t < rkp.size(); ++t) {
+          if (rkp[t].laplacian != skp[q].laplacian || (projected[t] - at).squaredNorm() > r2) continue;
+          const float d2 = distance_squared(scene.descriptors[q], ref.features.descriptors[t]);
+          if (d2 < best) best = d2, bi = static_cast<int>(t);
+        }
+        if (bi < 0) continue;
+        gsrc.emplace_back(rkp[static_cast<std::size_t>(bi)].x, rkp[static_cast<std::size_t>(bi)].y);
+        gdst.push_back(at);
+      }
+      if (static_cast<int>(gsrc.size()) > inliers) {
+        const HomographyFit refit = ransac_homography(gsrc, gdst, rp);
+        if (refit.ok && refit.inlier_count >= inliers) h = refit.h;
+      }
+    }
+
     // The homography in the face image's own pixels: loaded -> resized -> frame.
     Eigen::Matrix3d a = Eigen::Matrix3d::Identity();
     a(0, 0) = ref.scale_x;
@@ -260,7 +290,7 @@ std::vector<CardDetection> recognise_cards(const ColourImage& frame, const CardD
     CardDetection det;
     det.label = ref.label;
     det.database_index = static_cast<int>(c);
-    det.homography = fit.h * a;
+    det.homography = h * a;
     if (std::abs(det.homography(2, 2)) > 1e-12) det.homography /= det.homography(2, 2);
     for (int k = 0; k < 4; ++k) det.corners_px[static_cast<std::size_t>(k)] = apply_homography(det.homography, ref.corners[static_cast<std::size_t>(k)]);
     det.centre_px = projected_centre(det.homography, ref.corners);

@@ -108,6 +108,11 @@ struct CardRecognitionParams {
     r.max_iterations = 2000;
     return r;
   }();
+  /// Guided re-matching after the first fit (0: off): frame features within this distance (px) of a
+  /// projected face feature of the same Laplacian sign, with descriptor distance below guided_max_distance,
+  /// enter a second RANSAC fit, which is kept if it has at least as many inliers.
+  double guided_radius_px = 2.0;
+  double guided_max_distance = 0.5;  ///< unit-length descriptors: 0..2
   int min_inliers = 10;              ///< accepted detections have at least this many inlier frame features
   double min_inlier_ratio = 0.3;    ///< inlier frame features / matched frame features of that card
   double min_side_px = 15.0;         ///< every side of the projected quadrilateral at least this long
@@ -130,7 +135,8 @@ struct CardDetection {
 /// Recognises the database's cards in an RGB frame: SURF on the frame; every frame feature matched to
 /// its nearest database feature (same Laplacian sign) with the ratio test against the nearest rival over
 /// the whole database, so that it votes for one card at most; per card a RANSAC homography from its
-/// matches (each paired with the mirrored face point too, see the header note); acceptance tests (min_inliers, min_inlier_ratio,
+/// matches (each paired with the mirrored face point too, see the header note), refined by guided
+/// re-matching (see CardRecognitionParams::guided_radius_px); acceptance tests (min_inliers, min_inlier_ratio,
 /// the projected quadrilateral convex, sides >= min_side_px, area <= max_area_fraction of the frame, aspect
 /// near the face's). Several cards at once: each database card is found at most once (a deck holds one of
 /// each); candidates are accepted in order of decreasing inliers, and one whose centre lies inside an
