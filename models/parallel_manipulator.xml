@@ -49,9 +49,9 @@
     <geom name="guide_b" type="capsule" fromto="-0.433012702 -0.25 0.6 -0.216506351 -0.125 0.166987298" size="0.018" material="guide"/>
     <geom name="guide_c" type="capsule" fromto="0.433012702 -0.25 0.6 0.216506351 -0.125 0.166987298" size="0.018" material="guide"/>
     <geom name="card_shelf" type="box" pos="0 0 -0.61" size="0.3 0.25 0.01" material="table"/>
-    <geom name="camera_post" type="cylinder" fromto="0.12 0.07 0.13 0.12 0.07 0.75" size="0.01" rgba="0.3 0.3 0.3 1" contype="0" conaffinity="0"/>
-    <geom name="xtion_body" type="box" pos="0.12 0.07 0.116" size="0.09 0.02 0.015" rgba="0.1 0.1 0.1 1" contype="0" conaffinity="0"/>
-    <camera name="xtion" pos="0.12 0.07 0.1" xyaxes="0 1 0 -0.997630328 0 0.0688020916" fovy="45"/>
+    <geom name="camera_post" type="cylinder" fromto="0.12 0.07 0.165 0.12 0.07 0.75" size="0.01" rgba="0.3 0.3 0.3 1" contype="0" conaffinity="0"/>
+    <geom name="xtion_body" type="box" pos="0.12 0.07 0.151" size="0.09 0.02 0.015" rgba="0.1 0.1 0.1 1" contype="0" conaffinity="0"/>
+    <camera name="xtion" pos="0.12 0.07 0.135" xyaxes="0 1 0 -0.997969083 0 0.0637001542" fovy="45"/>
     <!-- axis A: guide from 0 0.5 0.6 along 0 -0.5 -0.866025404; home travel 0.053773 m -->
     <body name="slider_a" pos="0 0.473113735 0.553431623">
       <joint name="rail_a" type="slide" axis="0 -0.5 -0.866025404" range="-0.0537725295 0.446227471" limited="true" damping="0" armature="0"/>
@@ -157,7 +157,8 @@
       <joint name="platform_z" type="slide" axis="0 0 1" damping="0"/>
       <geom name="platform" type="cylinder" pos="0 0 0.06" size="0.06 0.008" mass="0.35" material="platform" contype="0" conaffinity="0"/>
       <geom name="suction_cup" type="cylinder" pos="0 0 0.03" size="0.01 0.03" mass="0.02" rgba="0.2 0.2 0.2 1" contype="0" conaffinity="0"/>
-      <geom name="marker" type="sphere" pos="0 0 0.08" size="0.012" mass="0.005" material="marker" contype="0" conaffinity="0"/>
+      <geom name="marker_arm" type="capsule" fromto="0 0 0.03 0.065 0.0375 0" size="0.003" mass="0.002" rgba="0.2 0.2 0.2 1" contype="0" conaffinity="0"/>
+      <geom name="marker" type="sphere" pos="0.065 0.0375 0" size="0.01" mass="0.005" material="marker" contype="0" conaffinity="0"/>
       <site name="tcp" pos="0 0 0" size="0.005"/>
     </body>
   </worldbody>

@@ -21,11 +21,11 @@ camera:
   cy: 243.0783
   rate: 10                 # Hz: enough for the task's snapshots, keeps rendering cheap
   depth_format: raw11      # the Xtion's 11-bit codes; perception converts them with eq. 14
-  shadows: true
+  shadows: false          # shadow maps speckle the thin cards (docs/cards.md)
 
 sensor:                    # structured-light model, FACTS.md sec. 2
   baseline: 0.075
-  min_range: 0.5
+  min_range: 0.4          # near mode: the Xtion hangs 0.47 m above the table, over the card area
   max_range: 4.0
 
 task:
@@ -39,25 +39,25 @@ task:
     method: least_squares  # the paper's: all 12 entries of eq. 17 free
     move_time: 0.8
     settle: 0.4
-    marker_offset: [0, 0, 0.088]   # the red sphere's centre above the end-effector point, m
-    marker_radius: 0.012
-    poses:                 # ten end-effector points spanning the card area and heights, m
-      - [-0.12, -0.12, -0.28]
-      - [ 0.18, -0.12, -0.26]
-      - [ 0.18,  0.15, -0.28]
-      - [-0.12,  0.15, -0.26]
-      - [ 0.03,  0.02, -0.30]
-      - [-0.10, -0.05, -0.16]
-      - [ 0.15, -0.05, -0.14]
-      - [ 0.10,  0.15, -0.18]
-      - [-0.08,  0.10, -0.12]
-      - [ 0.03,  0.00, -0.20]
+    marker_offset: [0.065, 0.0375, 0.0]   # the red sphere's centre from the end-effector point, m
+    marker_radius: 0.010
+    poses:                 # ten end-effector points over the card area; the marker must stay >= 0.4 m from the Xtion, m
+      - [0.01, -0.01, -0.33]
+      - [0.16, -0.01, -0.305]
+      - [0.06,  0.06, -0.305]
+      - [0.01,  0.15, -0.305]
+      - [0.09,  0.07, -0.28]
+      - [0.03,  0.03, -0.28]
+      - [0.12,  0.00, -0.28]
+      - [0.06,  0.13, -0.28]
+      - [0.03,  0.12, -0.33]
+      - [0.09,  0.07, -0.33]
   card_database: ../models/textures/cards   # the card faces, <label>.png
   cards_on_table: [KH, KD, JS]              # laid out at random from the seed in the card area
   webcam: webcam                            # the operator's hand is shown to this camera
-  picks:                   # the paper's: the king of diamonds and the jack of spades
-    - {card: KD, place: [0.10, 0.20]}
-    - {card: JS, place: [-0.15, -0.10]}
+  picks:                   # the paper's cards: the king of diamonds and the jack of spades
+    - {card: KD, place: [-0.12, 0.15]}    # the paper's (100, 200) mm lies in our card area: cards would stack
+    - {card: JS, place: [-0.15, -0.10]}   # the paper's second place target
 
 criteria:
   hand_eye.poses_used: {min: 10}

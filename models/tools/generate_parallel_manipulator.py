@@ -33,7 +33,7 @@ TABLE_HEIGHT = -0.335       # table top, below the cards' paper z (about -0.29 .
 # (-150, -100, -150) mm with >= 15 px to spare, that the platform and the legs at the home pose hide no
 # part of the card area, and that a card anywhere in the area spans >= 53 x 75 px (the wider the view
 # must be, the smaller the cards; 63 x 88 mm at 0.64 m is about 57 x 80 px).
-CAMERA_POS = (0.12, 0.07, 0.10)
+CAMERA_POS = (0.12, 0.07, 0.135)
 CAMERA_TARGET = (0.09, 0.07, TABLE_HEIGHT)
 
 # Poker cards (63 x 88 x 0.6 mm, 1.8 g) with the faces drawn by models/tools/generate_card_faces.cpp.
@@ -53,8 +53,8 @@ CARDS_ON_TABLE = {"KH": (0.04, 0.00, 20.0), "KD": (0.12, 0.02, -10.0), "JS": (0.
 SHELF_HEIGHT = -0.60                 # shelf top, hidden from the camera by the table
 # The hand-eye calibration's red marker (paper sec. 5.3): a sphere on top of the platform, above the
 # suction cup's centre line, its centre this far above the end-effector point.
-MARKER_RADIUS = 0.012
-MARKER_HEIGHT = ANCHOR_HEIGHT + 0.008 + MARKER_RADIUS
+MARKER_RADIUS = 0.010
+MARKER_POS = (0.065, 0.0375, 0.0)    # on an arm at azimuth 30 deg, outside the platform disc seen from above, at the cup lip level
 
 
 def rail(phi):
@@ -246,7 +246,8 @@ def mjcf():
         '      <joint name="platform_z" type="slide" axis="0 0 1" damping="0"/>',
         f'      <geom name="platform" type="cylinder" pos="0 0 {ANCHOR_HEIGHT:.9g}" size="{ANCHOR_RADIUS + 0.01:.9g} 0.008" mass="{PLATFORM_MASS}" material="platform" contype="0" conaffinity="0"/>',
         f'      <geom name="suction_cup" type="cylinder" pos="0 0 {ANCHOR_HEIGHT / 2:.9g}" size="0.01 {ANCHOR_HEIGHT / 2:.9g}" mass="0.02" rgba="0.2 0.2 0.2 1" contype="0" conaffinity="0"/>',
-        f'      <geom name="marker" type="sphere" pos="0 0 {MARKER_HEIGHT:.9g}" size="{MARKER_RADIUS}" mass="0.005" material="marker" contype="0" conaffinity="0"/>',
+        f'      <geom name="marker_arm" type="capsule" fromto="0 0 0.03 {fmt(MARKER_POS)}" size="0.003" mass="0.002" rgba="0.2 0.2 0.2 1" contype="0" conaffinity="0"/>',
+        f'      <geom name="marker" type="sphere" pos="{fmt(MARKER_POS)}" size="{MARKER_RADIUS}" mass="0.005" material="marker" contype="0" conaffinity="0"/>',
         '      <site name="tcp" pos="0 0 0" size="0.005"/>',
         '    </body>',
         '  </worldbody>',

@@ -74,6 +74,10 @@ std::optional<Eigen::Vector3d> marker_position_camera(const RgbdFrame& frame, co
   }
   if (z.empty() || z.size() < p.min_valid_fraction * marker.pixels.size()) return std::nullopt;
   const double z_median = median(z);
+  if (p.marker_radius_m > 0) {
+    const double disc_px = M_PI * std::pow(std::sqrt(frame.intrinsics.fx * frame.intrinsics.fy) * p.marker_radius_m / z_median, 2);
+    if (marker.area_px < p.min_visible_fraction * disc_px) return std::nullopt;
+  }
   // Eq. 15 at the centroid, then from the sphere's median surface depth to its centre along the ray.
   const Eigen::Vector3d surface = frame.intrinsics.back_project(marker.centre_px.x(), marker.centre_px.y(), z_median);
   return surface + (p.marker_radius_m / std::sqrt(2.0)) * surface.normalized();

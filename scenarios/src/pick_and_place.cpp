@@ -77,8 +77,10 @@ class PickAndPlace : public Task {
       reachable({xy[0], xy[1], table_z_ + task_.approach_height_m}, "picks[" + std::to_string(i) + "].place (approach)");
     }
     control_every_ = std::max(1LL, std::llround(1.0 / (task_.rig.control_rate_hz * world.timestep())));
-    // The cards on the table at random poses from the seed, then the mechanism at its park point.
-    sim::place_cards(world_, sim::random_card_layout(task_.cards_on_table, layout_, sc.seed));
+    // Calibration first, with every card on the shelf (the red marker must be the only red thing in
+    // view: hearts and diamonds are red too); the cards are laid out after it.
+    layout_cards_ = sim::random_card_layout(task_.cards_on_table, layout_, sc.seed);
+    sim::place_cards(world_, {});
     device_.place_at(geometry_, vec(task_.park));
     hand_.hide();
     plan_calibration();
@@ -127,7 +129,15 @@ class PickAndPlace : public Task {
     metrics["picks.attempted"] = static_cast<double>(attempts_.size());
     double held = 0, loc_sum = 0, loc_max = 0, place_sum = 0, place_max = 0, placed = 0;
     int located = 0, scored = 0;
-    for (const Attempt& a : attempts_) {
+    for (std::size_t i = 0; i < task_.picks.size(); ++i) {
+      const std::string p = "pick_" + std::to_string(i + 1) + ".";
+      metrics[p + "localisation_error_mm"] = metrics[p + "placement_error_mm"] = nan;
+      metrics[p + "fingers_counted"] = i < attempts_.size() ? attempts_[i].fingers_counted : nan;
+    }
+    for (std::size_t i = 0; i < attempts_.size(); ++i) {
+      const Attempt& a = attempts_[i];
+      const std::string prefix = "pick_" + std::to_string(i + 1) + ".";
+      if (a.localisation_error_m) metrics[prefix + "localisation_error_mm"] = 1e3 * *a.localisation_error_m;
       if (a.localisation_error_m) {
         ++located;
         loc_sum += *a.localisation_error_m, loc_max = std::max(loc_max, *a.localisation_error_m);
@@ -138,6 +148,7 @@ class PickAndPlace : public Task {
       const int body = world_.id(mjOBJ_BODY, suction_.config().parts[a.held_part]);
       const double* x = world_.data()->xpos + 3 * body;
       const double e = std::hypot(x[0] - a.target.x(), x[1] - a.target.y());
+      metrics[prefix + "placement_error_mm"] = 1e3 * e;
       ++scored;
       place_sum += e, place_max = std::max(place_max, e);
       placed += e < 0.003 && std::abs(x[2] - table_z_) < 0.005 && a.released;
@@ -224,8 +235,9 @@ class PickAndPlace : public Task {
     if (i >= capture_after_.size() || frame.timestamp < capture_after_[i]) return;
     ++next_pose_;
     const HandEyeCalibration& cal = task_.calibration;
-    if (const auto marker = perception::find_red_marker(frame.colour))
-      if (const auto p = perception::marker_position_camera(frame, *marker, {cal.marker_radius_m, 0.3})) {
+    const auto marker = perception::find_red_marker(frame.colour);
+    if (marker)
+      if (const auto p = perception::marker_position_camera(frame, *marker, {cal.marker_radius_m, 0.3, 0.7})) {
         cam_points_.push_back(*p);
         ee_points_.push_back(measured_ + vec(cal.marker_offset));
       }
@@ -238,6 +250,8 @@ class PickAndPlace : public Task {
         fit_.reset();  // scored as a failed calibration; nothing can be localised
       }
     }
+    // The operator lays the cards out while the end effector goes to its park point.
+    sim::place_cards(world_, layout_cards_);
     survey_after_ = path_.move_to(vec(task_.park), task_.move_time_s) + 0.3;
     phase_ = fit_ ? Phase::kSurvey : Phase::kFinished;
   }
@@ -329,7 +343,8 @@ class PickAndPlace : public Task {
     // Above the card, then down to just above its face; the guarded descent follows.
     const Eigen::Vector3d up(0, 0, 1);
     path_.move_to(a.estimate + task_.approach_height_m * up, task_.move_time_s);
-    search_from_ = path_.move_to(a.estimate + 0.003 * up, task_.descend_time_s);
+    path_.move_to(a.estimate + 0.003 * up, task_.descend_time_s);
+    search_from_ = path_.hold(task_.settle_s);  // the pneumatic servo settles before the guarded descent
     phase_ = Phase::kApproach;
   }
 
@@ -376,7 +391,8 @@ class PickAndPlace : public Task {
           path_.move_to(lift, task_.descend_time_s);
           const Eigen::Vector3d over(a.target.x(), a.target.y(), lift.z());
           path_.move_to(over, task_.move_time_s);
-          place_at_ = path_.move_to(over - (task_.approach_height_m - 0.001) * up, task_.descend_time_s);
+          path_.move_to(over - (task_.approach_height_m - 0.001) * up, task_.descend_time_s);
+          place_at_ = path_.hold(task_.settle_s);  // settled over the target before the release
           phase_ = Phase::kPlace;
         } else if (now_ >= search_until_) {
           suction_.write(false);  // no seal: give up this card
@@ -411,6 +427,7 @@ class PickAndPlace : public Task {
   const PickAndPlaceTask& task_;
   sim::MujocoWorld& world_;
   sim::CardLayoutParams layout_;  // the rig's card area
+  std::vector<sim::CardPose> layout_cards_;
   control::ParallelManipulatorGeometry geometry_;
   sim::SimulatedManipulator device_;
   sim::SimulatedSuctionCup suction_;

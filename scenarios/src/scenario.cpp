@@ -336,6 +336,9 @@ std::vector<std::string> Scenario::metric_names() const {
                           "gesture.correct", "gesture.shown", "selection.correct", "localisation.error_mm.max", "localisation.error_mm.mean",
                           "picks.attempted", "picks.held", "placement.error_mm.max", "placement.error_mm.mean", "placement.placed"})
       names.push_back(m);
+    for (std::size_t i = 1; i <= pick_and_place.picks.size(); ++i)
+      for (const char* m : {"localisation_error_mm", "placement_error_mm", "fingers_counted"})
+        names.push_back("pick_" + std::to_string(i) + "." + m);
   } else if (task_type == "manipulator_tracking") {
     for (const char* axis : {"a", "b", "c"})
       for (const char* m : {"rms_error_mm", "max_error_mm"}) names.push_back(std::string("axis_") + axis + "." + m);
@@ -740,6 +743,7 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
       task.move_time_s = t.number("move_time", task.move_time_s, 0.0, 60.0, true);
       task.approach_height_m = t.number("approach_height", task.approach_height_m, 0.0, 0.5, true);
       task.descend_time_s = t.number("descend_time", task.descend_time_s, 0.0, 60.0, true);
+      task.settle_s = t.number("settle", task.settle_s, 0.0, 60.0);
       task.search_depth_m = t.number("search_depth", task.search_depth_m, 0.0, 0.1);
       task.search_speed_m_s = t.number("search_speed", task.search_speed_m_s, 0.0, 1.0, true);
       task.vacuum_wait_s = t.number("vacuum_wait", task.vacuum_wait_s, 0.0, 10.0, true);

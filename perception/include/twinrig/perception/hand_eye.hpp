@@ -35,6 +35,9 @@ std::optional<MarkerDetection> find_red_marker(const ColourImage& colour, const 
 struct MarkerDepthParams {
   double marker_radius_m = 0.0;  ///< 0: a flat marker, the surface point itself
   double min_valid_fraction = 0.3;  ///< fewer marker pixels with a depth reading -> no position
+  /// With a sphere: fewer pixels than this share of the disc a whole sphere makes at the measured depth
+  /// (pi (f r / z)^2) -> partly hidden, no position (its centroid would be off the sphere's centre).
+  double min_visible_fraction = 0.7;
 };
 
 /// Camera-frame position (metres, OpenCV axes) of a detected marker: the median depth of its pixels

@@ -76,8 +76,8 @@ struct HandEyeCalibration {
   std::vector<std::array<double, 3>> poses;   ///< end-effector points, m (paper: ten)
   double move_time_s = 0.8;                   ///< quintic move between poses
   double settle_s = 0.4;                      ///< rest before the frame is taken
-  std::array<double, 3> marker_offset{0.0, 0.0, 0.088};  ///< marker centre from the end-effector point, m
-  double marker_radius_m = 0.012;
+  std::array<double, 3> marker_offset{0.065, 0.0375, 0.0};  ///< marker centre from the end-effector point, m (the model's marker)
+  double marker_radius_m = 0.010;
   perception::HandEyeMethod method = perception::HandEyeMethod::kLeastSquares;
 };
 
@@ -91,6 +91,7 @@ struct PickAndPlaceTask {
   double move_time_s = 1.0;                   ///< each transfer move
   double approach_height_m = 0.05;            ///< above a card / target before descending
   double descend_time_s = 0.5;
+  double settle_s = 0.3;                      ///< rest before the guarded descent and before the release
   double search_depth_m = 0.008;              ///< guarded descent below the expected face before giving up
   double search_speed_m_s = 0.01;             ///< guarded descent speed
   double vacuum_wait_s = 0.3;                 ///< longest wait for the vacuum switch

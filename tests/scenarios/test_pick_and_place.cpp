@@ -1,0 +1,57 @@
+// The pick_and_place scenario (parallel-manipulator paper sec. 6): hand-eye calibration, card
+// recognition, gestures, localisation from raw depth, suction pick and place; and its validation.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "twinrig/scenarios/runner.hpp"
+#include "twinrig/scenarios/scenario.hpp"
+
+using namespace twinrig;
+namespace fs = std::filesystem;
+
+namespace {
+const fs::path kScenario = fs::path(TWINRIG_SOURCE_DIR) / "scenarios/pick_and_place.yaml";
+
+std::string error_of(const std::vector<std::string>& settings) {
+  scenarios::ScenarioOverrides o;
+  o.settings = settings;
+  try {
+    scenarios::load_scenario(kScenario, o);
+  } catch (const scenarios::ScenarioError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(PickAndPlaceScenario, CalibratesRecognisesCountsPicksAndPlaces) {
+  const fs::path out = fs::temp_directory_path() / ("twinrig_pick_and_place_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  const auto sc = scenarios::load_scenario(kScenario);
+  const auto r = scenarios::run_scenario(sc, {out, false, false, std::nullopt});
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  EXPECT_TRUE(r.passed());
+  const auto& m = r.metrics;
+  EXPECT_EQ(m.at("hand_eye.poses_used"), 10);
+  EXPECT_LT(m.at("hand_eye.rms_residual_mm"), 2.0);
+  EXPECT_LT(m.at("hand_eye.mapping_error_mm.max"), 3.0);  // against the simulator's true camera pose
+  EXPECT_EQ(m.at("cards.recognised"), 3);
+  EXPECT_EQ(m.at("gesture.correct"), 2);
+  EXPECT_EQ(m.at("selection.correct"), 2);
+  EXPECT_LT(m.at("localisation.error_mm.max"), 3.0);
+  EXPECT_EQ(m.at("picks.held"), 2);
+  EXPECT_LT(m.at("placement.error_mm.max"), 3.0);
+  EXPECT_TRUE(fs::exists(out / "cards_labelled.png"));
+  EXPECT_TRUE(fs::exists(out / "gesture_1.png"));
+  fs::remove_all(out);
+}
+
+TEST(PickAndPlaceScenario, BadTaskKeysNameTheKey) {
+  EXPECT_NE(error_of({"task.picks=[{card: QC, place: [0, 0]}]"}).find("not in cards_on_table"), std::string::npos);
+  EXPECT_NE(error_of({"task.calibration.poses=[[0, 0, -0.3]]"}).find("calibration.poses"), std::string::npos);
+  EXPECT_NE(error_of({"task.card_database=nowhere"}).find("task.card_database"), std::string::npos);
+  EXPECT_NE(error_of({"task.cards_on_table=[KH, KH]"}).find("listed twice"), std::string::npos);
+  EXPECT_NE(error_of({"task.settle=-1"}).find("task.settle"), std::string::npos);
+}
