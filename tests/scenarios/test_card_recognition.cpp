@@ -4,6 +4,7 @@
 
 #include <filesystem>
 
+#include "load_error.hpp"
 #include "twinrig/scenarios/runner.hpp"
 #include "twinrig/scenarios/scenario.hpp"
 
@@ -13,16 +14,7 @@ namespace fs = std::filesystem;
 namespace {
 const fs::path kScenario = fs::path(TWINRIG_SOURCE_DIR) / "scenarios/card_recognition.yaml";
 
-std::string error_of(const std::vector<std::string>& settings) {
-  scenarios::ScenarioOverrides o;
-  o.settings = settings;
-  try {
-    scenarios::load_scenario(kScenario, o);
-  } catch (const scenarios::ScenarioError& e) {
-    return e.what();
-  }
-  return "";
-}
+std::string error_of(const std::vector<std::string>& settings) { return test::load_error(kScenario, settings); }
 }  // namespace
 
 TEST(CardRecognitionScenario, EightLayoutsAreRecognisedAndScored) {

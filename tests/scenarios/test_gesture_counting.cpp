@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "load_error.hpp"
 #include "twinrig/scenarios/runner.hpp"
 
 using namespace twinrig;
@@ -29,16 +30,7 @@ scenarios::Report run(int renders, std::uint64_t seed, const std::string& tag, b
   return r;
 }
 
-std::string load_error(const std::vector<std::string>& settings) {
-  scenarios::ScenarioOverrides o;
-  o.settings = settings;
-  try {
-    scenarios::load_scenario(kScenario, o);
-  } catch (const scenarios::ScenarioError& e) {
-    return e.what();
-  }
-  return "";
-}
+std::string load_error(const std::vector<std::string>& settings) { return test::load_error(kScenario, settings); }
 
 }  // namespace
 
