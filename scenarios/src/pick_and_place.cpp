@@ -301,8 +301,11 @@ class PickAndPlace : public Task {
     for (std::size_t i = 0; i < seen_.size(); ++i) {
       const auto& d = seen_[i];
       for (int c = 0; c < 4; ++c) cv::line(img, pixel(d.corners_px[c]), pixel(d.corners_px[(c + 1) % 4]), {0, 255, 0}, 2, cv::LINE_AA);
-      cv::putText(img, std::to_string(i + 1) + " " + d.label, pixel(d.centre_px) + cv::Point(-22, 6), cv::FONT_HERSHEY_SIMPLEX, 0.6,
-                  {0, 0, 255}, 2, cv::LINE_AA);
+      // The label number and the face, white on a dark outline so they read over any card.
+      const std::string text = std::to_string(i + 1) + " " + d.label;
+      const cv::Point at = pixel(d.centre_px) + cv::Point(-24, 7);
+      cv::putText(img, text, at, cv::FONT_HERSHEY_SIMPLEX, 0.7, {0, 0, 0}, 5, cv::LINE_AA);
+      cv::putText(img, text, at, cv::FONT_HERSHEY_SIMPLEX, 0.7, {255, 255, 255}, 2, cv::LINE_AA);
     }
     save_image("cards_labelled", img);
     next_pick();
