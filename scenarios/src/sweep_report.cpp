@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "twinrig/perception/atomic_file.hpp"
+#include "twinrig/scenarios/report.hpp"
 #include "twinrig/scenarios/sweep.hpp"
 
 namespace twinrig::scenarios {
@@ -39,20 +40,7 @@ std::optional<json> read_json(const fs::path& p) {
 double num(const json& v) { return v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN(); }
 json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
-std::string esc(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
+std::string esc(const std::string& s) { return xml_escape(s); }
 
 std::string fmt(double v, int digits = 4) {
   if (!std::isfinite(v)) return "n/a";

@@ -39,6 +39,9 @@ std::map<std::string, std::string> versions();
 std::string report_json(const Report& report);
 /// JUnit XML: one test suite per scenario, one test case per criterion (or one error case).
 std::string junit_xml(const Report& report);
+
+/// Text escaped for XML and HTML attribute values and content (& < > " ').
+std::string xml_escape(const std::string& text);
 /// Writes report.json and junit.xml into `folder` atomically.
 void write_report(const Report& report, const std::filesystem::path& folder);
 
