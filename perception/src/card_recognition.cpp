@@ -184,7 +184,8 @@ std::vector<CardDetection> recognise_cards(const ColourImage& frame, const CardD
   const std::size_t ncards = db.cards().size();
   std::vector<std::vector<Eigen::Vector2d>> srcs(ncards), dsts(ncards);
   std::vector<std::vector<int>> frame_indices(ncards);
-  std::vector<int> matched_count(ncards, 0);
+  std::vector<int> matched_count(ncards, 0), own_count(ncards, 0);
+  std::vector<std::vector<std::uint8_t>> owns(ncards);  // per correspondence: its card was the nearest
   constexpr int kKeep = 16;
   for (std::size_t q = 0; q < skp.size(); ++q) {
     std::array<float, kKeep> d;
@@ -212,23 +213,48 @@ std::vector<CardDetection> recognise_cards(const ColourImage& frame, const CardD
     const SurfKeypoint& best = ref.features.keypoints[static_cast<std::size_t>(idx[0])];
     const Eigen::Vector2d p1(best.x, best.y), m1(ref_w - 1 - best.x, ref_h - 1 - best.y);
     const double tol = std::max(2.0, 1.5 * best.scale);
+    // Entries nearer than the rival that are the same face point: of this card in another view, or of
+    // another card of the same size at the same place (court cards of one rank share their figure).
+    std::array<std::size_t, kKeep> same{};
+    std::size_t nsame = 0;
+    same[nsame++] = 0;
     float second = std::numeric_limits<float>::infinity();
     for (std::size_t k = 1; k < kKeep && idx[k] >= 0; ++k) {
-      if (card[k] == card[0]) {
-        const SurfKeypoint& o = ref.features.keypoints[static_cast<std::size_t>(idx[k])];
+      const CardReference& other = db.cards()[static_cast<std::size_t>(card[k])];
+      if (card[k] == card[0] || (p.shared_points_not_rivals && other.width == ref.width && other.height == ref.height)) {
+        const SurfKeypoint& o = other.features.keypoints[static_cast<std::size_t>(idx[k])];
         const Eigen::Vector2d pj(o.x, o.y);
-        if ((pj - p1).norm() < tol || (pj - m1).norm() < tol) continue;
+        if ((pj - p1).norm() < tol || (pj - m1).norm() < tol) {
+          same[nsame++] = k;
+          continue;
+        }
       }
       second = d[k];
       break;
     }
     if (!(d[0] < ratio2 * second)) continue;
-    const auto c = static_cast<std::size_t>(card[0]);
-    ++matched_count[c];
+    // The match votes for its card and, as a shared point, for every other card holding it (each once):
+    // which of them lies here is decided by the features they do not share (see the candidates below).
     const Eigen::Vector2d at(skp[q].x, skp[q].y);
-    srcs[c].push_back(p1), dsts[c].push_back(at), frame_indices[c].push_back(static_cast<int>(q));
-    if (ref.twin[static_cast<std::size_t>(idx[0])])
-      srcs[c].push_back(m1), dsts[c].push_back(at), frame_indices[c].push_back(static_cast<int>(q));
+    std::vector<int> voted;
+    for (std::size_t j = 0; j < nsame; ++j) {
+      const int cj = card[same[j]];
+      if (std::find(voted.begin(), voted.end(), cj) != voted.end()) continue;
+      voted.push_back(cj);
+      const auto c = static_cast<std::size_t>(cj);
+      const CardReference& r = db.cards()[c];
+      const auto t = static_cast<std::size_t>(idx[same[j]]);
+      const SurfKeypoint& k = r.features.keypoints[t];
+      const std::uint8_t own = j == 0;
+      ++matched_count[c];
+      own_count[c] += own;
+      srcs[c].emplace_back(k.x, k.y), dsts[c].push_back(at), frame_indices[c].push_back(static_cast<int>(q));
+      owns[c].push_back(own);
+      if (r.twin[t]) {
+        srcs[c].emplace_back(ref_w - 1 - k.x, ref_h - 1 - k.y), dsts[c].push_back(at);
+        frame_indices[c].push_back(static_cast<int>(q)), owns[c].push_back(own);
+      }
+    }
   }
 
   std::vector<CardDetection> candidates;
@@ -238,18 +264,28 @@ std::vector<CardDetection> recognise_cards(const ColourImage& frame, const CardD
     const auto& dst = dsts[c];
     const auto& frame_index = frame_indices[c];
     const int matched = matched_count[c];
-    if (matched < std::max(4, p.min_inliers)) continue;
+    if (matched < std::max(4, p.min_inliers) || own_count[c] < p.min_distinct_inliers) continue;
 
     HomographyRansacParams rp = p.ransac;
     rp.seed = p.ransac.seed + c;
     const HomographyFit fit = ransac_homography(src, dst, rp);
     if (!fit.ok) continue;
-    std::vector<int> inlier_frames;
-    for (std::size_t i = 0; i < fit.inliers.size(); ++i)
-      if (fit.inliers[i]) inlier_frames.push_back(frame_index[i]);
-    std::sort(inlier_frames.begin(), inlier_frames.end());
-    const int inliers = static_cast<int>(std::unique(inlier_frames.begin(), inlier_frames.end()) - inlier_frames.begin());
-    if (inliers < p.min_inliers || inliers < p.min_inlier_ratio * matched) continue;
+    std::vector<int> inlier_frames, own_inlier_frames;
+    for (std::size_t i = 0; i < fit.inliers.size(); ++i) {
+      if (!fit.inliers[i]) continue;
+      inlier_frames.push_back(frame_index[i]);
+      if (owns[c][i]) own_inlier_frames.push_back(frame_index[i]);
+    }
+    const auto count_unique = [](std::vector<int>& v) {
+      std::sort(v.begin(), v.end());
+      return static_cast<int>(std::unique(v.begin(), v.end()) - v.begin());
+    };
+    const int inliers = count_unique(inlier_frames);
+    // The inlier share is taken over the matches this card won outright: shared points voting for it from
+    // another card of its rank elsewhere in the frame are no evidence against it.
+    const int own_inliers = count_unique(own_inlier_frames);
+    if (inliers < p.min_inliers || own_inliers < p.min_distinct_inliers || own_inliers < p.min_inlier_ratio * own_count[c])
+      continue;
 
     // Guided re-matching: with the card located, every frame feature near the projection of a face feature
     // of the same Laplacian sign and with a close descriptor is a correspondence (the ratio test has
@@ -295,6 +331,7 @@ std::vector<CardDetection> recognise_cards(const ColourImage& frame, const CardD
     for (int k = 0; k < 4; ++k) det.corners_px[static_cast<std::size_t>(k)] = apply_homography(det.homography, ref.corners[static_cast<std::size_t>(k)]);
     det.centre_px = projected_centre(det.homography, ref.corners);
     det.inliers = inliers;
+    det.distinct_inliers = own_inliers;
     det.matches = matched;
 
     // Plausible card: convex with the face's orientation, long enough sides, not too large, aspect kept.

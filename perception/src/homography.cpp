@@ -2,7 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
-#include <Eigen/SVD>
+#include <Eigen/Eigenvalues>
 
 #include <algorithm>
 #include <cmath>
@@ -45,16 +45,20 @@ Eigen::Matrix3d homography_dlt(const std::vector<Eigen::Vector2d>& src, const st
     throw std::invalid_argument("homography_dlt: need at least 4 correspondences of equal count, got " +
                                 std::to_string(src.size()) + " and " + std::to_string(dst.size()));
   const Eigen::Matrix3d t1 = normalisation(src), t2 = normalisation(dst);
-  const int n = static_cast<int>(src.size());
-  Eigen::MatrixXd a(2 * n, 9);
-  for (int i = 0; i < n; ++i) {
+  // The null vector of the 2n x 9 system A h = 0 as the eigenvector of the 9 x 9 normal matrix A^T A with
+  // the smallest eigenvalue: after the normalisation well conditioned, and a fixed-size problem whatever n
+  // is (RANSAC solves one per sample).
+  Eigen::Matrix<double, 9, 9> ata = Eigen::Matrix<double, 9, 9>::Zero();
+  for (std::size_t i = 0; i < src.size(); ++i) {
     const Eigen::Vector3d p = t1 * src[i].homogeneous(), q = t2 * dst[i].homogeneous();
     // q x (H p) = 0: two independent rows per correspondence.
-    a.row(2 * i) << 0, 0, 0, -q.z() * p.transpose(), q.y() * p.transpose();
-    a.row(2 * i + 1) << q.z() * p.transpose(), 0, 0, 0, -q.x() * p.transpose();
+    Eigen::Matrix<double, 1, 9> r0, r1;
+    r0 << 0, 0, 0, -q.z() * p.transpose(), q.y() * p.transpose();
+    r1 << q.z() * p.transpose(), 0, 0, 0, -q.x() * p.transpose();
+    ata.noalias() += r0.transpose() * r0 + r1.transpose() * r1;
   }
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeFullV);
-  const Eigen::VectorXd v = svd.matrixV().col(8);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> eig(ata);
+  const Eigen::Matrix<double, 9, 1> v = eig.eigenvectors().col(0);
   Eigen::Matrix3d hn;
   hn << v(0), v(1), v(2), v(3), v(4), v(5), v(6), v(7), v(8);
   Eigen::Matrix3d h = t2.inverse() * hn * t1;
@@ -81,28 +85,39 @@ HomographyFit ransac_homography(const std::vector<Eigen::Vector2d>& src, const s
   if (src.size() != dst.size() || src.size() < 4)
     throw std::invalid_argument("ransac_homography: need at least 4 correspondences of equal count, got " +
                                 std::to_string(src.size()) + " and " + std::to_string(dst.size()));
-  if (!(p.threshold_px > 0) || !(p.confidence > 0 && p.confidence < 1) || p.max_iterations < 1 || !(p.collinear_sine >= 0))
-    throw std::invalid_argument("ransac_homography: threshold > 0, confidence in (0, 1), max_iterations >= 1, collinear_sine >= 0");
+  if (!(p.threshold_px > 0) || !(p.confidence > 0 && p.confidence < 1) || p.max_iterations < 1 || !(p.collinear_sine >= 0) ||
+      p.refit_rounds < 0)
+    throw std::invalid_argument(
+        "ransac_homography: threshold > 0, confidence in (0, 1), max_iterations >= 1, collinear_sine >= 0, "
+        "refit_rounds >= 0");
   const int n = static_cast<int>(src.size());
   const double limit = 2.0 * p.threshold_px * p.threshold_px;
   std::mt19937_64 rng(p.seed);
   std::uniform_int_distribution<int> pick(0, n - 1);
 
-  // Inliers of a model; empty when it is singular.
-  const auto score = [&](const Eigen::Matrix3d& h, std::vector<std::uint8_t>& in) {
+  // Inliers of a model (none when it is singular) and the sum of their errors, which breaks ties between
+  // models with as many inliers (the tighter fit wins) so the result depends less on the sample order.
+  const auto score = [&](const Eigen::Matrix3d& h, std::vector<std::uint8_t>& in, double& error_sum) {
     in.assign(n, 0);
+    error_sum = 0.0;
     Eigen::FullPivLU<Eigen::Matrix3d> lu(h);
     if (!lu.isInvertible()) return 0;
     const Eigen::Matrix3d hi = lu.inverse();
     int count = 0;
-    for (int i = 0; i < n; ++i)
-      if (symmetric_transfer_error(h, hi, src[i], dst[i]) <= limit) in[i] = 1, ++count;
+    for (int i = 0; i < n; ++i) {
+      const double e = symmetric_transfer_error(h, hi, src[i], dst[i]);
+      if (e <= limit) in[i] = 1, ++count, error_sum += e;
+    }
     return count;
+  };
+  const auto better = [](int count, double error, int best_count, double best_error) {
+    return count > best_count || (count == best_count && error < best_error);
   };
 
   HomographyFit fit;
   std::vector<std::uint8_t> in;
   int best = 0;
+  double best_error = 0.0, error = 0.0;
   Eigen::Matrix3d best_h = Eigen::Matrix3d::Identity();
   long long needed = p.max_iterations;
   while (fit.iterations < std::min<long long>(needed, p.max_iterations)) {
@@ -121,35 +136,42 @@ HomographyFit ransac_homography(const std::vector<Eigen::Vector2d>& src, const s
       continue;
     }
     const Eigen::Matrix3d h = homography_dlt({a.begin(), a.end()}, {b.begin(), b.end()});
-    const int count = score(h, in);
-    if (count > best) {
+    const int count = score(h, in, error);
+    if (better(count, error, best, best_error)) {
+      const bool more = count > best;
       best = count;
+      best_error = error;
       best_h = h;
       // Adaptive count: samples needed for an all-inlier draw with the given confidence.
-      const double w = static_cast<double>(count) / n;
-      const double all_in = std::pow(w, 4);
-      needed = all_in >= 1.0 ? fit.iterations
-                             : static_cast<long long>(std::ceil(std::log(1 - p.confidence) / std::log(1 - all_in)));
+      if (more) {
+        const double w = static_cast<double>(count) / n;
+        const double all_in = std::pow(w, 4);
+        needed = all_in >= 1.0 ? fit.iterations
+                               : static_cast<long long>(std::ceil(std::log(1 - p.confidence) / std::log(1 - all_in)));
+      }
     }
   }
   if (best < 4) return fit;
-  // Re-fit on every inlier of the best sample's model, then take the inliers of the re-fit.
-  score(best_h, in);
-  std::vector<Eigen::Vector2d> s, d;
-  for (int i = 0; i < n; ++i)
-    if (in[i]) s.push_back(src[i]), d.push_back(dst[i]);
-  const Eigen::Matrix3d refit = homography_dlt(s, d);
-  std::vector<std::uint8_t> refit_in;
-  const int refit_count = score(refit, refit_in);
+  // Re-fit on every inlier of the best model, then on the re-fit's inliers, until the inlier set stops
+  // changing (a few rounds): the first re-fit's inliers still depend on which sample won.
   fit.ok = true;
-  if (refit_count >= best) {
+  fit.h = best_h;
+  score(best_h, fit.inliers, error);
+  fit.inlier_count = best;
+  for (int round = 0; round < p.refit_rounds; ++round) {
+    std::vector<Eigen::Vector2d> s, d;
+    for (int i = 0; i < n; ++i)
+      if (fit.inliers[i]) s.push_back(src[i]), d.push_back(dst[i]);
+    const Eigen::Matrix3d refit = homography_dlt(s, d);
+    std::vector<std::uint8_t> refit_in;
+    double refit_error = 0.0;
+    const int refit_count = score(refit, refit_in, refit_error);
+    if (refit_count < fit.inlier_count) break;  // the re-fit lost support: keep the model it came from
+    const bool same = refit_in == fit.inliers;
     fit.h = refit;
     fit.inliers = std::move(refit_in);
     fit.inlier_count = refit_count;
-  } else {
-    fit.h = best_h;
-    fit.inliers = std::move(in);
-    fit.inlier_count = best;
+    if (same) break;
   }
   return fit;
 }

@@ -16,10 +16,15 @@
 namespace twinrig::scenarios {
 namespace {
 
+// A layout whose card centre is off by more than this (px) gets a failure image too (the shipped
+// scenario's criterion on centre_error_px.max).
+constexpr double kCentreErrorShownPx = 3.0;
+
 class CardRecognition : public Task {
  public:
   CardRecognition(const Scenario& sc, sim::MujocoWorld& world)
       : sc_(sc), task_(sc.card_recognition), world_(world), rng_(sc.seed ^ 0x5EEDCA4DULL) {
+    task_.recognition.ransac.seed = sc.seed;  // here, not in the loader: `run --seed` changes sc.seed after it
     db_ = perception::CardDatabase::load_folder(task_.faces, task_.labels, task_.database);
     for (const auto& l : task_.labels) world.id(mjOBJ_BODY, "card_" + l);  // every label must be a card of the model
     for (const char* axis : {"a", "b", "c"}) {
@@ -97,6 +102,7 @@ class CardRecognition : public Task {
         used[i] = found = true;
         ++recognised_[rank];
         centre_errors_.push_back(err);
+        if (err > kCentreErrorShownPx) failure = true;  // shown among the failure images
         // Corner error up to the face's 180-degree symmetry.
         double e0 = 0, e1 = 0;
         for (std::size_t c = 0; c < 4; ++c) {
@@ -173,7 +179,7 @@ class CardRecognition : public Task {
   }
 
   const Scenario& sc_;
-  const CardRecognitionTask& task_;
+  CardRecognitionTask task_;  // a copy: the RANSAC seed is set from the run's seed
   sim::MujocoWorld& world_;
   std::mt19937_64 rng_;
   perception::CardDatabase db_;

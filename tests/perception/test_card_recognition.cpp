@@ -5,7 +5,10 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -61,25 +64,37 @@ Eigen::Matrix3d paste(cv::Mat& scene, const std::string& label, double cx, doubl
   Eigen::Matrix3d rs;
   rs << s * std::cos(a), -s * std::sin(a), cx, s * std::sin(a), s * std::cos(a), cy, tilt, 0, 1;
   const Eigen::Matrix3d h = rs * centre_face;
-  // Render by super-sampling: warp at 4x and shrink with area averaging (a camera integrates).
+  // Render by super-sampling: warp at 4x and shrink with area averaging (a camera integrates), only over
+  // the card's bounding box.
+  double x0 = scene.cols, y0 = scene.rows, x1 = 0, y1 = 0;
+  for (const Eigen::Vector2d& c : {Eigen::Vector2d(-0.5, -0.5), Eigen::Vector2d(f.cols - 0.5, -0.5),
+                                   Eigen::Vector2d(f.cols - 0.5, f.rows - 0.5), Eigen::Vector2d(-0.5, f.rows - 0.5)}) {
+    const Eigen::Vector3d q = h * Eigen::Vector3d(c.x(), c.y(), 1.0);
+    x0 = std::min(x0, q.x() / q.z()), x1 = std::max(x1, q.x() / q.z());
+    y0 = std::min(y0, q.y() / q.z()), y1 = std::max(y1, q.y() / q.z());
+  }
+  const cv::Rect roi = cv::Rect(static_cast<int>(std::floor(x0)) - 2, static_cast<int>(std::floor(y0)) - 2,
+                                static_cast<int>(std::ceil(x1 - x0)) + 5, static_cast<int>(std::ceil(y1 - y0)) + 5) &
+                       cv::Rect(0, 0, scene.cols, scene.rows);
   Eigen::Matrix3d up = Eigen::Matrix3d::Identity();
   up(0, 0) = up(1, 1) = 4.0;
-  up(0, 2) = up(1, 2) = 1.5;  // pixel centres: x_4 = 4 x + 1.5
+  up(0, 2) = 1.5 - 4.0 * roi.x;  // pixel centres: x_4 = 4 (x - roi.x) + 1.5
+  up(1, 2) = 1.5 - 4.0 * roi.y;
   const Eigen::Matrix3d h4 = up * h;
   cv::Mat hm(3, 3, CV_64F);
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) hm.at<double>(r, c) = h4(r, c);
   cv::Mat big, mask_big, ones(f.rows, f.cols, CV_8UC1, cv::Scalar(255));
-  cv::warpPerspective(f, big, hm, cv::Size(scene.cols * 4, scene.rows * 4), cv::INTER_LINEAR);
+  cv::warpPerspective(f, big, hm, cv::Size(roi.width * 4, roi.height * 4), cv::INTER_LINEAR);
   cv::warpPerspective(ones, mask_big, hm, big.size(), cv::INTER_LINEAR);
   cv::Mat small, mask;
-  cv::resize(big, small, scene.size(), 0, 0, cv::INTER_AREA);
-  cv::resize(mask_big, mask, scene.size(), 0, 0, cv::INTER_AREA);
-  for (int v = 0; v < scene.rows; ++v)
-    for (int u = 0; u < scene.cols; ++u) {
+  cv::resize(big, small, roi.size(), 0, 0, cv::INTER_AREA);
+  cv::resize(mask_big, mask, roi.size(), 0, 0, cv::INTER_AREA);
+  for (int v = 0; v < roi.height; ++v)
+    for (int u = 0; u < roi.width; ++u) {
       const double w = mask.at<uchar>(v, u) / 255.0;
       if (w <= 0) continue;
-      cv::Vec3b& p = scene.at<cv::Vec3b>(v, u);
+      cv::Vec3b& p = scene.at<cv::Vec3b>(roi.y + v, roi.x + u);
       const cv::Vec3b q = small.at<cv::Vec3b>(v, u);
       // `small` is premultiplied by the coverage w (black outside the face).
       for (int k = 0; k < 3; ++k) p[k] = static_cast<uchar>(std::clamp(std::lround((1 - w) * p[k] + q[k]), 0L, 255L));
@@ -166,6 +181,46 @@ TEST(CardRecognition, SeveralCardsAtOnceEachWithItsLabel) {
   }
 }
 
+// Court cards of one rank share their figure (the generator draws one per rank, the suits differ in their
+// pips, colours and ornaments): every face, turned in 30-degree steps at the size the rig's Xtion sees
+// (82 px), four at a time, is found with its own label; nothing else is found.
+TEST(CardRecognition, EveryFaceAtEveryTurnWithItsLabel) {
+  const std::vector<std::string> labels = {"KH", "QH", "JH", "KD", "QD", "JD", "KS", "QS", "JS", "KC", "QC", "JC"};
+  const std::array<Eigen::Vector2d, 4> places = {Eigen::Vector2d(150, 130), Eigen::Vector2d(470, 125),
+                                                 Eigen::Vector2d(190, 355), Eigen::Vector2d(480, 350)};
+  int found = 0, total = 0, wrong = 0;
+  double worst = 0.0;
+  for (int deg = 0; deg < 360; deg += 30) {
+    for (std::size_t first = 0; first < labels.size(); first += 4) {
+      cv::Mat scene = background();
+      std::vector<Eigen::Matrix3d> hs;
+      for (std::size_t k = 0; k < 4; ++k)
+        hs.push_back(paste(scene, labels[first + k], places[k].x(), places[k].y(), deg + 7.0 * k, 82.0));
+      const auto dets = recognise_cards(from_mat(scene), database());
+      for (std::size_t k = 0; k < 4; ++k) {
+        ++total;
+        const CardDetection* d = find(dets, labels[first + k]);
+        if (d == nullptr) {
+          ADD_FAILURE() << labels[first + k] << " at " << deg + 7 * k << " deg not found";
+          continue;
+        }
+        const auto& ref = database().cards()[static_cast<std::size_t>(d->database_index)];
+        const double err = (d->centre_px - projected_centre(hs[k], ref.corners)).norm();
+        if (err < 10.0) ++found, worst = std::max(worst, err);
+      }
+      wrong += static_cast<int>(dets.size()) - 4;
+      for (const auto& d : dets)
+        if (std::find(labels.begin() + static_cast<long>(first), labels.begin() + static_cast<long>(first) + 4, d.label) ==
+            labels.begin() + static_cast<long>(first) + 4)
+          ADD_FAILURE() << "wrong label " << d.label << " at " << deg << " deg";
+    }
+  }
+  std::printf("every face at every turn: %d / %d found, centre error max %.2f px\n", found, total, worst);
+  EXPECT_EQ(found, total);
+  EXPECT_EQ(wrong, 0);
+  EXPECT_LT(worst, 1.5);
+}
+
 TEST(CardRecognition, NoCardAndDistractorsGiveNoDetection) {
   cv::Mat scene = background();
   EXPECT_TRUE(recognise_cards(from_mat(scene), database()).empty());
@@ -180,7 +235,10 @@ TEST(CardRecognition, NoCardAndDistractorsGiveNoDetection) {
   cv::Mat mirrored = background();
   paste(mirrored, "JD", 320, 240, 10, 88.0);
   cv::flip(mirrored, mirrored, 1);
-  EXPECT_TRUE(recognise_cards(from_mat(mirrored), database()).empty());
+  const auto mirrored_dets = recognise_cards(from_mat(mirrored), database());
+  for (const auto& d : mirrored_dets)
+    ADD_FAILURE() << "mirrored card: " << d.label << " at " << d.centre_px.transpose() << ", " << d.inliers << " inliers of "
+                  << d.matches << " matches";
 }
 
 TEST(CardRecognition, LoadingErrorsNameTheFile) {

@@ -134,3 +134,48 @@ TEST(Homography, DeterministicForASeedAndCardCentreIsTheMeanOfItsCorners) {
   bad.confidence = 1.0;
   EXPECT_THROW(ransac_homography(d.src, d.dst, bad), std::invalid_argument);
 }
+
+// The result should depend on the data, not on which sample won: with the features on the middle of the
+// card only (a court card's portrait) the card's corners are extrapolated, and one re-fit on the winning
+// sample's inliers leaves the projected centre wandering with the sampler's seed; re-fitting until the
+// inliers settle keeps it within a fraction of a pixel.
+TEST(Homography, CardCentreHardlyDependsOnTheSamplerSeed) {
+  const std::array<Eigen::Vector2d, 4> corners = {Eigen::Vector2d(0, 0), {300, 0}, {300, 420}, {0, 420}};
+  const Eigen::Vector2d truth = projected_centre(card_homography(), corners);
+  double worst_spread[2] = {0, 0}, worst_error[2] = {0, 0};
+  for (unsigned data_seed = 1; data_seed <= 10; ++data_seed) {
+    std::mt19937 rng(data_seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::normal_distribution<double> g(0.0, 0.4);
+    std::vector<Eigen::Vector2d> src, dst;
+    for (int i = 0; i < 60; ++i) {
+      const Eigen::Vector2d p(75 + 150 * u(rng), 105 + 210 * u(rng));
+      Eigen::Vector2d q = apply_homography(card_homography(), p) + Eigen::Vector2d(g(rng), g(rng));
+      if (u(rng) < 0.3) q = Eigen::Vector2d(640 * u(rng), 480 * u(rng));
+      src.push_back(p), dst.push_back(q);
+    }
+    for (int variant = 0; variant < 2; ++variant) {
+      std::vector<Eigen::Vector2d> centres;
+      for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+        HomographyRansacParams p;
+        p.threshold_px = 2.5;
+        p.seed = seed;
+        if (variant == 0) p.refit_rounds = 1;
+        const HomographyFit fit = ransac_homography(src, dst, p);
+        ASSERT_TRUE(fit.ok);
+        centres.push_back(projected_centre(fit.h, corners));
+      }
+      Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+      for (const auto& c : centres) mean += c / static_cast<double>(centres.size());
+      for (const auto& c : centres) {
+        worst_spread[variant] = std::max(worst_spread[variant], (c - mean).norm());
+        worst_error[variant] = std::max(worst_error[variant], (c - truth).norm());
+      }
+    }
+  }
+  std::printf("centre over 20 sampler seeds x 10 data sets: one re-fit spread %.3f px, error %.3f px; "
+              "re-fit until settled spread %.3f px, error %.3f px\n",
+              worst_spread[0], worst_error[0], worst_spread[1], worst_error[1]);
+  EXPECT_LT(worst_spread[1], 0.25);
+  EXPECT_LT(worst_spread[1], worst_spread[0]);
+}

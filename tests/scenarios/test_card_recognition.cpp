@@ -38,6 +38,25 @@ TEST(CardRecognitionScenario, EightLayoutsAreRecognisedAndScored) {
   fs::remove_all(out);
 }
 
+// `twinrig run --seed N` (RunOptions::seed, what sweeps use) and `--set seed=N` are the same run: every
+// seeded part (layouts, colour noise, RANSAC) follows the run's seed.
+TEST(CardRecognitionScenario, SeedOptionAndSeedKeyGiveTheSameRun) {
+  const fs::path out = fs::temp_directory_path() / ("twinrig_cards_seed_" + std::to_string(::getpid()));
+  scenarios::ScenarioOverrides o;
+  o.settings = {"task.layouts=4", "duration=0.8"};
+  const auto by_option = scenarios::run_scenario(scenarios::load_scenario(kScenario, o), {out / "a", false, false, 3});
+  o.settings.push_back("seed=3");
+  const auto by_key = scenarios::run_scenario(scenarios::load_scenario(kScenario, o), {out / "b", false, false, std::nullopt});
+  ASSERT_TRUE(by_option.error.empty()) << by_option.error;
+  ASSERT_TRUE(by_key.error.empty()) << by_key.error;
+  EXPECT_EQ(by_option.seed, 3u);
+  for (const auto& [name, value] : by_key.metrics) {
+    if (name.rfind("time.", 0) == 0) continue;
+    EXPECT_EQ(by_option.metrics.at(name), value) << name;
+  }
+  fs::remove_all(out);
+}
+
 TEST(CardRecognitionScenario, BadTaskKeysNameTheKey) {
   EXPECT_NE(error_of({"task.labels=[KH, XZ]"}).find("task.labels: 'XZ' is not a court-card label"), std::string::npos)
       << error_of({"task.labels=[KH, XZ]"});

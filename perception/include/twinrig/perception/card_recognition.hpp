@@ -102,6 +102,11 @@ struct CardRecognitionParams {
   /// Ratio test over the whole database (nearest / nearest rival; the same face point in another view
   /// and its mirror image are not rivals).
   double max_ratio = 0.8;
+  /// Court cards of one rank share their figure: a frame feature whose nearest database features are the
+  /// same face point on several cards (same face size, within max(2 px, 1.5 s)) is not rejected by the
+  /// ratio test but votes for each of those cards; among the candidates found at one place the one with the
+  /// most inliers (its own, unshared features decide) is kept. Off: the rival is any other card's feature.
+  bool shared_points_not_rivals = true;
   HomographyRansacParams ransac = [] {
     HomographyRansacParams r;
     r.threshold_px = 2.5;
@@ -114,7 +119,11 @@ struct CardRecognitionParams {
   double guided_radius_px = 2.0;
   double guided_max_distance = 0.5;  ///< unit-length descriptors: 0..2
   int min_inliers = 10;              ///< accepted detections have at least this many inlier frame features
-  double min_inlier_ratio = 0.3;    ///< inlier frame features / matched frame features of that card
+  /// ... of which at least this many matched this card better than every other card (not only a point it
+  /// shares with others: the frame and corner indices are common to all faces, a figure to its rank).
+  int min_distinct_inliers = 8;
+  /// Inliers among the frame features this card won outright / those features.
+  double min_inlier_ratio = 0.3;
   double min_side_px = 15.0;         ///< every side of the projected quadrilateral at least this long
   double max_area_fraction = 0.5;    ///< its area at most this share of the frame
   /// The projected aspect (mean long side / mean short side) within [a / f, a f] of the face's aspect a.
@@ -129,6 +138,7 @@ struct CardDetection {
   std::array<Eigen::Vector2d, 4> corners_px; ///< the face's corners in the frame (see the header note)
   Eigen::Vector2d centre_px = Eigen::Vector2d::Zero();  ///< projected_centre of the corners (paper sec. 3.2)
   int inliers = 0;                           ///< frame features consistent with the homography
+  int distinct_inliers = 0;                  ///< of them, those whose nearest database feature is on this card
   int matches = 0;                           ///< frame features matched to this card
 };
 

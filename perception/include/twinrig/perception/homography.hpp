@@ -38,11 +38,14 @@ struct HomographyRansacParams {
   int max_iterations = 5000;            ///< cap on samples drawn (degenerate ones included)
   double collinear_sine = 0.01;         ///< see degenerate_sample (about 0.6 degrees)
   std::uint64_t seed = 1;               ///< the sampler's seed: same input and seed, same result
+  /// Re-fits on all inliers after sampling: each round fits the current inliers and takes the new model's
+  /// inliers, until they stop changing or a re-fit would lose inliers (1: the paper's single re-fit).
+  int refit_rounds = 10;
 };
 
 struct HomographyFit {
   bool ok = false;                      ///< a model with at least 4 inliers was found
-  Eigen::Matrix3d h = Eigen::Matrix3d::Identity();  ///< re-fitted on all inliers of the best sample
+  Eigen::Matrix3d h = Eigen::Matrix3d::Identity();  ///< re-fitted on the inliers (see refit_rounds)
   std::vector<std::uint8_t> inliers;    ///< per correspondence, under the final model
   int inlier_count = 0;
   int iterations = 0;                   ///< samples drawn
