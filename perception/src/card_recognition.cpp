@@ -221,7 +221,7 @@ std::vector<CardDetection> recognise_cards(const ColourImage& frame, const CardD
     float second = std::numeric_limits<float>::infinity();
     for (std::size_t k = 1; k < kKeep && idx[k] >= 0; ++k) {
       const CardReference& other = db.cards()[static_cast<std::size_t>(card[k])];
-      if (card[k] == card[0] || (p.shared_points_not_rivals && other.width == ref.width && other.height == ref.height)) {
+      if (card[k] == card[0] || (p.shared_points_vote && other.width == ref.width && other.height == ref.height)) {
         const SurfKeypoint& o = other.features.keypoints[static_cast<std::size_t>(idx[k])];
         const Eigen::Vector2d pj(o.x, o.y);
         if ((pj - p1).norm() < tol || (pj - m1).norm() < tol) {

@@ -551,6 +551,8 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
       k.ransac.threshold_px = r.number("ransac_threshold", k.ransac.threshold_px, 0.0, 50.0, true);
       k.min_inliers = static_cast<int>(r.integer("min_inliers", k.min_inliers, 4, 10000));
       k.min_inlier_ratio = r.number("min_inlier_ratio", k.min_inlier_ratio, 0.0, 1.0);
+      k.min_distinct_inliers = static_cast<int>(r.integer("min_distinct_inliers", k.min_distinct_inliers, 0, 10000));
+      k.shared_points_vote = r.boolean("shared_points_vote", k.shared_points_vote);
       r.finish();
     } else if (sc.task_type == "squeeze") {
       SqueezeTask& task = sc.squeeze;

@@ -106,7 +106,7 @@ struct CardRecognitionParams {
   /// same face point on several cards (same face size, within max(2 px, 1.5 s)) is not rejected by the
   /// ratio test but votes for each of those cards; among the candidates found at one place the one with the
   /// most inliers (its own, unshared features decide) is kept. Off: the rival is any other card's feature.
-  bool shared_points_not_rivals = true;
+  bool shared_points_vote = true;
   HomographyRansacParams ransac = [] {
     HomographyRansacParams r;
     r.threshold_px = 2.5;
