@@ -105,7 +105,7 @@ struct CardRecognitionParams {
   HomographyRansacParams ransac = [] {
     HomographyRansacParams r;
     r.threshold_px = 2.5;
-    r.max_iterations = 2000;
+    r.max_iterations = 10000;
     return r;
   }();
   /// Guided re-matching after the first fit (0: off): frame features within this distance (px) of a
