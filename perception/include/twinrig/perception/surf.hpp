@@ -45,9 +45,10 @@ inline constexpr int kSurfOctaves = 4;
 inline constexpr double kSurfHessianThreshold = 100.0;
 /// Default sampling step (px) of the first octave. Bay et al. 2008, sec. 3.3, double the sampling
 /// interval with every octave; OpenSURF starts at 2, OpenCV at 1. We default to 1: the detector
-/// takes about 4x as long as with step 2 (~4 ms instead of ~1 ms on 400 x 300 px), but in the
-/// tests the worst-case rotation repeatability is 0.79 instead of 0.74 and the scale repeatability
-/// 0.77..0.90 instead of 0.79..0.86, with better orientations.
+/// takes about 4x as long as with step 2 (~3 ms instead of ~1 ms on 400 x 300 px), but in the
+/// tests the rotation repeatability is 0.91 (worst angle 0.87) instead of 0.89 (0.82), the scale
+/// repeatability 0.90..0.96 instead of 0.88..0.90, with better orientations (worst share within
+/// 15 degrees 0.82 instead of 0.77).
 inline constexpr int kSurfInitialStep = 1;
 /// Bay et al. 2008, sec. 4.1: orientation from Haar responses of side 4s at sample points spaced s
 /// within a radius of 6s around the keypoint, weighted by a Gaussian of sigma 2s, summed in a
@@ -185,11 +186,13 @@ struct SurfMatchParams {
 
 /// Fast-Hessian detection (Bay et al. 2008, sec. 3; parallel-manipulator paper, sec. 3.1): box-filter
 /// Hessian responses per octave and layer, 3 x 3 x 3 non-maximum suppression above the threshold,
-/// Newton-step interpolation of (x, y, L) (candidates with any |offset| > 0.5 are dropped, and so are
+/// Newton-step interpolation of (x, y, L) (candidates whose fitted extremum leaves the 3 x 3 x 3
+/// samples of the fit, any |offset| > 1 in grid units, are dropped as in OpenCV's SURF, and so are
 /// those whose interpolated response H(X^) = H + g.X^ / 2 falls to the threshold or below; the
 /// parallel-manipulator paper, sec. 3.1.4, applies its 0.03 contrast test to H(X^) the same way, its
-/// text states the inequality both ways), then the orientation of each keypoint unless params.upright. Keypoints come in a fixed order (octave,
-/// row, layer, column of the discrete maximum). A response is computed only where the whole filter
+/// text states the inequality both ways), then the orientation of each keypoint unless
+/// params.upright. Keypoints come in a fixed order (octave, row, layer, column of the discrete
+/// maximum). A response is computed only where the whole filter
 /// lies inside the image, so no keypoint lies closer than about half its filter side to the border.
 /// Cost: 32 integral-image look-ups per response (20 at unit step) on every grid point of every
 /// layer; memory: three grid rows per layer, not whole response maps.
