@@ -742,7 +742,8 @@ TEST(SurfInvariance, DescriptorRotation) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Comparison with OpenCV's SIFT (printed, not asserted)
+// Comparison with OpenCV's SIFT: repeatability asserted, timing printed (the benchmark figure is
+// tests/bench/bench_perception.cpp, BM_Surf / BM_Sift)
 
 namespace {
 
@@ -799,6 +800,14 @@ TEST(SurfVsSift, TimingAndRepeatability) {
   const auto surf_scale = scale_repeatability(image, surf);
   const auto sift_rot = rotation_repeatability(image, sift_detect);
   const auto sift_scale = scale_repeatability(image, sift_detect);
+  // Repeatability falls as weaker keypoints are let in, and SURF's default threshold keeps fewer than
+  // SIFT: SURF once more at a threshold of 40, where it keeps about as many as SIFT (325 vs 339 on
+  // the original image).
+  SurfParams many;
+  many.hessian_threshold = 40.0;
+  const Detector surf_many = [&many](const cv::Mat& im, const cv::Mat& mask) { return surf_detect(im, mask, many); };
+  const auto many_rot = rotation_repeatability(image, surf_many);
+  const auto many_scale = scale_repeatability(image, surf_many);
   for (const RotationResult& r : sift_rot)
     std::printf("SIFT rotation %3d deg: keypoints %zu / %zu, match ratio %.3f, angle inliers %.3f\n", r.angle,
                 r.count0, r.count1, r.match_ratio, r.angle_inliers);
@@ -815,15 +824,34 @@ TEST(SurfVsSift, TimingAndRepeatability) {
               sift_t1.wall_ms / surf_t.wall_ms);
   std::printf("  cv::SIFT, %d threads:   %.2f ms wall (%.1fx SURF wall)\n", threads, sift_tn.wall_ms,
               sift_tn.wall_ms / surf_t.wall_ms);
-  std::printf("  rotation repeatability (mean / min over 0..345 deg): SURF %.3f / %.3f, SIFT %.3f / %.3f\n",
+  std::printf("  rotation repeatability (mean / min over 0..345 deg): SURF %.3f / %.3f, SIFT %.3f / %.3f "
+              "(keypoints in the masked original: SURF %zu, SIFT %zu)\n",
               mean_match_ratio(surf_rot), min_match_ratio(surf_rot), mean_match_ratio(sift_rot),
-              min_match_ratio(sift_rot));
+              min_match_ratio(sift_rot), surf_rot.front().count0, sift_rot.front().count0);
   std::printf("  scale repeatability (mean / min over 1.5, 2, 2.5):   SURF %.3f / %.3f, SIFT %.3f / %.3f\n",
               mean_match_ratio(surf_scale), min_match_ratio(surf_scale), mean_match_ratio(sift_scale),
               min_match_ratio(sift_scale));
+  for (std::size_t i = 0; i < surf_scale.size(); ++i)
+    std::printf("    scale %.1f: SURF %.3f (%zu keypoints), SIFT %.3f (%zu)\n", surf_scale[i].scale,
+                surf_scale[i].match_ratio, surf_scale[i].count1, sift_scale[i].match_ratio, sift_scale[i].count1);
+  std::printf("  SURF at threshold %.0f (%zu / %zu keypoints): rotation %.3f / %.3f, scale %.3f / %.3f\n",
+              many.hessian_threshold, many_rot.front().count0, many_scale.front().count0, mean_match_ratio(many_rot),
+              min_match_ratio(many_rot), mean_match_ratio(many_scale), min_match_ratio(many_scale));
   std::printf("SUMMARY: SURF %.1f ms vs SIFT %.1f ms (1 thread, CPU time, %.1fx) at repeatability %.2f vs %.2f "
-              "(rotation), %.2f vs %.2f (scale)\n",
+              "(rotation), %.2f vs %.2f (scale); %zu vs %zu keypoints\n",
               surf_t.cpu_ms, sift_t1.cpu_ms, sift_t1.cpu_ms / surf_t.cpu_ms, mean_match_ratio(surf_rot),
-              mean_match_ratio(sift_rot), mean_match_ratio(surf_scale), mean_match_ratio(sift_scale));
-  SUCCEED();
+              mean_match_ratio(sift_rot), mean_match_ratio(surf_scale), mean_match_ratio(sift_scale), surf_count,
+              sift_count);
+
+  // The goal: repeatability no worse than SIFT's, on the same images in the same run. Both
+  // detectors are deterministic on these fixed images (the figures repeat to the last digit), so no
+  // tolerance. Timing is not asserted (a shared machine): see the benchmark.
+  EXPECT_GE(mean_match_ratio(surf_rot), mean_match_ratio(sift_rot));
+  EXPECT_GE(mean_match_ratio(surf_scale), mean_match_ratio(sift_scale));
+  ASSERT_EQ(surf_scale.size(), sift_scale.size());
+  for (std::size_t i = 0; i < surf_scale.size(); ++i)
+    EXPECT_GE(surf_scale[i].match_ratio, sift_scale[i].match_ratio) << "scale " << surf_scale[i].scale;
+  // And with about as many keypoints as SIFT.
+  EXPECT_GE(mean_match_ratio(many_rot), mean_match_ratio(sift_rot));
+  EXPECT_GE(mean_match_ratio(many_scale), mean_match_ratio(sift_scale));
 }
