@@ -69,7 +69,7 @@ if(TWINRIG_WITH_SIM)
   twinrig_warnings(bench_rgbd_frame)
 
   add_executable(bench_perception bench/bench_perception.cpp)
-  target_link_libraries(bench_perception PRIVATE perception benchmark::benchmark)
+  target_link_libraries(bench_perception PRIVATE perception benchmark::benchmark ${OpenCV_LIBS})
   target_compile_definitions(bench_perception PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   twinrig_warnings(bench_perception)
 

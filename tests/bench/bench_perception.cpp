@@ -147,4 +147,49 @@ static void BM_RecogniseCards(benchmark::State& state) {
 }
 BENCHMARK(BM_RecogniseCards)->Unit(benchmark::kMillisecond);
 
+// SURF against OpenCV's SIFT on the same grey frame (the card frame above, 640 x 480), detection and
+// description, both on one thread: the speed goal (SURF >= 3x faster than SIFT; its
+// repeatability half is asserted by SurfVsSift.TimingAndRepeatability in tests/perception/test_surf.cpp,
+// which prints the same ratio on its 400 x 300 test image).
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+
+#include "twinrig/perception/surf.hpp"
+
+static Image<std::uint8_t> card_frame_grey() {
+  const std::filesystem::path src = TWINRIG_SOURCE_DIR;
+  return to_grey(read_colour_image(src / "tests/data/card_frame.png"));
+}
+
+static void BM_SurfDetectDescribe(benchmark::State& state) {
+  const Image<std::uint8_t> grey = card_frame_grey();
+  std::size_t n = 0;
+  for (auto _ : state) {
+    const SurfFeatures f = detect_and_describe_surf(grey);
+    n = f.keypoints.size();
+    benchmark::DoNotOptimize(f.descriptors.data());
+  }
+  state.counters["keypoints"] = static_cast<double>(n);
+}
+BENCHMARK(BM_SurfDetectDescribe)->Unit(benchmark::kMillisecond);
+
+static void BM_SiftDetectDescribe(benchmark::State& state) {
+  const Image<std::uint8_t> grey = card_frame_grey();
+  const cv::Mat image(grey.height, grey.width, CV_8UC1, const_cast<std::uint8_t*>(grey.data.data()));
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  const cv::Ptr<cv::SIFT> sift = cv::SIFT::create();
+  std::size_t n = 0;
+  for (auto _ : state) {
+    std::vector<cv::KeyPoint> kps;
+    cv::Mat desc;
+    sift->detectAndCompute(image, cv::noArray(), kps, desc);
+    n = kps.size();
+    benchmark::DoNotOptimize(desc.data);
+  }
+  cv::setNumThreads(threads);
+  state.counters["keypoints"] = static_cast<double>(n);
+}
+BENCHMARK(BM_SiftDetectDescribe)->Unit(benchmark::kMillisecond);
+
 BENCHMARK_MAIN();
