@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -376,7 +377,32 @@ double orientation(const IntegralImage& ii, const SurfKeypoint& kp, const Orient
     responses[n++] = {fast_angle(dy, dx), smp.weight * dx, smp.weight * dy};
   }
   if (n == 0) return 0.0;
-  std::sort(responses, responses + n, [](const Response& a, const Response& b) { return a.angle < b.angle; });
+  // Sort by angle: a counting sort into angular buckets, then an insertion sort, which has little
+  // left to do (~2 responses per bucket). The order is that of a comparison sort except among equal
+  // angles (which changes the window sums below by rounding at most); std::sort's ~750 unpredictable
+  // branches on ~109 responses were about a fifth of the orientation cost (0.4 of 2.4 ms for the
+  // 209 keypoints of the 400 x 300 test image).
+  {
+    constexpr int kBuckets = 64;
+    constexpr int kMaxResponses = static_cast<int>(sizeof(responses) / sizeof(responses[0]));
+    int start[kBuckets + 1] = {};
+    std::uint8_t bucket[kMaxResponses];
+    for (int q = 0; q < n; ++q) {
+      const int b = std::min(kBuckets - 1, static_cast<int>(responses[q].angle * (kBuckets / kTwoPi)));
+      bucket[q] = static_cast<std::uint8_t>(b);
+      ++start[b + 1];
+    }
+    for (int b = 0; b < kBuckets; ++b) start[b + 1] += start[b];
+    Response sorted[kMaxResponses];
+    for (int q = 0; q < n; ++q) sorted[start[bucket[q]]++] = responses[q];
+    for (int q = 1; q < n; ++q) {
+      const Response r = sorted[q];
+      int j = q;
+      for (; j > 0 && sorted[j - 1].angle > r.angle; --j) sorted[j] = sorted[j - 1];
+      sorted[j] = r;
+    }
+    std::copy(sorted, sorted + n, responses);
+  }
 
   // Exact sliding window of pi/3: the window starting at each response angle holds every response
   // with angle in [a_i, a_i + pi/3) (wrapping around 2 pi); these are all distinct windows.
