@@ -152,10 +152,23 @@ Contour ContourTracker::contour() const {
 
 namespace twinrig::perception {
 
-std::vector<std::uint8_t> ContourTracker::occluding_edges(const DepthImage& depth_m, double margin_m) const {
+std::vector<std::uint8_t> ContourTracker::blocked_rays(double radius_px) const {
+  if (!started_) return {};
+  const Eigen::Vector2d centre = map_->centre() + Eigen::Vector2d(start_.window.x, start_.window.y);
+  const std::vector<Crossing> cs = crossings();
+  std::vector<std::uint8_t> out(cs.size(), 0);
+  for (std::size_t i = 0; i < cs.size(); ++i) out[i] = (cs[i].mid - centre).norm() < radius_px;
+  return out;
+}
+
+std::vector<std::uint8_t> ContourTracker::occluding_edges(const DepthImage& depth_m, double margin_m,
+                                                          int inward_search_px) const {
   if (!started_) return {};
   if (depth_m.width != width_ || depth_m.height != height_)
     throw std::invalid_argument("ContourTracker::occluding_edges: depth size differs from the frames'");
+  if (inward_search_px < 0)
+    throw std::invalid_argument("ContourTracker::occluding_edges: inward search must be >= 0 px, got " +
+                                std::to_string(inward_search_px));
   // Nearest valid depth within 12 px from `from` along `dir`: structured light leaves holes at edges
   // (projector shadows, grazing incidence on a rounded occluder), and the silhouette of a rounded
   // occluder rises away from its edge. 0: none.
@@ -170,9 +183,12 @@ std::vector<std::uint8_t> ContourTracker::occluding_edges(const DepthImage& dept
     }
     return best;
   };
-  // First valid depth from `from` along `dir`, up to 6 px. 0: none.
+  // First valid depth from `from` along `dir`, up to `inward_search_px`. 0: none. Beside an occluder
+  // the object lies in the occluder's projector shadow, without readings: the Kinect's projector is
+  // 7.5 cm to the side of its camera, and a finger 2-7 cm above the object casts a shadow 5-15 px wide
+  // on it (fx b (1 / z_finger - 1 / z_object)), wider still along an oblique ray.
   const auto first_along = [&](const Eigen::Vector2d& from, const Eigen::Vector2d& dir) {
-    for (int k = 0; k <= 6; ++k) {
+    for (int k = 0; k <= inward_search_px; ++k) {
       const Eigen::Vector2d q = from + k * dir;
       const int u = static_cast<int>(std::lround(q.x())), v = static_cast<int>(std::lround(q.y()));
       if (u < 0 || v < 0 || u >= width_ || v >= height_) return 0.0f;

@@ -133,8 +133,15 @@ void MaterialPerception::on_frame(const perception::RgbdFrame& frame, const Eige
   latest_t_ = frame.timestamp;
   fixation_ = fixation_px;
   latest_.contour = tracker_.contour();
-  latest_.occluded = params_.occlusion_margin_m > 0 ? tracker_.occluding_edges(depth, params_.occlusion_margin_m)
+  // Points left out of the comparison: occluding edges (from depth) and rays blocked at the click.
+  latest_.occluded = params_.occlusion_margin_m > 0 ? tracker_.occluding_edges(depth, params_.occlusion_margin_m,
+                                                                               params_.occlusion_inward_search_px)
                                                     : std::vector<std::uint8_t>();
+  if (params_.blocked_ray_radius_px > 0) {
+    const std::vector<std::uint8_t> blocked = tracker_.blocked_rays(params_.blocked_ray_radius_px);
+    if (latest_.occluded.empty()) latest_.occluded.assign(blocked.size(), 0);
+    for (std::size_t i = 0; i < blocked.size(); ++i) latest_.occluded[i] |= blocked[i];
+  }
   have_latest_ = !latest_.contour.empty();
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   ++frames_tracked_;

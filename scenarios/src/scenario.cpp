@@ -602,6 +602,9 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
         ch.enabled = true;
         ch.fixation_jitter_px = p.number("fixation_jitter", 0.0, 0.0, 200.0);
         ch.occlusion_margin_m = p.number("occlusion_margin", ch.occlusion_margin_m, 0.0, 1.0);
+        ch.occlusion_inward_search_px =
+            static_cast<int>(p.integer("occlusion_inward_search", ch.occlusion_inward_search_px, 0, 200));
+        ch.blocked_ray_radius_px = p.number("blocked_ray_radius", ch.blocked_ray_radius_px, 0.0, 1000.0);
         if (p.has("adapt_torque")) {
           Section a = p.section("adapt_torque");
           for (auto k : {perception::Material::kRigid, perception::Material::kElastic, perception::Material::kPlastic,

@@ -17,8 +17,11 @@ struct Frame {
 };
 
 // Box top covering columns [left, left + 120) and rows [200, 280); with `bar`, a grey bar 5 cm above
-// the box over columns [300, 330) down to row 250 (a finger lying over the object).
-Frame scene(int left, bool bar = false) {
+// the box over columns [300, 330) down to row 250 (a finger lying over the object). With `shadow_px`,
+// the bar is nearer than the sensor's minimum range (no depth) and casts a projector shadow that wide
+// on the box to its left (no depth there either), as a Kinect's projector 7.5 cm to the right of its
+// camera does.
+Frame scene(int left, bool bar = false, int shadow_px = 0) {
   Frame f{ColourImage(640, 480, 3), DepthImage(640, 480, 1, 1.0f)};
   for (int v = 0; v < 480; ++v)
     for (int u = 0; u < 640; ++u) {
@@ -29,8 +32,9 @@ Frame scene(int left, bool bar = false) {
       if (box) f.depth.at(u, v) = 0.95f;
       if (bar && u >= 300 && u < 330 && v < 250) {
         for (int k = 0; k < 3; ++k) f.rgb.at(u, v, k) = 140;
-        f.depth.at(u, v) = 0.90f;
+        f.depth.at(u, v) = shadow_px > 0 ? 0.0f : 0.90f;
       }
+      if (bar && box && u >= 300 - shadow_px && u < 300 && v < 250) f.depth.at(u, v) = 0.0f;
     }
   return f;
 }
@@ -120,4 +124,57 @@ TEST(ContourTracker, MarksTheEdgesOfAnOccluderButNotTheObjectOutline) {
   EXPECT_GE(on_bar_marked, on_bar * 9 / 10) << "the bar's edges are occluding edges";
   EXPECT_GT(outline, 100);
   EXPECT_EQ(outline_marked, 0) << "the box's own outline (the table is farther) is not";
+}
+
+TEST(ContourTracker, MarksAnOccluderEdgeAcrossItsProjectorShadowOnTheObject) {
+  ContourTrackerParams params;
+  params.selection.pixel_stride = 4;
+  ContourTracker tracker(params);
+  // The click left of the bar: rays from it cross the bar's left edge, and inwards from there they run
+  // through the bar's 10 px projector shadow on the box (16-21 px along the rays).
+  const Frame f = scene(260, true, 10);
+  ASSERT_TRUE(tracker.start(f.rgb, f.depth, kinect_v1_intrinsics(), {265, 265}).selection.ok());
+  const Contour c = tracker.contour();
+  const std::vector<std::uint8_t> occluded = tracker.occluding_edges(f.depth, 0.005);
+  const std::vector<std::uint8_t> occluded_6px = tracker.occluding_edges(f.depth, 0.005, 6);
+  ASSERT_EQ(occluded.size(), c.size());
+  int on_edge = 0, marked = 0, marked_6px = 0, outline = 0, outline_marked = 0;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const Eigen::Vector2d& p = c[i];
+    if (std::abs(p.x() - 299.5) < 2.5 && p.y() > 205 && p.y() < 245) {
+      ++on_edge;
+      marked += occluded[i] != 0;
+      marked_6px += occluded_6px[i] != 0;
+    } else if (outline_distance(p, 260) < 2.5 && (p.x() < 280 || p.x() > 335)) {
+      ++outline;
+      outline_marked += occluded[i] != 0;
+    }
+  }
+  EXPECT_GT(on_edge, 5) << "the rays from the click end on the bar's left edge";
+  EXPECT_GE(marked, on_edge * 9 / 10) << "the bar's edge is an occluding edge";
+  EXPECT_LE(marked_6px, on_edge / 10) << "searching 6 px inwards ends in the shadow, without the object's depth";
+  EXPECT_GT(outline, 60);
+  EXPECT_EQ(outline_marked, 0) << "the box's own outline is not";
+  EXPECT_THROW(tracker.occluding_edges(f.depth, 0.005, -1), std::invalid_argument);
+}
+
+TEST(ContourTracker, MarksTheContourPointsNearTheClickAsBlockedRays) {
+  ContourTrackerParams params;
+  params.selection.pixel_stride = 4;
+  params.subpixel_contour = false;  // contour() is then the crossings blocked_rays measures
+  ContourTracker tracker(params);
+  EXPECT_TRUE(tracker.blocked_rays().empty()) << "nothing before start";
+  const Frame f = scene(260);
+  const Eigen::Vector2d click(320, 240);
+  ASSERT_TRUE(tracker.start(f.rgb, f.depth, kinect_v1_intrinsics(), click).selection.ok());
+  const Contour c = tracker.contour();
+  double nearest = 1e9;
+  for (const auto& p : c) nearest = std::min(nearest, (p - click).norm());
+  ASSERT_GT(nearest, 30.0) << "the box outline is far from its centre";
+  const auto count = [](const std::vector<std::uint8_t>& v) { return std::count(v.begin(), v.end(), 1); };
+  EXPECT_EQ(tracker.blocked_rays().size(), c.size());
+  EXPECT_EQ(count(tracker.blocked_rays()), 0) << "the default radius keeps the whole outline";
+  EXPECT_EQ(count(tracker.blocked_rays(nearest - 0.01)), 0);
+  EXPECT_GE(count(tracker.blocked_rays(nearest + 0.01)), 1);
+  EXPECT_EQ(count(tracker.blocked_rays(1000.0)), static_cast<long>(c.size()));
 }

@@ -21,6 +21,21 @@
 
 namespace twinrig::perception {
 
+/// How far (px) ContourTracker::occluding_edges looks inwards from a contour point for the object's
+/// depth (ours, not in the paper). A structured-light sensor has no reading where its projector's
+/// light is blocked: beside an occluder (a finger 2-7 cm above the object, seen by a Kinect 0.46 m
+/// above it, whose projector is 7.5 cm beside the camera) the object is in a shadow
+/// fx b (1 / z_occluder - 1 / z_object) = 5-15 px wide, more along an oblique ray. Searching only
+/// 6 px left the finger edges on the shadow side unmarked.
+inline constexpr int kOcclusionInwardSearchPx = 24;
+
+/// Contour points nearer the fixation point than this (px) are rays the tracker lost, not outline
+/// (ours, not in the paper): the user clicks inside the object, whose outline is tens of pixels away,
+/// but when a fingertip comes to lie over the click, the log-polar rays through it are blocked at the
+/// centre, and the level set, which only moves its boundary, cannot grow back past the fingertip
+/// along them; those rows keep a crossing at the first rings (within ~5 px of the click).
+inline constexpr double kBlockedRayRadiusPx = 8.0;
+
 struct ContourTrackerParams {
   ObjectSelectionParams selection;
   /// Level-set parameters; wrap_rows is always set (theta is periodic).
@@ -76,9 +91,16 @@ class ContourTracker {
   /// (nearest reading within 12 px) is nearer the camera than the depth just inside by more than
   /// `margin_m` (a finger lying over the object), or there is no reading at all within 12 px outside
   /// (an occluder nearer than the sensor's minimum range); 0 where it is the object's own outline or
-  /// the object has no reading there. `depth_m`: the frame's
+  /// the object has no reading there. The depth inside is the first reading within
+  /// `inward_search_px` px inwards along the ray from the fixation point (the object beside an
+  /// occluder lies in its projector shadow; see kOcclusionInwardSearchPx). `depth_m`: the frame's
   /// metric depth, registered to the colour image.
-  std::vector<std::uint8_t> occluding_edges(const DepthImage& depth_m, double margin_m) const;
+  /// @throws std::invalid_argument on a depth image of another size or a negative search.
+  std::vector<std::uint8_t> occluding_edges(const DepthImage& depth_m, double margin_m,
+                                            int inward_search_px = kOcclusionInwardSearchPx) const;
+  /// Per point of contour(): 1 where it lies within `radius_px` of the fixation point, a ray blocked
+  /// at the centre (see kBlockedRayRadiusPx), else 0. Empty before start.
+  std::vector<std::uint8_t> blocked_rays(double radius_px = kBlockedRayRadiusPx) const;
   const LogPolarMap& map() const { return *map_; }
   const FastLevelSet& level_set() const { return level_set_; }
 
