@@ -8,6 +8,7 @@
 #include <array>
 #include <filesystem>
 
+#include "load_error.hpp"
 #include "material_perception.hpp"
 #include "twinrig/perception/tum_dataset.hpp"
 #include "twinrig/scenarios/runner.hpp"
@@ -27,6 +28,23 @@ scenarios::Report run_trimmed(const std::string& material, std::uint64_t seed = 
   return r;
 }
 }  // namespace
+
+TEST(Squeeze, ReadsTheOcclusionKeysAndRejectsBadValues) {
+  const fs::path file = fs::path(TWINRIG_SOURCE_DIR) / "scenarios/squeeze_rigid.yaml";
+  scenarios::ScenarioOverrides o;
+  const auto defaults = scenarios::load_scenario(file, o);
+  EXPECT_EQ(defaults.squeeze.characterise.occlusion_inward_search_px, perception::kOcclusionInwardSearchPx);
+  EXPECT_EQ(defaults.squeeze.characterise.blocked_ray_radius_px, perception::kBlockedRayRadiusPx);
+  o.settings = {"task.characterise.occlusion_inward_search=6", "task.characterise.blocked_ray_radius=0"};
+  const auto set = scenarios::load_scenario(file, o);
+  EXPECT_EQ(set.squeeze.characterise.occlusion_inward_search_px, 6);
+  EXPECT_EQ(set.squeeze.characterise.blocked_ray_radius_px, 0.0);
+  for (const std::string key : {"occlusion_inward_search", "blocked_ray_radius"}) {
+    const std::string e = test::load_error(file, {"task.characterise." + key + "=-1"});
+    EXPECT_NE(e.find("squeeze_rigid.yaml"), std::string::npos) << key << ": " << e;
+    EXPECT_NE(e.find(key), std::string::npos) << key << ": " << e;
+  }
+}
 
 TEST(Squeeze, EachMaterialPassesItsCriteria) {
   for (const char* m : {"rigid", "elastic", "plastic", "elasto_plastic"}) {
