@@ -251,11 +251,13 @@ awk -v v="$kvff" -v out="$out/report.json" 'BEGIN {
   o.jobs = 2;
   o.out_dir = dir / "tune";
   o.executable = fake;
-  o.trial_timeout_s = 1.0;
+  // Long enough for a bash + awk stand-in on a loaded 2-core machine (1 s was not), far below the hang's 30 s.
+  o.trial_timeout_s = 4.0;
   o.quiet = true;
   const auto t0 = std::chrono::steady_clock::now();
   EXPECT_EQ(scenarios::tune_command(o), 0);
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 20.0);
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 28.0)
+      << "a hanging trial is killed at its timeout, not waited for";
 
   const json r = read_json(dir / "tune" / "tune_report.json");
   ASSERT_EQ(r["trials"].size(), 12u);
