@@ -237,7 +237,7 @@ TEST(CardRecognition, NoCardAndDistractorsGiveNoDetection) {
   cv::flip(mirrored, mirrored, 1);
   const auto mirrored_dets = recognise_cards(from_mat(mirrored), database());
   for (const auto& d : mirrored_dets)
-    ADD_FAILURE() << "mirrored card: " << d.label << " at " << d.centre_px.transpose() << ", " << d.inliers << " inliers of "
+    ADD_FAILURE() << "mirrored card: " << d.label << " at " << d.centre_px.transpose() << ", " << d.inliers << " inliers (" << d.distinct_inliers << " distinct) of "
                   << d.matches << " matches";
 }
 

@@ -537,7 +537,8 @@ printf '{"passed": true, "metrics": {}, "criteria": [], "labels": {"material.cla
 // Every shipped example sweep expands and validates (every run loads as a scenario).
 TEST(Sweep, ShippedSweepsExpandAndValidate) {
   const std::map<std::string, std::size_t> expected = {
-      {"manipulator_gains.yaml", 18}, {"camera_noise.yaml", 24}, {"squeeze_lighting.yaml", 60}, {"material.yaml", 80}};
+      {"manipulator_gains.yaml", 18}, {"camera_noise.yaml", 24}, {"squeeze_lighting.yaml", 60}, {"material.yaml", 80},
+      {"card_recognition.yaml", 10}, {"pick_and_place.yaml", 8}};
   std::size_t seen = 0;
   for (const auto& f : fs::directory_iterator(kSource / "scenarios" / "sweeps")) {
     if (f.path().extension() != ".yaml") continue;

@@ -121,7 +121,7 @@ struct CardRecognitionParams {
   int min_inliers = 10;              ///< accepted detections have at least this many inlier frame features
   /// ... of which at least this many matched this card better than every other card (not only a point it
   /// shares with others: the frame and corner indices are common to all faces, a figure to its rank).
-  int min_distinct_inliers = 8;
+  int min_distinct_inliers = 10;
   /// Inliers among the frame features this card won outright / those features.
   double min_inlier_ratio = 0.3;
   double min_side_px = 15.0;         ///< every side of the projected quadrilateral at least this long
