@@ -18,6 +18,9 @@ using perception::Material;
 
 namespace {
 
+// Blocked rays are dropped only while this many contour points remain (else the frame keeps them all).
+constexpr std::size_t kMinContourPoints = 8;
+
 const char* const kStageNames[3] = {"initial (bw0)", "most deformed (bw1)", "released (bw2)"};
 
 // The colour image as a BGR cv::Mat (copied).
@@ -133,14 +136,26 @@ void MaterialPerception::on_frame(const perception::RgbdFrame& frame, const Eige
   latest_t_ = frame.timestamp;
   fixation_ = fixation_px;
   latest_.contour = tracker_.contour();
-  // Points left out of the comparison: occluding edges (from depth) and rays blocked at the click.
+  // Points left out of the comparison: occluding edges (from depth) are marked (they still place the
+  // sequence's start and break runs); rays blocked at the click are not the outline at all and are dropped,
+  // since kept and sorted by their angle about the contour's centre they interleave with the outline near
+  // them and misalign the DTW there (docs/material_rig.md).
   latest_.occluded = params_.occlusion_margin_m > 0 ? tracker_.occluding_edges(depth, params_.occlusion_margin_m,
                                                                                params_.occlusion_inward_search_px)
                                                     : std::vector<std::uint8_t>();
   if (params_.blocked_ray_radius_px > 0) {
     const std::vector<std::uint8_t> blocked = tracker_.blocked_rays(params_.blocked_ray_radius_px);
-    if (latest_.occluded.empty()) latest_.occluded.assign(blocked.size(), 0);
-    for (std::size_t i = 0; i < blocked.size(); ++i) latest_.occluded[i] |= blocked[i];
+    perception::Contour kept;
+    std::vector<std::uint8_t> kept_occluded;
+    for (std::size_t i = 0; i < blocked.size(); ++i) {
+      if (blocked[i]) continue;
+      kept.push_back(latest_.contour[i]);
+      if (!latest_.occluded.empty()) kept_occluded.push_back(latest_.occluded[i]);
+    }
+    if (kept.size() >= kMinContourPoints) {
+      latest_.contour = std::move(kept);
+      latest_.occluded = std::move(kept_occluded);
+    }
   }
   have_latest_ = !latest_.contour.empty();
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
