@@ -119,8 +119,9 @@ struct CardRecognitionParams {
   double guided_radius_px = 2.0;
   double guided_max_distance = 0.5;  ///< unit-length descriptors: 0..2
   int min_inliers = 10;              ///< accepted detections have at least this many inlier frame features
-  /// ... of which at least this many matched this card better than every other card (not only a point it
-  /// shares with others: the frame and corner indices are common to all faces, a figure to its rank).
+  /// ... of which at least this many had their nearest database feature on this card ("distinct"): a
+  /// feature on the card's own artwork always does, one on a point it shares with other faces (the frame
+  /// and corner indices are common to all, a figure to its rank) only when this card's copy is the nearest.
   int min_distinct_inliers = 10;
   /// Inliers among the frame features this card won outright / those features.
   double min_inlier_ratio = 0.3;
