@@ -19,7 +19,7 @@ class ManipulatorTracking : public Task {
   ManipulatorTracking(const Scenario& sc, sim::MujocoWorld& world)
       : sc_(sc), task_(sc.manipulator_tracking), world_(world),
         geometry_(control::load_parallel_manipulator(task_.rig.urdf)),
-        device_(world, device_config(sc)),
+        device_(world, manipulator_device_config(sc.manipulator_tracking.rig, sc.seed)),
         path_(vec(task_.start), 0.0),
         controller_(geometry_, task_.rig.gains, task_.rig.cylinder.piston_area, 1.0 / task_.rig.control_rate_hz) {
     for (const auto* p : {&task_.start, &task_.goal})
@@ -80,13 +80,6 @@ class ManipulatorTracking : public Task {
     std::array<double, 3> volts;
   };
 
-  static sim::SimulatedManipulatorConfig device_config(const Scenario& sc) {
-    sim::SimulatedManipulatorConfig c;
-    c.cylinder = sc.manipulator_tracking.rig.cylinder;
-    c.pressure_noise_pa = sc.manipulator_tracking.rig.pressure_noise_pa;
-    c.seed = sc.seed;
-    return c;
-  }
   // One DAQ sample: read, the Cartesian servo (inverse kinematics and one pneumatic servo per axis), write.
   void control() {
     const control::ManipulatorControlSample c = controller_.update(device_.read(), path_);

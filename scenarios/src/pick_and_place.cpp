@@ -56,7 +56,7 @@ class PickAndPlace : public Task {
  public:
   PickAndPlace(const Scenario& sc, sim::MujocoWorld& world)
       : sc_(sc), task_(sc.pick_and_place), world_(world), geometry_(control::load_parallel_manipulator(task_.rig.urdf)),
-        device_(world, device_config(sc)), suction_(world, suction_config()),
+        device_(world, manipulator_device_config(sc.pick_and_place.rig, sc.seed)), suction_(world, suction_config()),
         controller_(geometry_, task_.rig.gains, task_.rig.cylinder.piston_area, 1.0 / task_.rig.control_rate_hz),
         path_(vec(task_.park), 0.0), hand_(world),
         webcam_(world, task_.webcam, perception::CameraIntrinsics{640, 480, 554.0, 554.0, 319.5, 239.5, 0.0, 0.0}),
@@ -186,13 +186,6 @@ class PickAndPlace : public Task {
     bool released = false;
   };
 
-  static sim::SimulatedManipulatorConfig device_config(const Scenario& sc) {
-    sim::SimulatedManipulatorConfig c;
-    c.cylinder = sc.pick_and_place.rig.cylinder;
-    c.pressure_noise_pa = sc.pick_and_place.rig.pressure_noise_pa;
-    c.seed = sc.seed;
-    return c;
-  }
   sim::SuctionCupConfig suction_config() const {
     sim::SuctionCupConfig c;
     for (const auto& label : sim::model_card_labels(world_)) c.parts.push_back("card_" + label);

@@ -1,6 +1,7 @@
 #include "task.hpp"
 
 #include "camera_accuracy.hpp"
+#include "twinrig/sim/simulated_manipulator.hpp"
 
 namespace twinrig::scenarios {
 
@@ -18,6 +19,14 @@ std::unique_ptr<Task> make_task(const Scenario& sc, sim::MujocoWorld& world) {
   if (sc.task_type == "card_recognition") return make_card_recognition(sc, world);
   if (sc.task_type == "pick_and_place") return make_pick_and_place(sc, world);
   throw ScenarioError(sc.file.string() + ": task.type: unknown task '" + sc.task_type + "'");
+}
+
+sim::SimulatedManipulatorConfig manipulator_device_config(const ManipulatorRig& rig, std::uint64_t seed) {
+  sim::SimulatedManipulatorConfig c;
+  c.cylinder = rig.cylinder;
+  c.pressure_noise_pa = rig.pressure_noise_pa;
+  c.seed = seed;
+  return c;
 }
 
 }  // namespace twinrig::scenarios

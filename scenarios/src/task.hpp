@@ -10,6 +10,10 @@
 #include "twinrig/scenarios/scenario.hpp"
 #include "twinrig/sim/simulated_camera.hpp"
 
+namespace twinrig::sim {
+struct SimulatedManipulatorConfig;
+}
+
 namespace twinrig::scenarios {
 
 class Task {
@@ -31,5 +35,8 @@ class Task {
 
 /// The scenario's task on `world` (which is in its initial state). @throws on bad model names.
 std::unique_ptr<Task> make_task(const Scenario& scenario, sim::MujocoWorld& world);
+
+/// The simulated manipulator of a task's rig (cylinders, pressure-sensor noise) seeded by the run's seed.
+sim::SimulatedManipulatorConfig manipulator_device_config(const ManipulatorRig& rig, std::uint64_t seed);
 
 }  // namespace twinrig::scenarios
