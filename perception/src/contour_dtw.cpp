@@ -221,6 +221,32 @@ ContourSequence order_contour(const Contour& pixels, const std::vector<std::uint
 }
 
 
+FlaggedContour densify_closed_contour(const FlaggedContour& contour, double spacing_px, double max_step_px) {
+  if (!(spacing_px > 0.0) || !(max_step_px > 0.0))
+    throw std::invalid_argument("densify_closed_contour: spacing and largest step must be positive, got " +
+                                std::to_string(spacing_px) + " and " + std::to_string(max_step_px));
+  const std::size_t n = contour.points.size();
+  const std::vector<std::uint8_t>& in = contour.left_out;
+  if (!in.empty() && in.size() != n)
+    throw std::invalid_argument("densify_closed_contour: " + std::to_string(in.size()) + " flags for " +
+                                std::to_string(n) + " points");
+  const auto left_out = [&](std::size_t i) { return !in.empty() && in[i] != 0; };
+  FlaggedContour out;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t next = (i + 1) % n;
+    const Eigen::Vector2d& a = contour.points[i];
+    const Eigen::Vector2d& b = contour.points[next];
+    const double length = (b - a).norm();
+    const int steps = n > 1 ? std::max(1, static_cast<int>(std::ceil(length / spacing_px - 1e-9))) : 1;
+    const bool unseen = left_out(i) || left_out(next) || length > max_step_px;
+    for (int k = 0; k < steps; ++k) {
+      out.points.push_back(a + (static_cast<double>(k) / steps) * (b - a));
+      out.left_out.push_back(k == 0 ? left_out(i) : unseen);
+    }
+  }
+  return out;
+}
+
 int default_band(int m, int n) {
   // Hui et al., sec. III-D: v = max(max(M, N) / 5, |M - N|)
   return std::max(std::max(m, n) / kBandDivisor, std::abs(m - n));

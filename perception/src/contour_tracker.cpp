@@ -161,6 +161,22 @@ std::vector<std::uint8_t> ContourTracker::blocked_rays(double radius_px) const {
   return out;
 }
 
+FlaggedContour ContourTracker::outline(const DepthImage& depth_m, const OutlineParams& p) const {
+  if (!(p.spacing_px >= 0) || !(p.blocked_ray_radius_px >= 0) || !(p.occlusion_margin_m >= 0) || !(p.max_step_px > 0))
+    throw std::invalid_argument("ContourTracker::outline: spacing, blocked-ray radius and occlusion margin must be >= 0, "
+                                "the largest step > 0");
+  FlaggedContour c{contour(), {}};
+  if (c.points.empty()) return c;
+  std::vector<std::uint8_t> left_out = p.occlusion_margin_m > 0 ? occluding_edges(depth_m, p.occlusion_margin_m, p.occlusion_inward_search_px)
+                                                                : std::vector<std::uint8_t>(c.points.size(), 0);
+  if (p.blocked_ray_radius_px > 0) {
+    const std::vector<std::uint8_t> blocked = blocked_rays(p.blocked_ray_radius_px);
+    for (std::size_t i = 0; i < blocked.size(); ++i) left_out[i] = left_out[i] || blocked[i];
+  }
+  c.left_out = std::move(left_out);
+  return p.spacing_px > 0 ? densify_closed_contour(c, p.spacing_px, p.max_step_px) : c;
+}
+
 std::vector<std::uint8_t> ContourTracker::occluding_edges(const DepthImage& depth_m, double margin_m,
                                                           int inward_search_px) const {
   if (!started_) return {};

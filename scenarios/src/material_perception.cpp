@@ -18,9 +18,6 @@ using perception::Material;
 
 namespace {
 
-// Blocked rays are dropped only while this many contour points remain (else the frame keeps them all).
-constexpr std::size_t kMinContourPoints = 8;
-
 const char* const kStageNames[3] = {"initial (bw0)", "most deformed (bw1)", "released (bw2)"};
 
 // The colour image as a BGR cv::Mat (copied).
@@ -34,7 +31,7 @@ cv::Mat to_bgr(const perception::ColourImage& rgb) {
   return m;
 }
 
-// Contour points in `colour`; occluding-edge points (left out of the comparison) in cyan.
+// Contour points in `colour`; points left out of the comparison (occluding edges, blocked rays, jumps) in cyan.
 // `dots`: 3 x 3 px dots, which survive the video's JPEG compression; else single pixels.
 void draw_contour(cv::Mat& img, const perception::Contour& c, const std::vector<std::uint8_t>& occluded,
                   const cv::Scalar& colour, bool dots = false) {
@@ -135,28 +132,11 @@ void MaterialPerception::on_frame(const perception::RgbdFrame& frame, const Eige
   latest_.colour = frame.colour;
   latest_t_ = frame.timestamp;
   fixation_ = fixation_px;
-  latest_.contour = tracker_.contour();
-  // Points left out of the comparison: occluding edges (from depth) are marked (they still place the
-  // sequence's start and break runs); rays blocked at the click are not the outline at all and are dropped,
-  // since kept and sorted by their angle about the contour's centre they interleave with the outline near
-  // them and misalign the DTW there (docs/material_rig.md).
-  latest_.occluded = params_.occlusion_margin_m > 0 ? tracker_.occluding_edges(depth, params_.occlusion_margin_m,
-                                                                               params_.occlusion_inward_search_px)
-                                                    : std::vector<std::uint8_t>();
-  if (params_.blocked_ray_radius_px > 0) {
-    const std::vector<std::uint8_t> blocked = tracker_.blocked_rays(params_.blocked_ray_radius_px);
-    perception::Contour kept;
-    std::vector<std::uint8_t> kept_occluded;
-    for (std::size_t i = 0; i < blocked.size(); ++i) {
-      if (blocked[i]) continue;
-      kept.push_back(latest_.contour[i]);
-      if (!latest_.occluded.empty()) kept_occluded.push_back(latest_.occluded[i]);
-    }
-    if (kept.size() >= kMinContourPoints) {
-      latest_.contour = std::move(kept);
-      latest_.occluded = std::move(kept_occluded);
-    }
-  }
+  // Occluding edges and blocked rays are marked: they place the sequence's start and break runs, but
+  // stay out of DIST_l (docs/material_rig.md).
+  perception::FlaggedContour c = tracker_.outline(depth, params_.outline);
+  latest_.contour = std::move(c.points);
+  latest_.occluded = std::move(c.left_out);
   have_latest_ = !latest_.contour.empty();
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   ++frames_tracked_;
@@ -178,8 +158,7 @@ void MaterialPerception::capture(int trial, Stage stage) {
   if (trial < 0 || trial >= static_cast<int>(trials_.size()) || !have_latest_) return;
   Trial& t = trials_[trial];
   Snapshot snap = latest_;
-  snap.sequence = snap.occluded.empty() ? perception::order_contour(snap.contour)
-                                        : perception::order_contour(snap.contour, snap.occluded);
+  snap.sequence = perception::order_contour(snap.contour, snap.occluded, perception::kOrderedTraversal);
   t.stage[static_cast<int>(stage)] = std::move(snap);
   t.time[static_cast<int>(stage)] = latest_t_;
   if (t.stage[0] && t.stage[1] && t.stage[2] && !t.decision)
@@ -240,7 +219,7 @@ void MaterialPerception::finish(std::map<std::string, double>& metrics, std::map
     }
     cv::Mat row;
     cv::hconcat(panels, row);
-    cv::putText(row, "trial " + std::to_string(i + 1) + ": " + std::string(perception::to_string(d.material)) + "  (magenta: contour, cyan: occluding edges, yellow: bw0)",
+    cv::putText(row, "trial " + std::to_string(i + 1) + ": " + std::string(perception::to_string(d.material)) + "  (magenta: contour, cyan: left out (occluding edges, jumps), yellow: bw0)",
                 {6, row.rows - 8}, cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(20, 20, 20), 1, cv::LINE_AA);
     write_png(out / ("trial_" + std::to_string(i + 1) + "_contours.png"), row);
     outputs[p + "contours"] = "trial_" + std::to_string(i + 1) + "_contours.png";

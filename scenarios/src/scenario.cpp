@@ -602,10 +602,12 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
         if (!task.kind) t.fail_key("characterise", "needs material.kind, the true class to score against");
         ch.enabled = true;
         ch.fixation_jitter_px = p.number("fixation_jitter", 0.0, 0.0, 200.0);
-        ch.occlusion_margin_m = p.number("occlusion_margin", ch.occlusion_margin_m, 0.0, 1.0);
-        ch.occlusion_inward_search_px =
-            static_cast<int>(p.integer("occlusion_inward_search", ch.occlusion_inward_search_px, 0, 200));
-        ch.blocked_ray_radius_px = p.number("blocked_ray_radius", ch.blocked_ray_radius_px, 0.0, 1000.0);
+        perception::OutlineParams& o = ch.outline;
+        o.occlusion_margin_m = p.number("occlusion_margin", o.occlusion_margin_m, 0.0, 1.0);
+        o.occlusion_inward_search_px = static_cast<int>(p.integer("occlusion_inward_search", o.occlusion_inward_search_px, 0, 200));
+        o.blocked_ray_radius_px = p.number("blocked_ray_radius", o.blocked_ray_radius_px, 0.0, 1000.0);
+        o.spacing_px = p.number("contour_spacing", o.spacing_px, 0.0, 100.0);
+        o.max_step_px = p.number("contour_max_step", o.max_step_px, 0.0, 10000.0, true);
         if (p.has("adapt_torque")) {
           Section a = p.section("adapt_torque");
           for (auto k : {perception::Material::kRigid, perception::Material::kElastic, perception::Material::kPlastic,

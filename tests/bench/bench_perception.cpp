@@ -54,19 +54,24 @@ void BM_LevelSetTracking(benchmark::State& state) {
 }
 BENCHMARK(BM_LevelSetTracking)->Unit(benchmark::kMillisecond);
 
-// Everything the squeeze task runs on a frame once the object is selected: tracking, the contour in
-// image pixels with sub-pixel edges, occluding edges from depth, the contour sequence, and the
-// comparison with the initial contour (DTW, DIST_l, deformation test, score).
+// Everything the squeeze task runs on a frame once the object is selected, and the comparison it runs
+// at a capture: tracking, the contour in image pixels with sub-pixel edges, occluding edges from depth,
+// the 1 px chain (ContourTracker::outline), the contour sequence, and the comparison with the initial
+// contour (DTW, DIST_l, deformation test, score).
 void BM_PerceptionPipeline(benchmark::State& state) {
   const Frame a = scene(257), b = scene(258);
   ContourTracker tracker(squeeze_params());
   tracker.start(a.rgb, a.depth, kinect_v1_intrinsics(), {320, 250});
-  const ContourSequence initial = order_contour(tracker.contour(), tracker.occluding_edges(a.depth, 0.005));
+  const auto sequence = [&](const DepthImage& depth) {
+    const FlaggedContour c = tracker.outline(depth);
+    return order_contour(c.points, c.left_out, kOrderedTraversal);
+  };
+  const ContourSequence initial = sequence(a.depth);
   bool flip = false;
   for (auto _ : state) {
     const Frame& f = (flip = !flip) ? b : a;
     tracker.track(f.rgb);
-    const ContourSequence now = order_contour(tracker.contour(), tracker.occluding_edges(f.depth, 0.005));
+    const ContourSequence now = sequence(f.depth);
     benchmark::DoNotOptimize(compare_contours(initial, now));
   }
 }

@@ -446,3 +446,71 @@ TEST(ContourCompare, OccludedEntriesBreakDisplacedRuns) {
   EXPECT_LE(c.longest_run, 3) << "two runs of two on either side of the occluder";
   EXPECT_FALSE(c.deformed);
 }
+
+// The paper's contour is the pixel chain of a binary image; a tracker's one point per angle is divided
+// into steps of at most the spacing, closing the last segment back to the first point.
+TEST(ContourDensify, DividesEverySegmentAndKeepsTheCorners) {
+  const FlaggedContour square{{{0, 0}, {10, 0}, {10, 4}, {0, 4}}, {0, 1, 0, 0}};
+  const FlaggedContour d = densify_closed_contour(square, 1.0);
+  ASSERT_EQ(d.points.size(), 28u) << "a 10 x 4 square: 28 one-pixel steps";
+  ASSERT_EQ(d.left_out.size(), d.points.size());
+  for (std::size_t k = 0; k < d.points.size(); ++k)
+    EXPECT_NEAR((d.points[(k + 1) % d.points.size()] - d.points[k]).norm(), 1.0, 1e-12) << k;
+  // Every original point is kept, in order.
+  EXPECT_EQ(d.points[0], Eigen::Vector2d(0, 0));
+  EXPECT_EQ(d.points[10], Eigen::Vector2d(10, 0));
+  EXPECT_EQ(d.points[14], Eigen::Vector2d(10, 4));
+  EXPECT_EQ(d.points[24], Eigen::Vector2d(0, 4));
+  // New points are left out where either end is: (10, 0) is, so are 1 .. 9 before it and 11 .. 13
+  // after it, but not the corners next to it.
+  for (std::size_t k = 0; k < d.points.size(); ++k) {
+    const bool flagged = (k >= 1 && k <= 13);
+    EXPECT_EQ(d.left_out[k] != 0, flagged) << k << " at " << d.points[k].transpose();
+  }
+  // A densified contour is a closed chain: order_contour keeps its traversal.
+  EXPECT_EQ(order_contour(d.points, d.left_out).method, ContourOrderMethod::kChain);
+  // Without flags, only segments longer than the largest step are left out: the two 10 px sides.
+  const FlaggedContour jumps = densify_closed_contour({square.points, {}}, 1.0, 5.0);
+  ASSERT_EQ(jumps.left_out.size(), 28u);
+  for (std::size_t k = 0; k < jumps.points.size(); ++k) {
+    const bool flagged = (k >= 1 && k <= 9) || (k >= 15 && k <= 23);
+    EXPECT_EQ(jumps.left_out[k] != 0, flagged) << k;
+  }
+}
+
+TEST(ContourDensify, ShortSegmentsStayAndBadInputThrows) {
+  const FlaggedContour fine{{{0, 0}, {0.5, 0}, {0.5, 0.5}}, {}};
+  EXPECT_EQ(densify_closed_contour(fine, 1.0).points, fine.points);
+  EXPECT_EQ(densify_closed_contour(fine, 1.0).left_out, std::vector<std::uint8_t>(3, 0));
+  const FlaggedContour one{{{3, 4}}, {1}};
+  const FlaggedContour d = densify_closed_contour(one, 1.0);
+  EXPECT_EQ(d.points, one.points);
+  EXPECT_EQ(d.left_out, std::vector<std::uint8_t>{1});
+  EXPECT_THROW(densify_closed_contour(fine, 0.0), std::invalid_argument);
+  EXPECT_THROW(densify_closed_contour(fine, std::nan("")), std::invalid_argument);
+  EXPECT_THROW(densify_closed_contour(fine, 1.0, 0.0), std::invalid_argument);
+  EXPECT_THROW(densify_closed_contour({{{0, 0}, {1, 1}}, {1}}, 1.0), std::invalid_argument);
+}
+
+// Why the comparison wants the pixel chain: an end of the object moved out by 6 px, seen as one point
+// per angle (8 degrees apart here), is 3 entries in a row, "not deformed" by the paper's rule; as the
+// pixel chain of the same outline it is 15 continuous pixels.
+TEST(ContourDensify, AStretchDisplacedBySixPixelsIsDeformedAsAPixelChain) {
+  const auto polygon = [](double stretch) {
+    Contour c;
+    for (int k = 0; k < 45; ++k) {
+      const double t = 2.0 * kPi * k / 45;
+      const double r = 50.0 + (k >= 10 && k <= 12 ? stretch : 0.0);
+      c.emplace_back(100.0 + r * std::cos(t), 100.0 - r * std::sin(t));
+    }
+    return c;
+  };
+  const Contour a = polygon(0.0), b = polygon(6.0);
+  const ContourComparison sparse = compare_contours(order_contour(a, 100.0), order_contour(b, 100.0));
+  EXPECT_EQ(sparse.longest_run, 3);
+  EXPECT_FALSE(sparse.deformed);
+  const auto dense = [](const Contour& c) { return order_contour(densify_closed_contour({c, {}}, 1.0).points); };
+  const ContourComparison chain = compare_contours(dense(a), dense(b));
+  EXPECT_GT(chain.longest_run, 10);
+  EXPECT_TRUE(chain.deformed);
+}

@@ -178,3 +178,52 @@ TEST(ContourTracker, MarksTheContourPointsNearTheClickAsBlockedRays) {
   EXPECT_GE(count(tracker.blocked_rays(nearest + 0.01)), 1);
   EXPECT_EQ(count(tracker.blocked_rays(1000.0)), static_cast<long>(c.size()));
 }
+
+// outline(): the contour the comparison takes, divided to the paper's pixel chain with the occluding
+// edges and blocked rays of the tracker's own points marked in one flag vector.
+TEST(ContourTracker, OutlineIsThePixelChainWithTheLeftOutPointsMarked) {
+  ContourTrackerParams params;
+  params.selection.pixel_stride = 4;
+  ContourTracker tracker(params);
+  const Frame f = scene(260, true);
+  EXPECT_TRUE(tracker.outline(f.depth).points.empty()) << "nothing before start";
+  ASSERT_TRUE(tracker.start(f.rgb, f.depth, kinect_v1_intrinsics(), {320, 265}).selection.ok());
+  const FlaggedContour sparse = tracker.outline(f.depth, {.occlusion_margin_m = 0.01, .spacing_px = 0.0});
+  EXPECT_EQ(sparse.points, tracker.contour());
+  EXPECT_EQ(sparse.left_out, tracker.occluding_edges(f.depth, 0.01)) << "no ray is blocked at 8 px here";
+  const FlaggedContour chain = tracker.outline(f.depth, {.occlusion_margin_m = 0.01});
+  ASSERT_EQ(chain.left_out.size(), chain.points.size());
+  EXPECT_GT(chain.points.size(), 2 * sparse.points.size()) << "the box's 400 px outline, 1 px apart";
+  for (std::size_t k = 0; k < chain.points.size(); ++k)
+    EXPECT_LE((chain.points[(k + 1) % chain.points.size()] - chain.points[k]).norm(), 1.0 + 1e-9) << k;
+  // Every original point is in the chain with its flag. Points divided along a step of the box's own
+  // outline stay unmarked; along a jump (the bar cuts the tracked outline short of the box's top corners:
+  // steps of 40-53 px) they are marked.
+  std::size_t found = 0, on_outline = 0, on_outline_marked = 0, on_jumps = 0, on_jumps_marked = 0;
+  for (std::size_t k = 0; k < chain.points.size(); ++k) {
+    if (found < sparse.points.size() && chain.points[k] == sparse.points[found]) {
+      EXPECT_EQ(chain.left_out[k], sparse.left_out[found]) << k;
+      ++found;
+      continue;
+    }
+    const Eigen::Vector2d& a = sparse.points[found - 1];
+    const Eigen::Vector2d& b = sparse.points[found % sparse.points.size()];
+    if ((b - a).norm() > kMaxOutlineStepPx) {
+      ++on_jumps;
+      on_jumps_marked += chain.left_out[k] != 0;
+    } else if (!sparse.left_out[found - 1] && !sparse.left_out[found % sparse.points.size()]) {
+      ++on_outline;
+      on_outline_marked += chain.left_out[k] != 0;
+      EXPECT_LT(outline_distance(chain.points[k], 260), 2.0) << chain.points[k].transpose();  // chords cut corners
+    }
+  }
+  EXPECT_EQ(found, sparse.points.size());
+  EXPECT_GT(on_outline, 150u);
+  EXPECT_EQ(on_outline_marked, 0u);
+  EXPECT_GT(on_jumps, 80u);
+  EXPECT_EQ(on_jumps_marked, on_jumps);
+  // A blocked-ray radius beyond the whole outline marks every point.
+  const FlaggedContour all = tracker.outline(f.depth, {.blocked_ray_radius_px = 1000.0});
+  EXPECT_EQ(std::count(all.left_out.begin(), all.left_out.end(), 1), static_cast<long>(all.points.size()));
+  EXPECT_THROW(tracker.outline(f.depth, {.spacing_px = -1.0}), std::invalid_argument);
+}

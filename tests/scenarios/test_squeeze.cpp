@@ -33,13 +33,17 @@ TEST(Squeeze, ReadsTheOcclusionKeysAndRejectsBadValues) {
   const fs::path file = fs::path(TWINRIG_SOURCE_DIR) / "scenarios/squeeze_rigid.yaml";
   scenarios::ScenarioOverrides o;
   const auto defaults = scenarios::load_scenario(file, o);
-  EXPECT_EQ(defaults.squeeze.characterise.occlusion_inward_search_px, perception::kOcclusionInwardSearchPx);
-  EXPECT_EQ(defaults.squeeze.characterise.blocked_ray_radius_px, perception::kBlockedRayRadiusPx);
-  o.settings = {"task.characterise.occlusion_inward_search=6", "task.characterise.blocked_ray_radius=0"};
+  EXPECT_EQ(defaults.squeeze.characterise.outline.occlusion_inward_search_px, perception::kOcclusionInwardSearchPx);
+  EXPECT_EQ(defaults.squeeze.characterise.outline.blocked_ray_radius_px, perception::kBlockedRayRadiusPx);
+  EXPECT_EQ(defaults.squeeze.characterise.outline.spacing_px, perception::kOutlineSpacingPx);
+  o.settings = {"task.characterise.occlusion_inward_search=6", "task.characterise.blocked_ray_radius=0",
+                "task.characterise.contour_spacing=0", "task.characterise.contour_max_step=30"};
   const auto set = scenarios::load_scenario(file, o);
-  EXPECT_EQ(set.squeeze.characterise.occlusion_inward_search_px, 6);
-  EXPECT_EQ(set.squeeze.characterise.blocked_ray_radius_px, 0.0);
-  for (const std::string key : {"occlusion_inward_search", "blocked_ray_radius"}) {
+  EXPECT_EQ(set.squeeze.characterise.outline.occlusion_inward_search_px, 6);
+  EXPECT_EQ(set.squeeze.characterise.outline.blocked_ray_radius_px, 0.0);
+  EXPECT_EQ(set.squeeze.characterise.outline.spacing_px, 0.0);
+  EXPECT_EQ(set.squeeze.characterise.outline.max_step_px, 30.0);
+  for (const std::string key : {"occlusion_inward_search", "blocked_ray_radius", "contour_spacing", "contour_max_step"}) {
     const std::string e = test::load_error(file, {"task.characterise." + key + "=-1"});
     EXPECT_NE(e.find("squeeze_rigid.yaml"), std::string::npos) << key << ": " << e;
     EXPECT_NE(e.find(key), std::string::npos) << key << ": " << e;
@@ -114,4 +118,31 @@ TEST(Squeeze, ReplayedFootageGivesTheLiveClass) {
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find(out.string() + ": " + std::string(perception::to_string(*replayed.voted))), std::string::npos) << text;
   fs::remove_all(out);
+}
+
+// Issue 4, item 4: once a trial is recognised as plastic, the later squeezes use the gentler torque of
+// task.characterise.adapt_torque, and the plasticine is left less deformed than at the full torque.
+TEST(Squeeze, GraspAdaptsToAPlasticObjectAndLeavesItLessDeformed) {
+  const auto run = [](bool adapt) {
+    scenarios::ScenarioOverrides o;
+    o.settings = {"duration=8", "task.controller.cycles=2"};
+    if (adapt) o.settings.push_back("task.characterise.adapt_torque.plastic=0.25");
+    const auto sc = scenarios::load_scenario(fs::path(TWINRIG_SOURCE_DIR) / "scenarios/squeeze_plastic.yaml", o);
+    const fs::path out = fs::temp_directory_path() / ("twinrig_squeeze_adapt_" + std::to_string(adapt) + "_" + std::to_string(::getpid()));
+    auto r = scenarios::run_scenario(sc, {out, false, false, std::nullopt});
+    fs::remove_all(out);
+    return r;
+  };
+  const auto fixed = run(false), adapted = run(true);
+  ASSERT_TRUE(fixed.error.empty()) << fixed.error;
+  ASSERT_TRUE(adapted.error.empty()) << adapted.error;
+  EXPECT_EQ(fixed.metrics.at("grasp.adapted_after_trial"), 0.0);
+  EXPECT_EQ(fixed.metrics.at("grasp.squeeze_torque_final"), 0.45);
+  ASSERT_EQ(adapted.labels.at("trial_1.class"), "plastic");
+  EXPECT_EQ(adapted.metrics.at("grasp.adapted_after_trial"), 1.0);
+  EXPECT_EQ(adapted.metrics.at("grasp.squeeze_torque_final"), 0.25);
+  EXPECT_EQ(adapted.metrics.at("cycle_1.residual_pct"), fixed.metrics.at("cycle_1.residual_pct")) << "same first squeeze";
+  EXPECT_LT(adapted.metrics.at("cycle_2.peak_compression_pct"), fixed.metrics.at("cycle_2.peak_compression_pct") - 3.0);
+  EXPECT_LT(adapted.metrics.at("squeeze.residual_pct.final"), fixed.metrics.at("squeeze.residual_pct.final") - 3.0);
+  EXPECT_EQ(adapted.labels.at("material.class"), "plastic") << "the gentler squeezes still read plastic";
 }

@@ -5,6 +5,7 @@
 // Only Eigen and the standard library are used, so this header is light to include.
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string_view>
 #include <utility>
@@ -30,6 +31,10 @@ inline constexpr double kScoreThreshold = 0.75;
 /// Largest step (px) between consecutive input pixels for the input to count as an ordered closed
 /// chain (8-connected neighbours are at most sqrt(2) px apart).
 inline constexpr double kMaxChainStepPx = 1.5;
+
+/// `max_chain_step_px` for input known to be in traversal order (a tracker's contour, one point per
+/// angle about a point inside it): its order is kept whatever the steps between points.
+inline constexpr double kOrderedTraversal = std::numeric_limits<double>::infinity();
 
 /// How `order_contour` put the pixels in sequence.
 enum class ContourOrderMethod {
@@ -87,6 +92,31 @@ ContourSequence order_contour(const Contour& pixels, double max_chain_step_px = 
 /// @throws std::invalid_argument if `pixels` is empty or the flags differ from it in number.
 ContourSequence order_contour(const Contour& pixels, const std::vector<std::uint8_t>& occluded,
                               double max_chain_step_px = kMaxChainStepPx);
+
+/// An ordered closed contour and, per point, whether it is left out of DIST_l (an occluding edge, a
+/// blocked ray, an unseen stretch; see ContourSequence::occluded). `left_out` empty: no point is.
+struct FlaggedContour {
+  Contour points;
+  std::vector<std::uint8_t> left_out;
+};
+
+/// Steps between consecutive points of a tracker's contour longer than this (px) are jumps, not outline
+/// (ContourTracker::outline): along the object's own outline, one log-polar angle (2.16 deg) apart at
+/// 60-95 px from the click, the steps are 3-7 px; a ray that ends on a finger's edge next to one that
+/// ends on the outline beyond the finger makes a step of 20-60 px.
+inline constexpr double kMaxOutlineStepPx = 10.0;
+
+/// The contour of Hui et al. is the boundary of a binary image (bw0, bw1, bw2): a chain of
+/// neighbouring pixels, and the deformation test counts "continuous pixels" of it. This divides every
+/// segment of an ordered closed contour (the last point back to the first included) evenly into steps
+/// of at most `spacing_px`, so that consecutive points are that far apart, as pixels of such a chain
+/// are. The original points keep their flag; a new point is left out where either end of its segment
+/// is (a segment to a point off the outline is no observed outline either), or where the segment is
+/// longer than `max_step_px` (the outline between two points that far apart was not seen).
+/// @throws std::invalid_argument if `spacing_px` or `max_step_px` is not positive, or `left_out` is
+/// neither empty nor as long as `points`.
+FlaggedContour densify_closed_contour(const FlaggedContour& contour, double spacing_px,
+                                      double max_step_px = std::numeric_limits<double>::infinity());
 
 /// Local cost and total of the scalar DTW.
 enum class DtwCost {

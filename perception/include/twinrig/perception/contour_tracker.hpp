@@ -36,6 +36,25 @@ inline constexpr int kOcclusionInwardSearchPx = 24;
 /// along them; those rows keep a crossing at the first rings (within ~5 px of the click).
 inline constexpr double kBlockedRayRadiusPx = 8.0;
 
+/// Spacing (px) the contour is divided to for the comparison (ours): the paper compares the pixel
+/// chains of binary images, whose "continuous pixels" are 1 px apart; the tracker has one point per
+/// log-polar angle, 2-6 px apart along the outline, so a run of 4 of them is 8-24 px of outline.
+inline constexpr double kOutlineSpacingPx = 1.0;
+
+/// How ContourTracker::outline prepares the contour for the comparison (ours; each can be turned off).
+struct OutlineParams {
+  /// Occluding edges: the outside nearer the camera by more than this (m); 0 marks none.
+  double occlusion_margin_m = 0.005;
+  /// How far inwards the occlusion test looks for the object's depth (px).
+  int occlusion_inward_search_px = kOcclusionInwardSearchPx;
+  /// Points this near the fixation point (px) are blocked rays; 0 marks none.
+  double blocked_ray_radius_px = kBlockedRayRadiusPx;
+  /// Divide the contour into steps of at most this (px); 0 keeps one point per angle.
+  double spacing_px = kOutlineSpacingPx;
+  /// Longer steps between the tracker's points are jumps: the points divided along them are left out.
+  double max_step_px = kMaxOutlineStepPx;
+};
+
 struct ContourTrackerParams {
   ObjectSelectionParams selection;
   /// Level-set parameters; wrap_rows is always set (theta is periodic).
@@ -101,6 +120,13 @@ class ContourTracker {
   /// Per point of contour(): 1 where it lies within `radius_px` of the fixation point, a ray blocked
   /// at the centre (see kBlockedRayRadiusPx), else 0. Empty before start.
   std::vector<std::uint8_t> blocked_rays(double radius_px = kBlockedRayRadiusPx) const;
+  /// The current contour as the material comparison takes it: in traversal order (by angle about the
+  /// fixation point), divided into steps of at most `p.spacing_px` (densify_closed_contour), each point
+  /// flagged where it is left out of DIST_l: an occluding edge, a blocked ray, or a point divided along
+  /// a jump longer than `p.max_step_px`. Marked, not removed, they keep both sides of a gap apart in the
+  /// alignment. Empty before start.
+  /// @throws std::invalid_argument as occluding_edges, or on a negative spacing or radius.
+  FlaggedContour outline(const DepthImage& depth_m, const OutlineParams& p = {}) const;
   const LogPolarMap& map() const { return *map_; }
   const FastLevelSet& level_set() const { return level_set_; }
 

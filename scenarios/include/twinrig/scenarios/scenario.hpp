@@ -118,15 +118,9 @@ struct PickAndPlaceTask {
 struct CharacteriseTask {
   bool enabled = false;                  ///< a `characterise` section was given
   double fixation_jitter_px = 0.0;       ///< the user's click: true object centre + uniform jitter in a disc
-  /// Contour points whose outside is nearer the camera by more than this (m) are occluding edges, left
-  /// out of the comparison (MaterialClassifierParams::skip_occluded). 0: none is.
-  double occlusion_margin_m = 0.005;
-  /// How far (px) the occlusion test looks inwards for the object's depth, across the projector
-  /// shadow an occluder casts on the object (perception::kOcclusionInwardSearchPx).
-  int occlusion_inward_search_px = perception::kOcclusionInwardSearchPx;
-  /// Contour points within this distance (px) of the click are rays blocked at the centre, left out
-  /// of the comparison like occluding edges (perception::kBlockedRayRadiusPx). 0: none is.
-  double blocked_ray_radius_px = perception::kBlockedRayRadiusPx;
+  /// How the tracked contour is prepared for the comparison: occluding edges and blocked rays marked,
+  /// divided to the paper's pixel chain (perception::ContourTracker::outline).
+  perception::OutlineParams outline;
   perception::ContourTrackerParams tracker;
   perception::MaterialClassifierParams classifier;
   /// The grasp adapting to the material (the paper's motivation): squeeze torque (N m) for the trials
