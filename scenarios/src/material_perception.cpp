@@ -132,8 +132,8 @@ void MaterialPerception::on_frame(const perception::RgbdFrame& frame, const Eige
   latest_.colour = frame.colour;
   latest_t_ = frame.timestamp;
   fixation_ = fixation_px;
-  // Occluding edges and blocked rays are marked: they place the sequence's start and break runs, but
-  // stay out of DIST_l (docs/material_rig.md).
+  // Occluding edges, blocked rays and jumps across a finger are marked: they place the sequence's start
+  // and break runs, but stay out of DIST_l (docs/material_rig.md).
   perception::FlaggedContour c = tracker_.outline(depth, params_.outline);
   latest_.contour = std::move(c.points);
   latest_.occluded = std::move(c.left_out);
