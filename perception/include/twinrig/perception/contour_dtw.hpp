@@ -100,12 +100,6 @@ struct FlaggedContour {
   std::vector<std::uint8_t> left_out;
 };
 
-/// Steps between consecutive points of a tracker's contour longer than this (px) are jumps, not outline
-/// (ContourTracker::outline): along the object's own outline, one log-polar angle (2.16 deg) apart at
-/// 60-95 px from the click, the steps are 3-7 px; a ray that ends on a finger's edge next to one that
-/// ends on the outline beyond the finger makes a step of 20-60 px.
-inline constexpr double kMaxOutlineStepPx = 10.0;
-
 /// The contour of Hui et al. is the boundary of a binary image (bw0, bw1, bw2): a chain of
 /// neighbouring pixels, and the deformation test counts "continuous pixels" of it. This divides every
 /// segment of an ordered closed contour (the last point back to the first included) evenly into steps

@@ -41,6 +41,12 @@ inline constexpr double kBlockedRayRadiusPx = 8.0;
 /// log-polar angle, 2-6 px apart along the outline, so a run of 4 of them is 8-24 px of outline.
 inline constexpr double kOutlineSpacingPx = 1.0;
 
+/// Steps between consecutive points of a tracker's contour longer than this (px) are jumps, not outline
+/// (ContourTracker::outline): along the object's own outline, one log-polar angle (2.16 deg) apart at
+/// 60-95 px from the click, the steps are 3-7 px; a ray that ends on a finger's edge next to one that
+/// ends on the outline beyond the finger makes a step of 20-60 px.
+inline constexpr double kMaxOutlineStepPx = 10.0;
+
 /// How ContourTracker::outline prepares the contour for the comparison (ours; each can be turned off).
 struct OutlineParams {
   /// Occluding edges: the outside nearer the camera by more than this (m); 0 marks none.
