@@ -1,6 +1,7 @@
 # twinrig::apps — the rig programs and what serves them (validation on labelled real recordings). They see
 # only device interfaces and perception / control; they build without the simulator (no-sim preset).
 add_library(apps
+  src/card_pick_and_place.cpp
   src/material_characterisation.cpp
   src/validation.cpp
 )

@@ -9,6 +9,7 @@ add_library(sim
   src/pneumatic_cylinder.cpp
   src/rgbd_renderer.cpp
   src/simulated_camera.cpp
+  src/simulated_card_operator.cpp
   src/simulated_hand.cpp
   src/simulated_manipulator.cpp
   src/simulated_suction_cup.cpp

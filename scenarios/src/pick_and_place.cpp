@@ -1,26 +1,18 @@
-// The parallel-manipulator paper's experiment (sec. 6) as one run: hand-eye calibration with the red
-// marker (sec. 5.3), the cards recognised by SURF and RANSAC (sec. 3) and numbered as in its Fig. 18,
-// the operator's finger count choosing each card (sec. 4), the card's position from the Xtion's raw
-// depth (sec. 5.2) mapped by the calibration, quintic moves (eq. 19) under the pneumatic servo, the
-// suction cup, and placement at the targets. Scored from the simulator's ground truth.
+// The parallel-manipulator paper's experiment (sec. 6) as one run: the rig program apps::CardPickAndPlace
+// on the simulated manipulator, suction cup, Xtion and webcam, with the simulated operator; the scorer
+// compares what the program did with the simulator's ground truth.
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <opencv2/core.hpp>
-#include <opencv2/imgproc.hpp>
 #include <optional>
-#include <random>
+#include <stdexcept>
 
 #include "task.hpp"
-#include "twinrig/control/manipulator_controller.hpp"
-#include "twinrig/perception/card_recognition.hpp"
-#include "twinrig/perception/gesture.hpp"
-#include "twinrig/perception/hand_eye.hpp"
-#include "twinrig/perception/image_io.hpp"
+#include "twinrig/apps/card_pick_and_place.hpp"
 #include "twinrig/sim/card_layout.hpp"
-#include "twinrig/sim/operator_hand.hpp"
 #include "twinrig/sim/rgbd_renderer.hpp"
+#include "twinrig/sim/simulated_card_operator.hpp"
 #include "twinrig/sim/simulated_manipulator.hpp"
 #include "twinrig/sim/simulated_suction_cup.hpp"
 
@@ -29,123 +21,159 @@ namespace {
 
 Eigen::Vector3d vec(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
 
-// Skin tones of the operator, light to dark (linear RGB 0..1), one drawn per gesture.
-constexpr std::array<std::array<double, 3>, 5> kSkinTones{{{0.93, 0.76, 0.65}, {0.85, 0.64, 0.50}, {0.72, 0.52, 0.38},
-                                                           {0.55, 0.37, 0.25}, {0.36, 0.23, 0.15}}};
-
-cv::Mat to_bgr(const perception::ColourImage& rgb) {
-  cv::Mat m(rgb.height, rgb.width, CV_8UC3);
-  for (int v = 0; v < rgb.height; ++v)
-    for (int u = 0; u < rgb.width; ++u) m.at<cv::Vec3b>(v, u) = {rgb.at(u, v, 2), rgb.at(u, v, 1), rgb.at(u, v, 0)};
-  return m;
+// Height of the table's top face in the world (= manipulator) frame.
+double table_height(const sim::MujocoWorld& world) {
+  const int table = world.id(mjOBJ_GEOM, "table_top");
+  return world.data()->geom_xpos[3 * table + 2] + world.model()->geom_size[3 * table + 2];
 }
 
-perception::ColourImage from_bgr(const cv::Mat& m) {
-  perception::ColourImage out(m.cols, m.rows, 3);
-  for (int v = 0; v < m.rows; ++v)
-    for (int u = 0; u < m.cols; ++u) {
-      const cv::Vec3b p = m.at<cv::Vec3b>(v, u);
-      out.at(u, v, 0) = p[2], out.at(u, v, 1) = p[1], out.at(u, v, 2) = p[0];
-    }
-  return out;
+// The program's parameters for this rig: the controller's from the rig section, the table from the model.
+apps::CardPickAndPlaceParams program_params(const PickAndPlaceTask& task, const sim::MujocoWorld& world) {
+  apps::CardPickAndPlaceParams p = task.program;
+  p.urdf = task.rig.urdf;
+  p.control_rate_hz = task.rig.control_rate_hz;
+  p.gains = task.rig.gains;
+  p.piston_area_m2 = task.rig.cylinder.piston_area;
+  p.table_z_m = table_height(world);
+  return p;
 }
 
-cv::Point pixel(const Eigen::Vector2d& p) { return {static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y()))}; }
+sim::SuctionCupConfig suction_config(const sim::MujocoWorld& world) {
+  sim::SuctionCupConfig c;
+  for (const auto& label : sim::model_card_labels(world)) c.parts.push_back("card_" + label);
+  return c;
+}
 
-class PickAndPlace : public Task {
+Eigen::Matrix4d camera_pose(const sim::RgbdRenderer& renderer) {
+  double r[9], p[3];
+  renderer.camera_pose(r, p);
+  Eigen::Matrix4d t = Eigen::Matrix4d::Identity();
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) t(i, j) = r[3 * i + j];
+    t(i, 3) = p[i];
+  }
+  return t;  // camera -> world; the world frame is the manipulator frame
+}
+
+// What the scorer reads from the simulator as the run goes: the Xtion's true pose, the cards' true face
+// centres when the survey frame was taken, and for every pick the chosen card's true face centre when
+// the pick was planned and the card body the suction cup held.
+struct PickAndPlaceTruth {
+  std::optional<Eigen::Matrix4d> camera_to_world;
+  std::map<std::string, Eigen::Vector3d> face_at_survey;
+  std::vector<Eigen::Vector3d> face_at_pick;
+  std::vector<int> held_part;  // index into the suction cup's parts, -1 = never held
+};
+
+// Scores the program's results against ground truth: the hand-eye fit against the true camera pose, the
+// recognised cards against the true card centres, the operator's requests against the counts, the
+// located and placed cards against where they truly are.
+class PickAndPlaceScorer {
  public:
-  PickAndPlace(const Scenario& sc, sim::MujocoWorld& world)
-      : sc_(sc), task_(sc.pick_and_place), world_(world), geometry_(control::load_parallel_manipulator(task_.rig.urdf)),
-        device_(world, manipulator_device_config(sc.pick_and_place.rig, sc.seed)), suction_(world, suction_config()),
-        controller_(geometry_, task_.rig.gains, task_.rig.cylinder.piston_area, 1.0 / task_.rig.control_rate_hz),
-        path_(vec(task_.park), 0.0), hand_(world),
-        webcam_(world, task_.webcam, perception::CameraIntrinsics{640, 480, 554.0, 554.0, 319.5, 239.5, 0.0, 0.0}),
-        database_(perception::CardDatabase::load_folder(task_.card_database)), rng_(sc.seed) {
-    auto reachable = [&](const Eigen::Vector3d& p, const std::string& key) {
-      if (!control::inverse_kinematics(geometry_, p))
-        throw ScenarioError(sc.file.string() + ": task." + key + ": point (" + std::to_string(p.x()) + ", " + std::to_string(p.y()) +
-                            ", " + std::to_string(p.z()) + ") m is outside the manipulator's workspace");
-    };
-    const int table = world_.id(mjOBJ_GEOM, "table_top");
-    table_z_ = world_.data()->geom_xpos[3 * table + 2] + world_.model()->geom_size[3 * table + 2];
-    reachable(vec(task_.park), "park");
-    for (std::size_t i = 0; i < task_.calibration.poses.size(); ++i)
-      reachable(vec(task_.calibration.poses[i]), "calibration.poses[" + std::to_string(i) + "]");
-    for (std::size_t i = 0; i < task_.picks.size(); ++i) {
-      const auto& xy = task_.picks[i].place;
-      reachable({xy[0], xy[1], table_z_}, "picks[" + std::to_string(i) + "].place");
-      reachable({xy[0], xy[1], table_z_ + task_.approach_height_m}, "picks[" + std::to_string(i) + "].place (approach)");
-    }
-    control_every_ = std::max(1LL, std::llround(1.0 / (task_.rig.control_rate_hz * world.timestep())));
-    // Calibration first, with every card on the shelf (the red marker must be the only red thing in
-    // view: hearts and diamonds are red too); the cards are laid out after it.
-    layout_cards_ = sim::random_card_layout(task_.cards_on_table, layout_, sc.seed);
-    sim::place_cards(world_, {});
-    device_.place_at(geometry_, vec(task_.park));
-    hand_.hide();
-    plan_calibration();
+  PickAndPlaceScorer(const Scenario& sc, const sim::MujocoWorld& world, const sim::SimulatedSuctionCup& suction, double table_z)
+      : sc_(sc), task_(sc.pick_and_place), world_(world), suction_(suction), table_z_(table_z) {}
+
+  void score(const apps::CardPickAndPlace& program, const sim::SimulatedCardOperator& person, const PickAndPlaceTruth& truth,
+             std::map<std::string, double>& metrics) const {
+    score_hand_eye(program.calibration(), truth, metrics);
+    score_cards(program, truth, metrics);
+    score_picks(program, person, truth, metrics);
   }
 
-  void set_output(const std::filesystem::path& out_dir, bool) override { out_dir_ = out_dir; }
-
-  void before_step(long long step) override {
-    if (step % control_every_ == 0) {
-      const control::ManipulatorControlSample c = controller_.update(device_.read(), path_);
-      device_.write(c.command);
-      if (c.p_measured) measured_ = *c.p_measured;
-      now_ = c.time;
-      advance();
-    }
-    device_.before_step();
-    suction_.before_step();
-  }
-
-  void on_frame(const perception::RgbdFrame& frame, const sim::SimulatedRgbdCamera& camera) override {
-    if (!truth_camera_) truth_camera_ = camera_pose(camera.renderer());
-    if (phase_ == Phase::kCalibrating) calibration_frame(frame);
-    if (phase_ == Phase::kSurvey && frame.timestamp >= survey_after_) survey(frame);
-  }
-
-  void finish(std::map<std::string, double>& metrics, const std::filesystem::path&, std::map<std::string, std::string>& outputs) override {
+ private:
+  // The fit against the simulator's true camera pose: rotation (the fit's nearest rotation), translation,
+  // and the mapping error over the table area where the cards lie.
+  void score_hand_eye(const apps::HandEyeCalibrationRun& cal, const PickAndPlaceTruth& truth, std::map<std::string, double>& metrics) const {
     const double nan = std::nan("");
-    metrics["hand_eye.poses_used"] = static_cast<double>(cam_points_.size());
+    metrics["hand_eye.poses_used"] = static_cast<double>(cal.points());
     for (const char* m : {"hand_eye.rms_residual_mm", "hand_eye.max_residual_mm", "hand_eye.rotation_error_deg",
                           "hand_eye.translation_error_mm", "hand_eye.mapping_error_mm.max", "hand_eye.rms_residual_rigid_mm"})
       metrics[m] = nan;
-    if (fit_) {
-      metrics["hand_eye.rms_residual_mm"] = 1e3 * fit_->rms_residual_m;
-      metrics["hand_eye.max_residual_mm"] = 1e3 * fit_->max_residual_m;
-      metrics["hand_eye.rms_residual_rigid_mm"] = 1e3 * rigid_fit_->rms_residual_m;
-      if (truth_camera_) score_hand_eye(metrics);
+    if (!cal.fit()) return;
+    metrics["hand_eye.rms_residual_mm"] = 1e3 * cal.fit()->rms_residual_m;
+    metrics["hand_eye.max_residual_mm"] = 1e3 * cal.fit()->max_residual_m;
+    metrics["hand_eye.rms_residual_rigid_mm"] = 1e3 * cal.rigid_fit()->rms_residual_m;
+    if (!truth.camera_to_world) return;
+    const Eigen::Matrix4d& h = cal.fit()->camera_to_manipulator;
+    const Eigen::Matrix4d& c2w = *truth.camera_to_world;
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h.topLeftCorner<3, 3>(), Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const Eigen::Matrix3d nearest = svd.matrixU() * svd.matrixV().transpose();
+    metrics["hand_eye.rotation_error_deg"] = Eigen::AngleAxisd(nearest.transpose() * c2w.topLeftCorner<3, 3>()).angle() * 180.0 / M_PI;
+    metrics["hand_eye.translation_error_mm"] = 1e3 * (h.topRightCorner<3, 1>() - c2w.topRightCorner<3, 1>()).norm();
+    const Eigen::Matrix4d w2c = c2w.inverse();
+    const sim::CardLayoutParams area;  // the rig's card area
+    double worst = 0;
+    for (int i = 0; i <= 4; ++i)
+      for (int j = 0; j <= 4; ++j) {
+        const Eigen::Vector3d p(area.x_min + (area.x_max - area.x_min) * i / 4, area.y_min + (area.y_max - area.y_min) * j / 4, table_z_);
+        worst = std::max(worst, (perception::camera_to_manipulator(*cal.fit(), w2c.topLeftCorner<3, 3>() * p + w2c.topRightCorner<3, 1>()) - p).norm());
+      }
+    metrics["hand_eye.mapping_error_mm.max"] = 1e3 * worst;
+  }
+
+  // A recognised card is right when a card of its label lies on the table within 10 px of its centre.
+  void score_cards(const apps::CardPickAndPlace& program, const PickAndPlaceTruth& truth, std::map<std::string, double>& metrics) const {
+    const std::vector<std::string>& on_table = task_.cards_on_table;
+    double recognised = 0, wrong = 0, worst_px = 0;
+    std::vector<bool> matched(on_table.size(), false);
+    for (const auto& d : program.cards()) {
+      bool right = false;
+      for (std::size_t k = 0; k < on_table.size() && truth.camera_to_world; ++k) {
+        const Eigen::Matrix4d w2c = truth.camera_to_world->inverse();
+        const Eigen::Vector3d& p = truth.face_at_survey.at(on_table[k]);
+        const double e = (sc_.camera.intrinsics.project(w2c.topLeftCorner<3, 3>() * p + w2c.topRightCorner<3, 1>()) - d.centre_px).norm();
+        if (on_table[k] == d.label && e < 10.0 && !matched[k]) {
+          matched[k] = right = true;
+          worst_px = std::max(worst_px, e);
+        }
+      }
+      recognised += right;
+      wrong += !right;
     }
-    metrics["cards.on_table"] = static_cast<double>(task_.cards_on_table.size());
-    metrics["cards.recognised"] = recognised_;
-    metrics["cards.wrong_label"] = wrong_label_;
-    metrics["cards.missed"] = static_cast<double>(task_.cards_on_table.size()) - recognised_;
-    metrics["cards.centre_error_px.max"] = surveyed_ ? worst_centre_px_ : nan;
-    metrics["gesture.shown"] = gestures_shown_;
-    metrics["gesture.correct"] = gestures_correct_;
-    metrics["selection.correct"] = selections_correct_;
-    metrics["picks.attempted"] = static_cast<double>(attempts_.size());
-    double held = 0, loc_sum = 0, loc_max = 0, place_sum = 0, place_max = 0, placed = 0;
-    int located = 0, scored = 0;
-    for (std::size_t i = 0; i < task_.picks.size(); ++i) {
+    metrics["cards.on_table"] = static_cast<double>(on_table.size());
+    metrics["cards.recognised"] = recognised;
+    metrics["cards.wrong_label"] = wrong;
+    metrics["cards.missed"] = static_cast<double>(on_table.size()) - recognised;
+    metrics["cards.centre_error_px.max"] = program.surveyed() ? worst_px : std::nan("");
+  }
+
+  void score_picks(const apps::CardPickAndPlace& program, const sim::SimulatedCardOperator& person, const PickAndPlaceTruth& truth,
+                   std::map<std::string, double>& metrics) const {
+    const double nan = std::nan("");
+    const auto& picks = program.picks();
+    const auto& requests = person.requests();
+    double shown = 0, counted_right = 0, chosen_right = 0;
+    for (std::size_t i = 0; i < picks.size() && i < requests.size(); ++i) {
+      if (requests[i].fingers_shown < 1) continue;  // a fist: the wanted card was not offered
+      ++shown;
+      counted_right += picks[i].fingers_counted == requests[i].fingers_shown;
+      chosen_right += !picks[i].card.empty() && picks[i].card == requests[i].wanted;
+    }
+    metrics["gesture.shown"] = shown;
+    metrics["gesture.correct"] = counted_right;
+    metrics["selection.correct"] = chosen_right;
+    metrics["picks.attempted"] = static_cast<double>(picks.size());
+    for (std::size_t i = 0; i < task_.wanted.size(); ++i) {
       const std::string p = "pick_" + std::to_string(i + 1) + ".";
       metrics[p + "localisation_error_mm"] = metrics[p + "placement_error_mm"] = nan;
-      metrics[p + "fingers_counted"] = i < attempts_.size() ? attempts_[i].fingers_counted : nan;
+      metrics[p + "fingers_counted"] = i < picks.size() ? picks[i].fingers_counted : nan;
     }
-    for (std::size_t i = 0; i < attempts_.size(); ++i) {
-      const Attempt& a = attempts_[i];
+    double held = 0, loc_sum = 0, loc_max = 0, place_sum = 0, place_max = 0, placed = 0;
+    int located = 0, scored = 0;
+    for (std::size_t i = 0; i < picks.size(); ++i) {
+      const apps::PickRecord& a = picks[i];
       const std::string prefix = "pick_" + std::to_string(i + 1) + ".";
-      if (a.localisation_error_m) metrics[prefix + "localisation_error_mm"] = 1e3 * *a.localisation_error_m;
-      if (a.localisation_error_m) {
+      if (a.estimate) {
+        const double e = (*a.estimate - truth.face_at_pick[i]).norm();
+        metrics[prefix + "localisation_error_mm"] = 1e3 * e;
         ++located;
-        loc_sum += *a.localisation_error_m, loc_max = std::max(loc_max, *a.localisation_error_m);
+        loc_sum += e, loc_max = std::max(loc_max, e);
       }
-      if (a.held_part < 0) continue;
+      const int part = i < truth.held_part.size() ? truth.held_part[i] : -1;
+      if (part < 0) continue;
       ++held;
       // The card picked, where it lies now, against the pick's target.
-      const int body = world_.id(mjOBJ_BODY, suction_.config().parts[a.held_part]);
+      const int body = world_.id(mjOBJ_BODY, suction_.config().parts[part]);
       const double* x = world_.data()->xpos + 3 * body;
       const double e = std::hypot(x[0] - a.target.x(), x[1] - a.target.y());
       metrics[prefix + "placement_error_mm"] = 1e3 * e;
@@ -159,302 +187,96 @@ class PickAndPlace : public Task {
     metrics["placement.error_mm.max"] = scored ? 1e3 * place_max : nan;
     metrics["placement.error_mm.mean"] = scored ? 1e3 * place_sum / scored : nan;
     metrics["placement.placed"] = placed;
-    for (const auto& [k, v] : images_) outputs[k] = v;
-  }
-
-  void annotate(std::map<std::string, std::string>& labels, std::map<std::string, double>&) override {
-    std::string seen;
-    for (std::size_t i = 0; i < seen_.size(); ++i) seen += (i ? " " : "") + std::to_string(i + 1) + ":" + seen_[i].label;
-    labels["cards.labelled"] = seen.empty() ? "none" : seen;
-    std::string chosen;
-    for (const Attempt& a : attempts_) chosen += (chosen.empty() ? "" : " ") + std::to_string(a.fingers_counted) + "->" + a.card;
-    labels["picks.chosen"] = chosen.empty() ? "none" : chosen;
-  }
-
- private:
-  enum class Phase { kCalibrating, kSurvey, kGesture, kApproach, kSearch, kPlace, kRelease, kFinished };
-
-  // One pick: what the operator showed, what was counted and chosen, how it went.
-  struct Attempt {
-    std::string wanted, card;          // requested card; card chosen by the count ("" = none)
-    int fingers_shown = 0, fingers_counted = 0;
-    Eigen::Vector3d estimate = Eigen::Vector3d::Zero();  // card face centre from depth + hand-eye, m
-    std::optional<double> localisation_error_m;
-    Eigen::Vector2d target = Eigen::Vector2d::Zero();
-    int held_part = -1;                // index into the suction cup's parts, -1 = never held
-    double pick_z = 0.0;               // end-effector height when the vacuum switch closed
-    bool released = false;
-  };
-
-  sim::SuctionCupConfig suction_config() const {
-    sim::SuctionCupConfig c;
-    for (const auto& label : sim::model_card_labels(world_)) c.parts.push_back("card_" + label);
-    return c;
-  }
-
-  static Eigen::Matrix4d camera_pose(const sim::RgbdRenderer& renderer) {
-    double r[9], p[3];
-    renderer.camera_pose(r, p);
-    Eigen::Matrix4d t = Eigen::Matrix4d::Identity();
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) t(i, j) = r[3 * i + j];
-      t(i, 3) = p[i];
-    }
-    return t;  // camera -> world; the world frame is the manipulator frame
-  }
-  Eigen::Vector2d project_truth(const Eigen::Vector3d& p_world) const {
-    const Eigen::Matrix4d w2c = truth_camera_->inverse();
-    return sc_.camera.intrinsics.project(w2c.topLeftCorner<3, 3>() * p_world + w2c.topRightCorner<3, 1>());
-  }
-  // True centre of a card's printed face (m).
-  Eigen::Vector3d card_face_centre(const std::string& label) const { return sim::card_face_truth(world_, label).centre; }
-
-  // ---- hand-eye calibration (paper sec. 5.3) -------------------------------------------------------
-
-  // The end effector visits each calibration pose and rests; a frame is taken after the rest.
-  void plan_calibration() {
-    const HandEyeCalibration& cal = task_.calibration;
-    for (const auto& pose : cal.poses) {
-      path_.move_to(vec(pose), cal.move_time_s);
-      capture_after_.push_back(path_.hold(cal.settle_s));
-      path_.hold(0.15);  // the frame arrives within one camera period at >= 10 Hz
-    }
-  }
-
-  // A frame taken while the end effector rests at a calibration pose: the marker in the colour
-  // image, its position from the depth (eq. 14, 15); the pose from forward kinematics of the encoders.
-  void calibration_frame(const perception::RgbdFrame& frame) {
-    const std::size_t i = next_pose_;
-    if (i >= capture_after_.size() || frame.timestamp < capture_after_[i]) return;
-    ++next_pose_;
-    const HandEyeCalibration& cal = task_.calibration;
-    const auto marker = perception::find_red_marker(frame.colour);
-    if (marker)
-      if (const auto p = perception::marker_position_camera(frame, *marker, {cal.marker_radius_m, 0.3, 0.7})) {
-        cam_points_.push_back(*p);
-        ee_points_.push_back(measured_ + vec(cal.marker_offset));
-      }
-    if (next_pose_ < capture_after_.size()) return;
-    if (cam_points_.size() >= 4) {
-      try {
-        fit_ = perception::fit_hand_eye(cam_points_, ee_points_, cal.method);
-        rigid_fit_ = perception::fit_hand_eye(cam_points_, ee_points_, perception::HandEyeMethod::kRigid);
-      } catch (const std::invalid_argument&) {
-        fit_.reset();  // scored as a failed calibration; nothing can be localised
-      }
-    }
-    // The operator lays the cards out while the end effector goes to its park point.
-    sim::place_cards(world_, layout_cards_);
-    survey_after_ = path_.move_to(vec(task_.park), task_.move_time_s) + 0.3;
-    phase_ = fit_ ? Phase::kSurvey : Phase::kFinished;
-  }
-
-  // The fit against the simulator's true camera pose: rotation (the fit's nearest rotation), translation,
-  // and the mapping error over the table area where the cards lie.
-  void score_hand_eye(std::map<std::string, double>& metrics) const {
-    const Eigen::Matrix4d& h = fit_->camera_to_manipulator;
-    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h.topLeftCorner<3, 3>(), Eigen::ComputeFullU | Eigen::ComputeFullV);
-    const Eigen::Matrix3d nearest = svd.matrixU() * svd.matrixV().transpose();
-    metrics["hand_eye.rotation_error_deg"] = Eigen::AngleAxisd(nearest.transpose() * truth_camera_->topLeftCorner<3, 3>()).angle() * 180.0 / M_PI;
-    metrics["hand_eye.translation_error_mm"] = 1e3 * (h.topRightCorner<3, 1>() - truth_camera_->topRightCorner<3, 1>()).norm();
-    const Eigen::Matrix4d w2c = truth_camera_->inverse();
-    const sim::CardLayoutParams& area = layout_;
-    double worst = 0;
-    for (int i = 0; i <= 4; ++i)
-      for (int j = 0; j <= 4; ++j) {
-        const Eigen::Vector3d p(area.x_min + (area.x_max - area.x_min) * i / 4, area.y_min + (area.y_max - area.y_min) * j / 4, table_z_);
-        worst = std::max(worst, (perception::camera_to_manipulator(*fit_, w2c.topLeftCorner<3, 3>() * p + w2c.topRightCorner<3, 1>()) - p).norm());
-      }
-    metrics["hand_eye.mapping_error_mm.max"] = 1e3 * worst;
-  }
-
-  // ---- cards (paper sec. 3 and 6) ------------------------------------------------------------------
-
-  // The end effector parked: recognise the cards, number them left to right in the image (Fig. 18),
-  // score against the true card centres.
-  void survey(const perception::RgbdFrame& frame) {
-    survey_frame_ = frame;
-    surveyed_ = true;
-    seen_ = perception::recognise_cards(frame.colour, database_);
-    std::sort(seen_.begin(), seen_.end(), [](const auto& a, const auto& b) { return a.centre_px.x() < b.centre_px.x(); });
-    std::vector<bool> matched(task_.cards_on_table.size(), false);
-    for (const auto& d : seen_) {
-      bool right = false;
-      for (std::size_t k = 0; k < task_.cards_on_table.size(); ++k) {
-        const double e = (project_truth(card_face_centre(task_.cards_on_table[k])) - d.centre_px).norm();
-        if (task_.cards_on_table[k] == d.label && e < 10.0 && !matched[k]) {
-          matched[k] = right = true;
-          worst_centre_px_ = std::max(worst_centre_px_, e);
-        }
-      }
-      recognised_ += right;
-      wrong_label_ += !right;
-    }
-    cv::Mat img = to_bgr(frame.colour);
-    for (std::size_t i = 0; i < seen_.size(); ++i) {
-      const auto& d = seen_[i];
-      for (int c = 0; c < 4; ++c) cv::line(img, pixel(d.corners_px[c]), pixel(d.corners_px[(c + 1) % 4]), {0, 255, 0}, 2, cv::LINE_AA);
-      // The label number and the face, white on a dark outline so they read over any card.
-      const std::string text = std::to_string(i + 1) + " " + d.label;
-      const cv::Point at = pixel(d.centre_px) + cv::Point(-24, 7);
-      cv::putText(img, text, at, cv::FONT_HERSHEY_SIMPLEX, 0.7, {0, 0, 0}, 5, cv::LINE_AA);
-      cv::putText(img, text, at, cv::FONT_HERSHEY_SIMPLEX, 0.7, {255, 255, 255}, 2, cv::LINE_AA);
-    }
-    save_image("cards_labelled", img);
-    next_pick();
-  }
-
-  // ---- one pick ------------------------------------------------------------------------------------
-
-  // The operator shows the label number of the wanted card; perception counts the fingers on the
-  // webcam and chooses the card; its position comes from the survey frame's raw depth and H.
-  void next_pick() {
-    if (attempts_.size() == task_.picks.size()) {
-      path_.move_to(vec(task_.park), task_.move_time_s);
-      phase_ = Phase::kFinished;
-      return;
-    }
-    const PickAndPlaceTask::Pick& pick = task_.picks[attempts_.size()];
-    Attempt a;
-    a.wanted = pick.card;
-    a.target = {pick.place[0], pick.place[1]};
-    for (std::size_t i = 0; i < seen_.size(); ++i)
-      if (seen_[i].label == pick.card) a.fingers_shown = static_cast<int>(i) + 1;
-    if (a.fingers_shown >= 1 && a.fingers_shown <= 5) {
-      a.fingers_counted = read_gesture(a.fingers_shown, attempts_.size());
-      ++gestures_shown_;
-      gestures_correct_ += a.fingers_counted == a.fingers_shown;
-    }
-    if (a.fingers_counted >= 1 && a.fingers_counted <= static_cast<int>(seen_.size())) {
-      const auto& d = seen_[a.fingers_counted - 1];
-      a.card = d.label;
-      selections_correct_ += a.card == a.wanted;
-      if (const auto p_cam = perception::point_from_depth(*survey_frame_, d.centre_px, 4)) {
-        a.estimate = perception::camera_to_manipulator(*fit_, *p_cam);
-        a.localisation_error_m = (a.estimate - card_face_centre(a.card)).norm();
-      }
-    }
-    attempts_.push_back(a);
-    if (!attempts_.back().localisation_error_m) return next_pick();  // nothing to pick: the next one
-    // Above the card, then down to just above its face; the guarded descent follows.
-    const Eigen::Vector3d up(0, 0, 1);
-    path_.move_to(a.estimate + task_.approach_height_m * up, task_.move_time_s);
-    path_.move_to(a.estimate + 0.003 * up, task_.descend_time_s);
-    search_from_ = path_.hold(task_.settle_s);  // the pneumatic servo settles before the guarded descent
-    phase_ = Phase::kApproach;
-  }
-
-  // Shows `fingers` to the webcam in a pose and skin tone from the seed, counts them, hides the hand.
-  int read_gesture(int fingers, std::size_t index) {
-    std::uniform_real_distribution<double> u(-1.0, 1.0);
-    const sim::OperatorHandPose pose =
-        sim::hand_facing_camera(world_, task_.webcam, 0.55 + 0.05 * u(rng_), 0.04 * u(rng_), -0.04 + 0.02 * u(rng_), 0.3 * u(rng_));
-    const auto& skin = kSkinTones[std::uniform_int_distribution<std::size_t>(0, kSkinTones.size() - 1)(rng_)];
-    hand_.show(fingers, pose, skin);
-    sim::IdealFrame view;
-    webcam_.render(view);
-    hand_.hide();
-    const perception::GestureResult g = perception::count_fingers(view.colour);
-    cv::Mat img = to_bgr(view.colour);
-    cv::putText(img, "shown " + std::to_string(fingers) + ", counted " + std::to_string(g.fingers), {12, 30}, cv::FONT_HERSHEY_SIMPLEX,
-                0.8, {0, 0, 255}, 2, cv::LINE_AA);
-    if (g.hand_found) cv::circle(img, pixel(g.palm_centre_px), static_cast<int>(g.palm_radius_px), {0, 255, 0}, 2, cv::LINE_AA);
-    save_image("gesture_" + std::to_string(index + 1), img);
-    return g.fingers;
-  }
-
-  // The pick's state machine, at the control rate.
-  void advance() {
-    if (attempts_.empty()) return;
-    Attempt& a = attempts_.back();
-    const Eigen::Vector3d up(0, 0, 1);
-    switch (phase_) {
-      case Phase::kApproach:
-        if (now_ < search_from_) return;
-        // Vacuum on and down slowly until the vacuum switch closes (a sealed cup) or the search depth.
-        suction_.write(true);
-        search_until_ = path_.move_to(a.estimate - task_.search_depth_m * up, (0.003 + task_.search_depth_m) / task_.search_speed_m_s) +
-                        task_.vacuum_wait_s;
-        phase_ = Phase::kSearch;
-        return;
-      case Phase::kSearch:
-        if (suction_.read().part_held) {
-          path_.stop_at(now_);
-          a.held_part = suction_.held_part();
-          a.pick_z = measured_.z();
-          // Lift, carry, lower onto the table at the target (the face where it was picked).
-          const Eigen::Vector3d lift = path_.end_point() + task_.approach_height_m * up;
-          path_.move_to(lift, task_.descend_time_s);
-          const Eigen::Vector3d over(a.target.x(), a.target.y(), lift.z());
-          path_.move_to(over, task_.move_time_s);
-          path_.move_to(over - (task_.approach_height_m - 0.001) * up, task_.descend_time_s);
-          place_at_ = path_.hold(task_.settle_s);  // settled over the target before the release
-          phase_ = Phase::kPlace;
-        } else if (now_ >= search_until_) {
-          suction_.write(false);  // no seal: give up this card
-          path_.move_to(a.estimate + task_.approach_height_m * up, task_.descend_time_s);
-          next_pick();
-        }
-        return;
-      case Phase::kPlace:
-        if (now_ < place_at_) return;
-        suction_.write(false);
-        release_until_ = now_ + task_.release_wait_s;
-        phase_ = Phase::kRelease;
-        return;
-      case Phase::kRelease:
-        if (suction_.held_part() >= 0 || now_ < release_until_) return;
-        a.released = true;
-        path_.move_to(path_.end_point() + task_.approach_height_m * up, task_.descend_time_s);
-        next_pick();
-        return;
-      default:
-        return;
-    }
-  }
-
-  void save_image(const std::string& name, const cv::Mat& bgr) {
-    if (out_dir_.empty()) return;
-    perception::write_colour_png(out_dir_ / (name + ".png"), from_bgr(bgr));
-    images_[name] = name + ".png";
   }
 
   const Scenario& sc_;
   const PickAndPlaceTask& task_;
+  const sim::MujocoWorld& world_;
+  const sim::SimulatedSuctionCup& suction_;
+  double table_z_;
+};
+
+// The rig program on simulated devices, stepped by the runner's clock, and its scorer.
+class PickAndPlace : public Task {
+ public:
+  PickAndPlace(const Scenario& sc, sim::MujocoWorld& world)
+      : sc_(sc), world_(world), params_(program_params(sc.pick_and_place, world)),
+        manipulator_(world, manipulator_device_config(sc.pick_and_place.rig, sc.seed)), suction_(world, suction_config(world)),
+        webcam_(world, sc.pick_and_place.webcam, perception::CameraIntrinsics{640, 480, 554.0, 554.0, 319.5, 239.5, 0.0, 0.0}),
+        person_(world, sc.pick_and_place.webcam, sc.pick_and_place.wanted,
+                sim::random_card_layout(sc.pick_and_place.cards_on_table, sim::CardLayoutParams{}, sc.seed), sc.seed),
+        program_(make_program()), scorer_(sc, world, suction_, params_.table_z_m) {
+    control_every_ = std::max(1LL, std::llround(1.0 / (params_.control_rate_hz * world.timestep())));
+    manipulator_.place_at(program_->geometry(), vec(params_.park));
+  }
+
+  void set_output(const std::filesystem::path& out_dir, bool) override { program_->set_output(out_dir); }
+
+  void before_step(long long step) override {
+    if (step % control_every_ == 0) {
+      program_->control_step();
+      observe_truth();
+    }
+    manipulator_.before_step();
+    suction_.before_step();
+  }
+
+  void on_frame(const perception::RgbdFrame& frame, const sim::SimulatedRgbdCamera& camera) override {
+    if (!truth_.camera_to_world) truth_.camera_to_world = camera_pose(camera.renderer());
+    program_->on_frame(frame);
+    observe_truth();
+  }
+
+  void finish(std::map<std::string, double>& metrics, const std::filesystem::path&, std::map<std::string, std::string>& outputs) override {
+    scorer_.score(*program_, person_, truth_, metrics);
+    for (const auto& [k, v] : program_->images()) outputs[k] = v;
+  }
+
+  void annotate(std::map<std::string, std::string>& labels, std::map<std::string, double>&) override {
+    std::string seen;
+    const auto& cards = program_->cards();
+    for (std::size_t i = 0; i < cards.size(); ++i) seen += (i ? " " : "") + std::to_string(i + 1) + ":" + cards[i].label;
+    labels["cards.labelled"] = seen.empty() ? "none" : seen;
+    std::string chosen;
+    for (const apps::PickRecord& a : program_->picks()) chosen += (chosen.empty() ? "" : " ") + std::to_string(a.fingers_counted) + "->" + a.card;
+    labels["picks.chosen"] = chosen.empty() ? "none" : chosen;
+  }
+
+ private:
+  // Right after the program acted: the truth its latest results are scored against.
+  void observe_truth() {
+    if (program_->surveyed() && truth_.face_at_survey.empty())
+      for (const auto& label : sc_.pick_and_place.cards_on_table) truth_.face_at_survey[label] = sim::card_face_truth(world_, label).centre;
+    const auto& picks = program_->picks();
+    while (truth_.face_at_pick.size() < picks.size()) {
+      const std::string& card = picks[truth_.face_at_pick.size()].card;
+      truth_.face_at_pick.push_back(card.empty() ? Eigen::Vector3d::Zero() : sim::card_face_truth(world_, card).centre);
+      truth_.held_part.push_back(-1);
+    }
+    // The card the cup holds, for the pick in progress.
+    if (const int part = suction_.held_part(); part >= 0 && !picks.empty()) truth_.held_part.back() = part;
+  }
+
+  // The program's parameter errors name the scenario's keys.
+  std::unique_ptr<apps::CardPickAndPlace> make_program() {
+    try {
+      return std::make_unique<apps::CardPickAndPlace>(params_, manipulator_, suction_, webcam_, person_);
+    } catch (const std::invalid_argument& e) {
+      throw ScenarioError(sc_.file.string() + ": task." + e.what());
+    }
+  }
+
+  const Scenario& sc_;
   sim::MujocoWorld& world_;
-  sim::CardLayoutParams layout_;  // the rig's card area
-  std::vector<sim::CardPose> layout_cards_;
-  control::ParallelManipulatorGeometry geometry_;
-  sim::SimulatedManipulator device_;
+  apps::CardPickAndPlaceParams params_;
+  sim::SimulatedManipulator manipulator_;
   sim::SimulatedSuctionCup suction_;
-  control::ManipulatorController controller_;
-  control::CartesianPath path_;
-  sim::OperatorHand hand_;
-  sim::RgbdRenderer webcam_;
-  perception::CardDatabase database_;
-  std::mt19937_64 rng_;
-  std::filesystem::path out_dir_;
-  std::map<std::string, std::string> images_;
+  sim::SimulatedWebcam webcam_;
+  sim::SimulatedCardOperator person_;
+  std::unique_ptr<apps::CardPickAndPlace> program_;
+  PickAndPlaceScorer scorer_;
+  PickAndPlaceTruth truth_;
   long long control_every_ = 1;
-  double now_ = 0.0, table_z_ = 0.0;
-  Eigen::Vector3d measured_ = Eigen::Vector3d::Zero();
-  Phase phase_ = Phase::kCalibrating;
-  std::optional<Eigen::Matrix4d> truth_camera_;
-
-  std::vector<double> capture_after_;
-  std::size_t next_pose_ = 0;
-  std::vector<Eigen::Vector3d> cam_points_, ee_points_;
-  std::optional<perception::HandEyeFit> fit_, rigid_fit_;
-
-  double survey_after_ = 0.0;
-  bool surveyed_ = false;
-  std::optional<perception::RgbdFrame> survey_frame_;
-  std::vector<perception::CardDetection> seen_;
-  double recognised_ = 0, wrong_label_ = 0, worst_centre_px_ = 0;
-
-  std::vector<Attempt> attempts_;
-  double gestures_shown_ = 0, gestures_correct_ = 0, selections_correct_ = 0;
-  double search_from_ = 0, search_until_ = 0, place_at_ = 0, release_until_ = 0;
 };
 
 }  // namespace

@@ -384,7 +384,7 @@ std::vector<std::string> Scenario::metric_names() const {
                           "gesture.correct", "gesture.shown", "selection.correct", "localisation.error_mm.max", "localisation.error_mm.mean",
                           "picks.attempted", "picks.held", "placement.error_mm.max", "placement.error_mm.mean", "placement.placed"})
       names.push_back(m);
-    for (std::size_t i = 1; i <= pick_and_place.picks.size(); ++i)
+    for (std::size_t i = 1; i <= pick_and_place.wanted.size(); ++i)
       for (const char* m : {"localisation_error_mm", "placement_error_mm", "fingers_counted"})
         names.push_back("pick_" + std::to_string(i) + "." + m);
   } else if (task_type == "manipulator_tracking") {
@@ -845,9 +845,10 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
       PickAndPlaceTask& task = sc.pick_and_place;
       if (!sc.has_camera) t.fail_at(t.node().Mark().line, "task type pick_and_place needs a 'camera' section (the Xtion)");
       read_manipulator_rig(t, file, sc.timestep_s, task.rig);
+      apps::CardPickAndPlaceParams& p = task.program;
       {
         Section c = t.section("calibration", true);
-        HandEyeCalibration& cal = task.calibration;
+        apps::HandEyeCalibrationParams& cal = p.calibration;
         cal.poses = c.points("poses", 2.0);
         if (cal.poses.size() < 4) c.fail_key("poses", "the hand-eye fit needs at least 4 poses (the paper uses 10)");
         cal.move_time_s = c.number("move_time", cal.move_time_s, 0.0, 60.0, true);
@@ -858,37 +859,35 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
                                                                                               : perception::HandEyeMethod::kLeastSquares;
         c.finish();
       }
-      task.park = t.point("park", task.park, 2.0);
-      task.move_time_s = t.number("move_time", task.move_time_s, 0.0, 60.0, true);
-      task.approach_height_m = t.number("approach_height", task.approach_height_m, 0.0, 0.5, true);
-      task.descend_time_s = t.number("descend_time", task.descend_time_s, 0.0, 60.0, true);
-      task.settle_s = t.number("settle", task.settle_s, 0.0, 60.0);
-      task.search_depth_m = t.number("search_depth", task.search_depth_m, 0.0, 0.1);
-      task.search_speed_m_s = t.number("search_speed", task.search_speed_m_s, 0.0, 1.0, true);
-      task.vacuum_wait_s = t.number("vacuum_wait", task.vacuum_wait_s, 0.0, 10.0, true);
-      task.release_wait_s = t.number("release_wait", task.release_wait_s, 0.0, 10.0, true);
+      p.park = t.point("park", p.park, 2.0);
+      p.move_time_s = t.number("move_time", p.move_time_s, 0.0, 60.0, true);
+      p.approach_height_m = t.number("approach_height", p.approach_height_m, 0.0, 0.5, true);
+      p.descend_time_s = t.number("descend_time", p.descend_time_s, 0.0, 60.0, true);
+      p.settle_s = t.number("settle", p.settle_s, 0.0, 60.0);
+      p.search_depth_m = t.number("search_depth", p.search_depth_m, 0.0, 0.1);
+      p.search_speed_m_s = t.number("search_speed", p.search_speed_m_s, 0.0, 1.0, true);
+      p.vacuum_wait_s = t.number("vacuum_wait", p.vacuum_wait_s, 0.0, 10.0, true);
+      p.release_wait_s = t.number("release_wait", p.release_wait_s, 0.0, 10.0, true);
       task.cards_on_table = t.strings("cards_on_table");
       if (task.cards_on_table.empty() || task.cards_on_table.size() > 5)
         t.fail_key("cards_on_table", "expected 1 to 5 card labels (the operator counts at most five fingers)");
       for (const auto& c : task.cards_on_table)
         if (std::count(task.cards_on_table.begin(), task.cards_on_table.end(), c) > 1) t.fail_key("cards_on_table", "card '" + c + "' is listed twice");
       const std::string db = t.text("card_database", std::nullopt);
-      task.card_database = std::filesystem::path(db).is_absolute() ? std::filesystem::path(db) : file.parent_path() / db;
-      if (!std::filesystem::is_directory(task.card_database))
-        t.fail_key("card_database", "folder '" + task.card_database.string() + "' does not exist");
+      p.card_database = std::filesystem::path(db).is_absolute() ? std::filesystem::path(db) : file.parent_path() / db;
+      if (!std::filesystem::is_directory(p.card_database))
+        t.fail_key("card_database", "folder '" + p.card_database.string() + "' does not exist");
       task.webcam = t.text("webcam", task.webcam);
       const YAML::Node picks = t.raw("picks");
       if (!picks || !picks.IsSequence() || picks.size() == 0) t.fail_key("picks", "expected a list of {card: <label>, place: [x, y]}");
       for (const auto& e : picks) {
         Section one(file.string(), e, t.full("picks"), true);
-        PickAndPlaceTask::Pick pick;
-        pick.card = one.text("card", std::nullopt);
-        if (std::find(task.cards_on_table.begin(), task.cards_on_table.end(), pick.card) == task.cards_on_table.end())
-          one.fail_key("card", "card '" + pick.card + "' is not in cards_on_table");
-        const auto place = one.point2("place", 2.0);
-        pick.place = place;
+        const std::string card = one.text("card", std::nullopt);
+        if (std::find(task.cards_on_table.begin(), task.cards_on_table.end(), card) == task.cards_on_table.end())
+          one.fail_key("card", "card '" + card + "' is not in cards_on_table");
+        task.wanted.push_back(card);
+        p.places.push_back(one.point2("place", 2.0));
         one.finish();
-        task.picks.push_back(pick);
       }
     }
     t.finish();

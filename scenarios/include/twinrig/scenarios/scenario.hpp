@@ -15,6 +15,7 @@
 #include "twinrig/perception/card_recognition.hpp"
 #include "twinrig/perception/contour_dtw.hpp"
 #include "twinrig/perception/contour_tracker.hpp"
+#include "twinrig/apps/card_pick_and_place.hpp"
 #include "twinrig/apps/material_characterisation.hpp"
 #include "twinrig/perception/gesture.hpp"
 #include "twinrig/sim/card_layout.hpp"
@@ -75,44 +76,21 @@ struct ManipulatorTrackingTask {
   double move_time_s = 2.0;                   ///< quintic move duration (paper sec. 6: 2 s)
 };
 
-/// The hand-eye calibration of the parallel-manipulator paper (sec. 5.3): the end effector visits
-/// `poses`, the Xtion finds the red marker at each and eq. 17 is solved by least squares.
-struct HandEyeCalibration {
-  std::vector<std::array<double, 3>> poses;   ///< end-effector points, m (paper: ten)
-  double move_time_s = 0.8;                   ///< quintic move between poses
-  double settle_s = 0.4;                      ///< rest before the frame is taken
-  std::array<double, 3> marker_offset{0.065, 0.0375, 0.0};  ///< marker centre from the end-effector point, m (the model's marker)
-  double marker_radius_m = 0.010;
-  perception::HandEyeMethod method = perception::HandEyeMethod::kLeastSquares;
-};
-
-/// The card pick-and-place task (parallel-manipulator paper sec. 6): hand-eye calibration, cards
-/// recognised with SURF against the card database, the operator's finger count choosing each card,
-/// its 3-D position from raw depth, quintic moves, the suction cup, placement at the targets.
+/// The card pick-and-place task (parallel-manipulator paper sec. 6): the rig program
+/// apps::CardPickAndPlace on the simulated manipulator, suction cup, Xtion and webcam, with the simulated
+/// operator, scored from ground truth.
 struct PickAndPlaceTask {
   ManipulatorRig rig;
-  HandEyeCalibration calibration;
-  std::array<double, 3> park{-0.15, 0.20, -0.05};  ///< end effector out of the camera's view of the cards, m
-  double move_time_s = 1.0;                   ///< each transfer move
-  double approach_height_m = 0.05;            ///< above a card / target before descending
-  double descend_time_s = 0.5;
-  double settle_s = 0.3;                      ///< rest before the guarded descent and before the release
-  double search_depth_m = 0.008;              ///< guarded descent below the expected face before giving up
-  double search_speed_m_s = 0.01;             ///< guarded descent speed
-  double vacuum_wait_s = 0.3;                 ///< longest wait for the vacuum switch
-  double release_wait_s = 0.3;
-  /// One pick: the card the operator wants (by its face, e.g. KD) and where it goes. The operator reads
-  /// the label numbers perception drew on the recognised cards (the paper's Fig. 18) and shows that
+  /// The program's parameters; its controller's (urdf, rate, gains, piston area) and the table height
+  /// are taken from `rig` and the model when the run starts.
+  apps::CardPickAndPlaceParams program;
+  /// The card the operator wants at each pick (by its face, e.g. KD; one per program.places entry). The
+  /// operator reads the label numbers perception drew on the recognised cards (Fig. 18) and shows that
   /// many fingers.
-  struct Pick {
-    std::string card;
-    std::array<double, 2> place{};  ///< card centre x, y on the table, m
-  };
-  std::vector<Pick> picks;
+  std::vector<std::string> wanted;
   /// Cards laid on the table at random from the seed (labels of model bodies card_<label>); the rest
   /// stay where the model parks them.
   std::vector<std::string> cards_on_table;
-  std::filesystem::path card_database;        ///< folder of card face PNGs <label>.png
   std::string webcam = "webcam";              ///< MJCF camera the operator's hand is shown to
 };
 
