@@ -83,17 +83,17 @@ if(TWINRIG_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
-# Exported package: find_package(twinrig) gives twinrig::perception, twinrig::control, twinrig::sim.
+# Exported package, one export set per component so that a consumer asks for what it uses:
+# find_package(twinrig REQUIRED COMPONENTS perception) needs only perception's dependencies.
 include(CMakePackageConfigHelpers)
-install(TARGETS ${twinrig_export_targets} EXPORT twinrigTargets
-        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-foreach(dir perception control apps sim)
-  if(TARGET ${dir})
-    install(DIRECTORY ${dir}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-  endif()
+foreach(component ${twinrig_export_targets})
+  install(TARGETS ${component} EXPORT twinrig-${component}-targets
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(DIRECTORY ${component}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(EXPORT twinrig-${component}-targets NAMESPACE twinrig:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/twinrig)
 endforeach()
-install(EXPORT twinrigTargets NAMESPACE twinrig:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/twinrig)
+set(TWINRIG_COMPONENTS ${twinrig_export_targets})
 configure_package_config_file(cmake/twinrigConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/twinrigConfig.cmake
                               INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/twinrig)
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/twinrigConfigVersion.cmake COMPATIBILITY SameMinorVersion)

@@ -119,3 +119,13 @@ if(TWINRIG_WITH_SIM)
   add_test(NAME slurm_sweep COMMAND ${PROJECT_SOURCE_DIR}/tests/scenarios/slurm_test.sh $<TARGET_FILE:twinrig> ${PROJECT_SOURCE_DIR})
   set_tests_properties(slurm_sweep PROPERTIES LABELS slurm TIMEOUT 900 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 endif()
+
+# The installed package for a third party: one component found alone, with only its own dependencies.
+# Not under the sanitizer (the installed libraries would need a sanitized consumer).
+if(NOT TWINRIG_SANITIZE)
+  add_test(NAME Install.PerceptionAloneForAThirdParty
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/consumer/consume.sh ${PROJECT_BINARY_DIR} perception "375.227 243.078")
+  add_test(NAME Install.ControlAloneForAThirdParty
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/consumer/consume.sh ${PROJECT_BINARY_DIR} control "0.500")
+  set_tests_properties(Install.PerceptionAloneForAThirdParty Install.ControlAloneForAThirdParty PROPERTIES TIMEOUT 300 LABELS install)
+endif()
