@@ -12,6 +12,7 @@ add_library(perception
   src/image_io.cpp
   src/log_polar.cpp
   src/object_selection.cpp
+  src/opencv_image.cpp
   src/raw_depth.cpp
   src/surf.cpp
   src/tum_dataset.cpp

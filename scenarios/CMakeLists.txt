@@ -19,6 +19,7 @@ add_library(scenarios STATIC
   src/sweep_slurm.cpp
   src/task.cpp
   src/tune.cpp
+  src/yaml_paths.cpp
 )
 add_library(twinrig::scenarios ALIAS scenarios)
 target_include_directories(scenarios PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${PROJECT_BINARY_DIR}/generated)

@@ -7,28 +7,15 @@
 #include <stdexcept>
 
 #include "twinrig/perception/image_io.hpp"
+#include "twinrig/perception/opencv_image.hpp"
 
 namespace twinrig::apps {
 namespace {
 
+using perception::from_bgr;
+using perception::to_bgr;
+
 Eigen::Vector3d vec(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
-
-cv::Mat to_bgr(const perception::ColourImage& rgb) {
-  cv::Mat m(rgb.height, rgb.width, CV_8UC3);
-  for (int v = 0; v < rgb.height; ++v)
-    for (int u = 0; u < rgb.width; ++u) m.at<cv::Vec3b>(v, u) = {rgb.at(u, v, 2), rgb.at(u, v, 1), rgb.at(u, v, 0)};
-  return m;
-}
-
-perception::ColourImage from_bgr(const cv::Mat& m) {
-  perception::ColourImage out(m.cols, m.rows, 3);
-  for (int v = 0; v < m.rows; ++v)
-    for (int u = 0; u < m.cols; ++u) {
-      const cv::Vec3b p = m.at<cv::Vec3b>(v, u);
-      out.at(u, v, 0) = p[2], out.at(u, v, 1) = p[1], out.at(u, v, 2) = p[0];
-    }
-  return out;
-}
 
 cv::Point pixel(const Eigen::Vector2d& p) { return {static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y()))}; }
 

@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "twinrig/perception/atomic_file.hpp"
+#include "twinrig/perception/opencv_image.hpp"
 
 namespace twinrig::apps {
 namespace fs = std::filesystem;
@@ -20,16 +21,7 @@ namespace {
 
 const char* const kStageNames[3] = {"initial (bw0)", "most deformed (bw1)", "released (bw2)"};
 
-// The colour image as a BGR cv::Mat (copied).
-cv::Mat to_bgr(const perception::ColourImage& rgb) {
-  cv::Mat m(rgb.height, rgb.width, CV_8UC3);
-  for (int v = 0; v < rgb.height; ++v)
-    for (int u = 0; u < rgb.width; ++u) {
-      const std::uint8_t* p = &rgb.at(u, v);
-      m.at<cv::Vec3b>(v, u) = {p[2], p[1], p[0]};
-    }
-  return m;
-}
+using perception::to_bgr;
 
 // Contour points in `colour`; points left out of the comparison (occluding edges, blocked rays, jumps) in cyan.
 // `dots`: 3 x 3 px dots, which survive the video's JPEG compression; else single pixels.

@@ -11,6 +11,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "twinrig/perception/opencv_image.hpp"
+
 namespace twinrig::apps {
 
 namespace fs = std::filesystem;
@@ -132,19 +134,18 @@ namespace {
 // The photo beside the masks of one count (see validate_gestures).
 void write_gesture_masks(const perception::ColourImage& rgb, const perception::GestureResult& g, const fs::path& png) {
   const int w = rgb.width, h = rgb.height;
-  cv::Mat photo(h, w, CV_8UC3, const_cast<std::uint8_t*>(rgb.data.data()));
   cv::Mat out(h, 2 * w, CV_8UC3, cv::Scalar(0, 0, 0));
-  cv::cvtColor(photo, out(cv::Rect(0, 0, w, h)), cv::COLOR_RGB2BGR);
+  cv::cvtColor(perception::mat_view(rgb), out(cv::Rect(0, 0, w, h)), cv::COLOR_RGB2BGR);
   cv::Mat right = out(cv::Rect(w, 0, w, h));
   const auto paint = [&](const perception::Image<std::uint8_t>& m, cv::Scalar colour) {
     if (m.empty()) return;
-    right.setTo(colour, cv::Mat(h, w, CV_8UC1, const_cast<std::uint8_t*>(m.data.data())));
+    right.setTo(colour, perception::mat_view(m));
   };
   paint(g.skin_mask, cv::Scalar(60, 60, 60));
   paint(g.hand_mask, cv::Scalar(150, 150, 150));
   paint(g.palm_mask, cv::Scalar(200, 90, 40));
   if (!g.finger_mask.empty()) {
-    cv::Mat fingers(h, w, CV_8UC1, const_cast<std::uint8_t*>(g.finger_mask.data.data()));
+    const cv::Mat fingers = perception::mat_view(g.finger_mask);
     cv::Mat labels;
     cv::connectedComponents(fingers, labels, 8, CV_32S);
     for (std::size_t c = 0; c < g.candidates.size(); ++c)

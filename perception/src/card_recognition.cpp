@@ -8,6 +8,8 @@
 #include <limits>
 #include <numeric>
 
+#include "twinrig/perception/opencv_image.hpp"
+
 namespace twinrig::perception {
 namespace {
 
@@ -109,11 +111,7 @@ ColourImage read_colour_image(const std::filesystem::path& file) {
     bgr = cv::imread(file.string(), cv::IMREAD_COLOR);
     if (bgr.empty()) throw CardDatabaseError("card database: " + file.string() + ": cannot be read as an image");
   }
-  cv::Mat rgb;
-  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-  ColourImage out(rgb.cols, rgb.rows, 3);
-  for (int v = 0; v < rgb.rows; ++v) std::copy_n(rgb.ptr<std::uint8_t>(v), 3 * rgb.cols, &out.at(0, v));
-  return out;
+  return from_bgr(bgr);
 }
 
 void CardDatabase::add(const std::string& label, const ColourImage& face, const CardDatabaseParams& params) {
@@ -141,7 +139,7 @@ void CardDatabase::add(const std::string& label, const ColourImage& face, const 
     throw CardDatabaseError("card database: face '" + label + "' with another grey conversion than the faces before it");
   grey_ = params.grey;
   const Image<std::uint8_t> face_grey = to_grey(face, params.grey);
-  const cv::Mat grey(face.height, face.width, CV_8UC1, const_cast<std::uint8_t*>(face_grey.data.data()));
+  const cv::Mat grey = mat_view(face_grey);
   std::vector<int> widths{w};
   for (int e : params.extra_face_widths_px)
     if (std::find(widths.begin(), widths.end(), e) == widths.end()) widths.push_back(e);

@@ -10,6 +10,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "twinrig/perception/opencv_image.hpp"
+
 namespace twinrig::perception {
 
 Hsi rgb_to_hsi(double r, double g, double b) {
@@ -82,9 +84,8 @@ Image<std::uint8_t> skin_mask(const ColourImage& rgb, const GestureParams& p) {
   const std::uint8_t* px = rgb.data.data();
   if (p.smoothing_sigma_px > 0 && n > 0) {
     smoothed.resize(rgb.data.size());
-    const cv::Mat in(rgb.height, rgb.width, CV_8UC3, const_cast<std::uint8_t*>(rgb.data.data()));
     cv::Mat out(rgb.height, rgb.width, CV_8UC3, smoothed.data());
-    cv::GaussianBlur(in, out, cv::Size(0, 0), p.smoothing_sigma_px, p.smoothing_sigma_px, cv::BORDER_REFLECT);
+    cv::GaussianBlur(mat_view(rgb), out, cv::Size(0, 0), p.smoothing_sigma_px, p.smoothing_sigma_px, cv::BORDER_REFLECT);
     px = smoothed.data();
   }
   for (std::size_t k = 0; k < n; ++k, px += 3) {
@@ -109,21 +110,6 @@ Image<std::uint8_t> skin_mask(const ColourImage& rgb, const GestureParams& p) {
   return mask;
 }
 
-namespace {
-
-cv::Mat wrap(const Image<std::uint8_t>& img) {
-  return cv::Mat(img.height, img.width, CV_8UC1, const_cast<std::uint8_t*>(img.data.data()));
-}
-
-Image<std::uint8_t> to_image(const cv::Mat& m) {
-  Image<std::uint8_t> out(m.cols, m.rows, 1, 0);
-  cv::Mat dst(m.rows, m.cols, CV_8UC1, out.data.data());
-  m.copyTo(dst);
-  return out;
-}
-
-}  // namespace
-
 GestureResult count_fingers_in_mask(const Image<std::uint8_t>& mask, const GestureParams& p) {
   if (mask.channels != 1 || mask.data.size() != static_cast<std::size_t>(mask.width) * mask.height)
     throw std::invalid_argument("count_fingers_in_mask: expected a one-channel mask");
@@ -132,7 +118,7 @@ GestureResult count_fingers_in_mask(const Image<std::uint8_t>& mask, const Gestu
   const int w = mask.width, h = mask.height;
   if (w == 0 || h == 0) return res;
   cv::Mat binary;
-  cv::compare(wrap(mask), 0, binary, cv::CMP_GT);
+  cv::compare(mat_view(mask), 0, binary, cv::CMP_GT);
   if (p.closing_radius_px > 0) {
     const int d = 2 * p.closing_radius_px + 1;
     cv::morphologyEx(binary, binary, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(d, d)),
@@ -150,7 +136,7 @@ GestureResult count_fingers_in_mask(const Image<std::uint8_t>& mask, const Gestu
     if (area >= p.min_hand_area_px && (hand < 0 || area > stats.at<int>(hand, cv::CC_STAT_AREA))) hand = c;
   }
   res.rejected_components = res.skin_components - (hand >= 0 ? 1 : 0);
-  if (p.keep_debug) res.skin_mask = to_image(binary);
+  if (p.keep_debug) res.skin_mask = image_of<std::uint8_t>(binary);
   if (hand < 0) return res;
   res.hand_found = true;
 
@@ -263,7 +249,7 @@ GestureResult count_fingers_in_mask(const Image<std::uint8_t>& mask, const Gestu
     const auto full = [&](const cv::Mat& window) {
       cv::Mat out = cv::Mat::zeros(h, w, CV_8UC1);
       window(cv::Rect(1, 1, bw, bh)).copyTo(out(cv::Rect(x0, y0, bw, bh)));
-      return to_image(out);
+      return image_of<std::uint8_t>(out);
     };
     res.hand_mask = full(hand_mask);
     res.palm_mask = full(palm & hand_mask);

@@ -10,6 +10,7 @@
 
 #include "twinrig/perception/atomic_file.hpp"
 #include "twinrig/perception/tum_dataset.hpp"
+#include "twinrig/perception/opencv_image.hpp"
 
 namespace twinrig::perception {
 namespace {
@@ -20,17 +21,11 @@ void write_png(const std::filesystem::path& path, const cv::Mat& image) {
   atomic_write_file(path, bytes);
 }
 
-cv::Mat bgr_of(const ColourImage& rgb) {
-  cv::Mat view(rgb.height, rgb.width, CV_8UC3, const_cast<std::uint8_t*>(rgb.data.data())), bgr;
-  cv::cvtColor(view, bgr, cv::COLOR_RGB2BGR);
-  return bgr;
-}
-
 }  // namespace
 
 void write_colour_png(const std::filesystem::path& path, const ColourImage& rgb) {
   if (rgb.channels != 3) throw std::invalid_argument(path.string() + ": colour image must have 3 channels");
-  write_png(path, bgr_of(rgb));
+  write_png(path, to_bgr(rgb));
 }
 
 void write_depth_png(const std::filesystem::path& path, const DepthImage& depth) {
@@ -44,7 +39,7 @@ void write_depth_png(const std::filesystem::path& path, const DepthImage& depth)
 }
 
 void write_u16_png(const std::filesystem::path& path, const Image<std::uint16_t>& values) {
-  write_png(path, cv::Mat(values.height, values.width, CV_16UC1, const_cast<std::uint16_t*>(values.data.data())));
+  write_png(path, mat_view(values));
 }
 
 void depth_preview_range(const DepthImage& depth, double& near_m, double& far_m) {
@@ -72,10 +67,7 @@ ColourImage depth_preview(const DepthImage& depth, double near_m, double far_m) 
   cv::Mat bgr;
   cv::applyColorMap(scaled, bgr, cv::COLORMAP_TURBO);
   bgr.setTo(cv::Scalar::all(0), scaled == 0);
-  ColourImage out(depth.width, depth.height, 3);
-  cv::Mat rgb(depth.height, depth.width, CV_8UC3, out.data.data());
-  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-  return out;
+  return from_bgr(bgr);
 }
 
 std::string opencv_version() { return CV_VERSION; }

@@ -9,6 +9,8 @@
 #include <set>
 #include <sstream>
 
+#include "yaml_paths.hpp"
+
 namespace twinrig::scenarios {
 namespace {
 
@@ -210,12 +212,6 @@ class Section {
   const std::string& path() const { return path_; }
 
  private:
-  static std::string describe(const YAML::Node& n) {
-    if (n.IsScalar()) return "'" + n.Scalar() + "'";
-    if (n.IsSequence()) return "a list";
-    if (n.IsMap()) return "a mapping";
-    return "nothing";
-  }
   std::string file_;
   YAML::Node node_;
   std::string path_;
@@ -459,27 +455,11 @@ void apply_overrides(YAML::Node& root, const std::string& f, const ScenarioOverr
     } catch (const YAML::Exception& e) {
       throw ScenarioError(f + ": --set '" + setting + "': the value is not valid YAML: " + e.msg);
     }
-    // Walk (and create) the mappings along the dotted path.
-    std::vector<std::string> keys;
-    for (std::size_t start = 0;;) {
-      const auto dot = path.find('.', start);
-      keys.push_back(path.substr(start, dot - start));
-      if (dot == std::string::npos) break;
-      start = dot + 1;
+    try {
+      set_key(root, path, value);
+    } catch (const std::invalid_argument& e) {
+      throw ScenarioError(f + ": --set '" + setting + "': " + e.what());
     }
-    std::vector<YAML::Node> chain{root};
-    for (std::size_t i = 0; i + 1 < keys.size(); ++i) {
-      if (keys[i].empty()) throw ScenarioError(f + ": --set '" + setting + "': empty key in the path");
-      YAML::Node next = chain.back()[keys[i]];
-      if (next && !next.IsMap())
-        throw ScenarioError(f + ": --set '" + setting + "': '" + keys[i] + "' is not a mapping");
-      if (!next) {
-        chain.back()[keys[i]] = YAML::Node(YAML::NodeType::Map);
-        next = chain.back()[keys[i]];
-      }
-      chain.push_back(next);
-    }
-    chain.back()[keys.back()] = value;
   }
 }
 

@@ -13,10 +13,15 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "twinrig/perception/random.hpp"
+#include "yaml_paths.hpp"
+
 namespace twinrig::scenarios {
 namespace fs = std::filesystem;
 
 namespace {
+
+using perception::splitmix64;
 
 constexpr std::size_t kMaxRuns = 1000000;
 
@@ -27,13 +32,6 @@ constexpr std::size_t kMaxRuns = 1000000;
   if (at && at.Mark().line >= 0) m << ":" << at.Mark().line + 1;
   m << ": " << (key.empty() ? "" : key + ": ") << what;
   throw ScenarioError(m.str());
-}
-
-std::string describe(const YAML::Node& n) {
-  if (n.IsScalar()) return "'" + n.Scalar() + "'";
-  if (n.IsSequence()) return "a list";
-  if (n.IsMap()) return "a mapping";
-  return "nothing";
 }
 
 // A node as one line of YAML (what --set takes).
@@ -61,13 +59,6 @@ std::uint64_t fnv1a(const std::string& s) {
   std::uint64_t h = 1469598103934665603ull;
   for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
   return h;
-}
-
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
 }
 
 // Uniform in [0, 1) for (sweep seed, draw, key): independent of the order of the keys in the file.

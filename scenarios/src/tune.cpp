@@ -31,9 +31,11 @@
 #include <thread>
 
 #include "child_process.hpp"
+#include "yaml_paths.hpp"
 #include "twinrig/scenarios/runner.hpp"
 #include "twinrig/perception/atomic_file.hpp"
 #include "twinrig/scenarios/scenario.hpp"
+#include "twinrig/perception/random.hpp"
 
 namespace twinrig::scenarios {
 namespace fs = std::filesystem;
@@ -95,23 +97,16 @@ std::optional<double> parse_number(const std::string& s) {
 // Deterministic well-spread points: the Halton sequence shifted per key by a seeded offset
 // (Cranley-Patterson rotation). Point i (i >= 1) in [0, 1)^d.
 
-std::uint64_t splitmix64(std::uint64_t& state) {
-  std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
 class ShiftedHalton {
  public:
   ShiftedHalton(std::size_t dims, std::uint64_t seed) {
-    std::uint64_t state = seed ^ 0x7475'6E65'5F68'616Cull;  // "tune_hal"
+    perception::SplitMix64 rng(seed ^ 0x7475'6E65'5F68'616Cull);  // "tune_hal"
     for (std::uint64_t candidate = 2; primes_.size() < dims; ++candidate) {
       bool prime = true;
       for (std::uint64_t p : primes_) prime = prime && candidate % p != 0;
       if (prime) primes_.push_back(candidate);
     }
-    for (std::size_t k = 0; k < dims; ++k) shifts_.push_back(static_cast<double>(splitmix64(state) >> 11) * 0x1.0p-53);
+    for (std::size_t k = 0; k < dims; ++k) shifts_.push_back(rng.uniform());
   }
   std::vector<double> point(std::uint64_t i) const {
     std::vector<double> u(primes_.size());
@@ -169,34 +164,6 @@ struct Plan {
   int screening = 0;                 ///< trials 1 .. screening: shifted Halton points
   std::vector<int> shares;           ///< trials per local search
 };
-
-// The scalar at a dotted key of the scenario file, when there is one.
-std::optional<YAML::Node> find_key(const YAML::Node& root, const std::string& key) {
-  // Node::operator= writes through the handle; reset() rebinds it, leaving the document as it is.
-  YAML::Node node;
-  node.reset(root);
-  for (std::size_t start = 0;;) {
-    const auto dot = key.find('.', start);
-    const std::string part = key.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
-    if (!node.IsMap()) return std::nullopt;
-    bool found = false;
-    for (const auto& kv : node)
-      if (!found && kv.first.IsScalar() && kv.first.Scalar() == part) {
-        node.reset(kv.second);
-        found = true;
-      }
-    if (!found) return std::nullopt;
-    if (dot == std::string::npos) return node;
-    start = dot + 1;
-  }
-}
-
-std::string describe(const YAML::Node& n) {
-  if (n.IsScalar()) return "'" + n.Scalar() + "'";
-  if (n.IsSequence()) return "a list";
-  if (n.IsMap()) return "a mapping";
-  return "nothing";
-}
 
 // Checks that `key` is a real-valued scenario key taking every value of [lo, hi]; returns the file's
 // value of it. The scenario parser is the judge: it rejects unknown keys, wrong types and values out
@@ -713,50 +680,22 @@ std::string Tuner::report_json(bool complete, double wall_s) const {
 
 // The best trial's values as a YAML overlay with the keys nested (and the seed when --seed changed it).
 std::string Tuner::overlay_yaml(const Trial& best) const {
-  struct Node {
-    std::string name, value;
-    std::vector<Node> children;
-  };
-  Node root;
-  if (plan_.seed_overridden) root.children.push_back({"seed", std::to_string(plan_.seed), {}});
+  YAML::Node root(YAML::NodeType::Map);
+  if (plan_.seed_overridden) root["seed"] = plan_.seed;
   for (std::size_t k = 0; k < plan_.keys.size(); ++k) {
     const auto& key = plan_.keys[k];
     // The baseline leaves a key the scenario does not set at its default: so does the overlay.
     const std::string value = !best.texts[k].empty() ? best.texts[k] : key.baseline ? shortest(*key.baseline) : "";
-    if (value.empty()) continue;
-    Node* node = &root;
-    for (std::size_t start = 0;;) {
-      const auto dot = key.param.key.find('.', start);
-      const std::string part = key.param.key.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
-      auto it = std::find_if(node->children.begin(), node->children.end(), [&](const Node& n) { return n.name == part; });
-      if (it == node->children.end()) {
-        node->children.push_back({part, "", {}});
-        it = std::prev(node->children.end());
-      }
-      node = &*it;
-      if (dot == std::string::npos) break;
-      start = dot + 1;
-    }
-    node->value = value;
+    if (!value.empty()) set_key(root, key.param.key, YAML::Node(value));
   }
   std::ostringstream y;
   y << "# twinrig tune: best of " << finished_ << " trials of " << plan_.scenario.name << " (trial " << best.index
     << "), objective " << std::setprecision(6) << best.objective;
   if (trials_[0].status == TrialStatus::kOk) y << " (baseline " << trials_[0].objective << ")";
   y << "\n# use: twinrig run " << plan_.scenario_file.string() << " --overlay best_overlay.yaml\n";
-  const std::function<void(const Node&, int)> emit = [&](const Node& n, int depth) {
-    for (const Node& c : n.children) {
-      y << std::string(static_cast<std::size_t>(2 * depth), ' ') << c.name << ":";
-      if (c.children.empty()) {
-        y << " " << c.value << "\n";
-      } else {
-        y << "\n";
-        emit(c, depth + 1);
-      }
-    }
-  };
-  if (root.children.empty()) y << "{}\n";
-  emit(root, 0);
+  YAML::Emitter out;
+  out << root;
+  y << out.c_str() << "\n";
   return y.str();
 }
 

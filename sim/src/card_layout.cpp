@@ -8,23 +8,12 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
-#include <random>
 #include <stdexcept>
+
+#include "twinrig/perception/random.hpp"
 
 namespace twinrig::sim {
 namespace {
-
-// splitmix64: a generator whose output is fixed across standard libraries (the std distributions are not).
-struct SplitMix {
-  std::uint64_t s;
-  std::uint64_t next() {
-    std::uint64_t z = (s += 0x9E3779B97F4A7C15ULL);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-    return z ^ (z >> 31);
-  }
-  double uniform(double lo, double hi) { return lo + (hi - lo) * static_cast<double>(next() >> 11) * 0x1.0p-53; }
-};
 
 std::array<Eigen::Vector2d, 4> rectangle(const CardPose& c, double w, double l) {
   const Eigen::Vector2d ex(std::cos(c.yaw), std::sin(c.yaw)), ey(-std::sin(c.yaw), std::cos(c.yaw)), o(c.x, c.y);
@@ -52,7 +41,7 @@ std::vector<CardPose> random_card_layout(const std::vector<std::string>& labels,
                                          std::uint64_t seed) {
   if (!(p.x_max > p.x_min) || !(p.y_max > p.y_min) || !(p.yaw_max >= p.yaw_min) || p.card_width <= 0 || p.card_length <= 0)
     throw std::runtime_error("random_card_layout: empty card area or bad card size");
-  SplitMix rng{seed ^ 0xC0FFEE1234567ULL};
+  perception::SplitMix64 rng(seed ^ 0xC0FFEE1234567ULL);
   std::vector<CardPose> out;
   int attempts = 0;
   // Place the cards one by one; start over when one does not fit after a few tries.

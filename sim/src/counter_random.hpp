@@ -8,22 +8,20 @@
 #include <numbers>
 #include <vector>
 
+#include "twinrig/perception/random.hpp"
+
 namespace twinrig::sim::detail {
 
-/// splitmix64 finaliser.
-inline std::uint64_t mix(std::uint64_t z) {
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
+using perception::splitmix64;
+using perception::splitmix64_mix;
 
 /// A key per (seed, a) (a: the frame index), computed once per frame.
 inline std::uint64_t counter_key(std::uint64_t seed, std::uint64_t a) {
-  return mix(mix(seed + 0x9e3779b97f4a7c15ULL) ^ (a * 0xd1b54a32d192ed03ULL));
+  return splitmix64_mix(splitmix64(seed) ^ (a * 0xd1b54a32d192ed03ULL));
 }
 /// 64 random bits for (key, b, stream) (b: the pixel index); one splitmix64 round.
 inline std::uint64_t counter_bits(std::uint64_t key, std::uint64_t b, unsigned stream) {
-  return mix(key + ((b << 8) + stream + 1) * 0x9e3779b97f4a7c15ULL);
+  return splitmix64_mix(key + ((b << 8) + stream + 1) * 0x9e3779b97f4a7c15ULL);
 }
 
 /// Inverse normal CDF at the centres of 2^16 equal-probability bins: a standard normal draw is one

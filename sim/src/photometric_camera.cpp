@@ -271,7 +271,7 @@ void PhotometricCamera::apply(perception::ColourImage& image, std::int64_t frame
   const bool noise = c.noise;
   const int levels = (1 << c.adc_bits) - 1;
   ExposeParams ep;
-  ep.key = detail::counter_key(detail::mix(seed_ ^ 0x70686f746f6d6574ULL), static_cast<std::uint64_t>(frame));
+  ep.key = detail::counter_key(detail::splitmix64_mix(seed_ ^ 0x70686f746f6d6574ULL), static_cast<std::uint64_t>(frame));
   ep.normals = detail::normal_table().data();
   ep.scale = static_cast<float>(exposure_ * c.analog_gain);
   ep.to_levels = static_cast<float>(levels), ep.to_raw = static_cast<float>(kRawMax) / levels;
