@@ -10,6 +10,7 @@
 #include "twinrig/perception/contour_dtw.hpp"
 #include "twinrig/perception/contour_tracker.hpp"
 #include "twinrig/perception/gesture.hpp"
+#include "twinrig/perception/object_selection.hpp"
 
 using namespace twinrig::perception;
 
@@ -86,6 +87,16 @@ void BM_FirstFrame(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_FirstFrame)->Unit(benchmark::kMillisecond);
+
+// Object selection alone (depth to points, RANSAC planes removed, the cluster at the fixation) on the
+// 640x480 depth image, every pixel and every 2nd and 4th (the squeeze scenarios use 8).
+void BM_SelectObject(benchmark::State& state) {
+  const Frame a = scene(257);
+  ObjectSelectionParams p;
+  p.pixel_stride = static_cast<int>(state.range(0));
+  for (auto _ : state) benchmark::DoNotOptimize(select_object(a.depth, kinect_v1_intrinsics(), {320, 250}, p));
+}
+BENCHMARK(BM_SelectObject)->ArgName("stride")->Arg(1)->Arg(2)->Arg(4)->Unit(benchmark::kMillisecond);
 
 // Finger counting (parallel-manipulator paper sec. 4) on one 640x480 webcam frame: a skin-toned hand
 // (palm disc of radius 45 px, three fingers, a forearm out of the image) on a blue backdrop with

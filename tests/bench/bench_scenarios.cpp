@@ -1,10 +1,14 @@
-// Whole-scenario benchmarks. The figure of merit is the real-time factor: simulated seconds per
-// wall-clock second (counter "x_real_time").
+// Whole-scenario benchmarks, whose figure of merit is the real-time factor: simulated seconds per
+// wall-clock second (counter "x_real_time"); and the pneumatic cylinder's step, the manipulator's
+// innermost cost.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "twinrig/scenarios/runner.hpp"
+#include "twinrig/sim/pneumatic_cylinder.hpp"
 
 namespace {
 using namespace twinrig;
@@ -35,6 +39,22 @@ void BM_SqueezePhysics(benchmark::State& state) {
   fs::remove_all(out);
 }
 BENCHMARK(BM_SqueezePhysics)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
+// One 1 ms step() of a cylinder (its RK4 sub-steps of the chamber pressures) under a 2 Hz valve command,
+// the slider moving: three of these run per manipulator control period.
+void BM_CylinderStep(benchmark::State& state) {
+  sim::PneumaticCylinder cylinder{sim::PneumaticCylinderParams{}};
+  double x = 0.0, v = 0.0;
+  long k = 0;
+  for (auto _ : state) {
+    cylinder.set_command(5.0 + 3.0 * std::sin(2.0 * M_PI * 2.0 * 1e-3 * static_cast<double>(k++)));
+    v = 0.05 * std::sin(2.0 * M_PI * 1e-3 * static_cast<double>(k));
+    x = std::clamp(x + 1e-3 * v, -0.2, 0.2);
+    cylinder.step(1e-3, x, v);
+    benchmark::DoNotOptimize(cylinder.p1());
+  }
+}
+BENCHMARK(BM_CylinderStep)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -1,6 +1,5 @@
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -365,9 +364,9 @@ TEST(FastLevelSet, LogPolarDiscWithWrapMapsBackToTheRightRadius) {
   EXPECT_LT(inner_worst_inside, ring_step + 1.0);
 }
 
-TEST(FastLevelSet, TimingOfOneTrackingUpdateOnAPaperSizedLogPolarImage) {
+TEST(FastLevelSet, TrackingUpdatesConvergeOnAPaperSizedLogPolarImage) {
   // Hui et al.'s log-polar size: 93 rings x 167 angles. A disc of radius 30 px moving 2 px per frame
-  // past the fixation point. Prints the time; does not assert on it.
+  // past the fixation point; every update converges (the time per update is BM_LevelSetTracking's).
   const LogPolarMap map({100.0, 93.0}, kHuiLogPolarRings, kHuiLogPolarAngles, 93.0);
   constexpr int kFrames = 20;
   std::vector<Image<float>> frames;
@@ -383,22 +382,11 @@ TEST(FastLevelSet, TimingOfOneTrackingUpdateOnAPaperSizedLogPolarImage) {
   p.wrap_rows = true;
   FastLevelSet ls(p);
   ls.segment(frames[0], init);
-  double total_us = 0, worst_us = 0;
-  int data_iterations = 0;
   for (int i = 1; i <= kFrames; ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
     const LevelSetRunStats s = ls.track(frames[i]);
-    const auto t1 = std::chrono::steady_clock::now();
-    const double us = std::chrono::duration<double, std::micro>(t1 - t0).count();
-    total_us += us;
-    worst_us = std::max(worst_us, us);
-    data_iterations += s.data_iterations;
-    EXPECT_TRUE(s.converged);
+    EXPECT_TRUE(s.converged) << "frame " << i;
   }
-  std::printf("[ figures  ] tracking update on %d x %d log-polar: mean %.1f us, worst %.1f us, "
-              "mean %.1f data iterations per update, |L_in| + |L_out| = %zu\n",
-              map.rings(), map.angles(), total_us / kFrames, worst_us,
-              static_cast<double>(data_iterations) / kFrames, ls.l_in().size() + ls.l_out().size());
+  EXPECT_FALSE(ls.l_in().empty());
 }
 
 TEST(FastLevelSet, BadInputThrows) {

@@ -5,7 +5,6 @@
 #include <Eigen/Geometry>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -569,22 +568,5 @@ TEST(ObjectSelection, SubsampledCloudStillFindsPlaneAndObject) {
     }
     std::printf("[ stride %d ] %d points, purity %.3f, bounding box %d x %d px\n", stride, sel.cloud_size,
                 cluster_purity(s, sel), sel.bounding_box.width(), sel.bounding_box.height());
-  }
-}
-
-TEST(ObjectSelection, TimingOn640x480) {
-  // Printed, not asserted: one select_object on a 640 x 480 depth image, after one warm-up call.
-  const Scene s = two_plane_scene();
-  const Eigen::Vector2d f = top_centre_px(s.box);
-  for (int stride : {1, 2, 4}) {
-    ObjectSelectionParams p;
-    p.pixel_stride = stride;
-    (void)select_object(s.depth, kCam, f, p);
-    const auto t0 = std::chrono::steady_clock::now();
-    const ObjectSelection sel = select_object(s.depth, kCam, f, p);
-    const auto t1 = std::chrono::steady_clock::now();
-    ASSERT_TRUE(sel.ok());
-    std::printf("[ timing ] stride %d: %d points, %zu planes, %.2f ms\n", stride, sel.cloud_size, sel.planes.size(),
-                std::chrono::duration<double, std::milli>(t1 - t0).count());
   }
 }

@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -742,58 +741,11 @@ TEST(SurfInvariance, DescriptorRotation) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Comparison with OpenCV's SIFT: repeatability asserted, timing printed (the benchmark figure is
-// tests/bench/bench_perception.cpp, BM_Surf / BM_Sift)
+// Comparison with OpenCV's SIFT: repeatability asserted (the speed is tests/bench/bench_perception.cpp,
+// BM_SurfDetectDescribe / BM_SiftDetectDescribe)
 
-namespace {
-
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
-}
-
-// Median wall-clock and median CPU time of this thread (ms) over `runs` calls. The CPU time is the
-// steadier figure on a shared machine, and fair for single-threaded code.
-struct Timing {
-  double wall_ms = 0.0, cpu_ms = 0.0;
-};
-template <typename F>
-Timing median_time(F&& f, int runs) {
-  std::vector<double> wall, cpu;
-  for (int i = 0; i < runs; ++i) {
-    const double c0 = thread_cpu_ms();
-    const auto t0 = std::chrono::steady_clock::now();
-    f();
-    const auto t1 = std::chrono::steady_clock::now();
-    cpu.push_back(thread_cpu_ms() - c0);
-    wall.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-  }
-  std::sort(wall.begin(), wall.end());
-  std::sort(cpu.begin(), cpu.end());
-  return {wall[wall.size() / 2], cpu[cpu.size() / 2]};
-}
-
-}  // namespace
-
-TEST(SurfVsSift, TimingAndRepeatability) {
+TEST(SurfVsSift, RepeatabilityNoWorseThanSift) {
   const cv::Mat& image = test_image();
-  const Image<std::uint8_t> grey = to_image(image);
-  constexpr int kRuns = 11;
-  std::size_t surf_count = 0, sift_count = 0;
-  const Timing surf_t = median_time([&] { surf_count = detect_and_describe_surf(grey).keypoints.size(); }, kRuns);
-  const cv::Ptr<cv::SIFT> sift = cv::SIFT::create();
-  auto run_sift = [&] {
-    std::vector<cv::KeyPoint> kps;
-    cv::Mat desc;
-    sift->detectAndCompute(image, cv::noArray(), kps, desc);
-    sift_count = kps.size();
-  };
-  const int threads = cv::getNumThreads();
-  cv::setNumThreads(1);
-  const Timing sift_t1 = median_time(run_sift, kRuns);
-  cv::setNumThreads(threads);
-  const Timing sift_tn = median_time(run_sift, kRuns);
 
   const Detector surf = [](const cv::Mat& im, const cv::Mat& mask) { return surf_detect(im, mask); };
   const auto surf_rot = rotation_repeatability(image, surf);
@@ -815,15 +767,6 @@ TEST(SurfVsSift, TimingAndRepeatability) {
     std::printf("SIFT scale %.1f: keypoints %zu / %zu, match ratio %.3f, size inliers %.3f\n", r.scale, r.count0,
                 r.count1, r.match_ratio, r.size_inliers);
 
-  std::printf("\n%dx%d image, detect + describe, median of %d runs (thread CPU time; wall clock):\n", image.cols,
-              image.rows, kRuns);
-  std::printf("  SURF (ours, 1 thread): %.2f ms; %.2f ms wall, %zu keypoints\n", surf_t.cpu_ms, surf_t.wall_ms,
-              surf_count);
-  std::printf("  cv::SIFT, 1 thread:    %.2f ms; %.2f ms wall, %zu keypoints (%.1fx SURF CPU, %.1fx wall)\n",
-              sift_t1.cpu_ms, sift_t1.wall_ms, sift_count, sift_t1.cpu_ms / surf_t.cpu_ms,
-              sift_t1.wall_ms / surf_t.wall_ms);
-  std::printf("  cv::SIFT, %d threads:   %.2f ms wall (%.1fx SURF wall)\n", threads, sift_tn.wall_ms,
-              sift_tn.wall_ms / surf_t.wall_ms);
   std::printf("  rotation repeatability (mean / min over 0..345 deg): SURF %.3f / %.3f, SIFT %.3f / %.3f "
               "(keypoints in the masked original: SURF %zu, SIFT %zu)\n",
               mean_match_ratio(surf_rot), min_match_ratio(surf_rot), mean_match_ratio(sift_rot),
@@ -837,15 +780,10 @@ TEST(SurfVsSift, TimingAndRepeatability) {
   std::printf("  SURF at threshold %.0f (%zu / %zu keypoints): rotation %.3f / %.3f, scale %.3f / %.3f\n",
               many.hessian_threshold, many_rot.front().count0, many_scale.front().count0, mean_match_ratio(many_rot),
               min_match_ratio(many_rot), mean_match_ratio(many_scale), min_match_ratio(many_scale));
-  std::printf("SUMMARY: SURF %.1f ms vs SIFT %.1f ms (1 thread, CPU time, %.1fx) at repeatability %.2f vs %.2f "
-              "(rotation), %.2f vs %.2f (scale); %zu vs %zu keypoints\n",
-              surf_t.cpu_ms, sift_t1.cpu_ms, sift_t1.cpu_ms / surf_t.cpu_ms, mean_match_ratio(surf_rot),
-              mean_match_ratio(sift_rot), mean_match_ratio(surf_scale), mean_match_ratio(sift_scale), surf_count,
-              sift_count);
-
   // The goal: repeatability no worse than SIFT's, on the same images in the same run. Both
   // detectors are deterministic on these fixed images (the figures repeat to the last digit), so no
-  // tolerance. Timing is not asserted (a shared machine): see the benchmark.
+  // tolerance. Their speed is the benchmark's (tests/bench/bench_perception.cpp: BM_SurfDetectDescribe,
+  // BM_SiftDetectDescribe).
   EXPECT_GE(mean_match_ratio(surf_rot), mean_match_ratio(sift_rot));
   EXPECT_GE(mean_match_ratio(surf_scale), mean_match_ratio(sift_scale));
   ASSERT_EQ(surf_scale.size(), sift_scale.size());

@@ -6,7 +6,6 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -254,10 +253,7 @@ awk -v v="$kvff" -v out="$out/report.json" 'BEGIN {
   // Long enough for a bash + awk stand-in on a loaded 2-core machine (1 s was not), far below the hang's 30 s.
   o.trial_timeout_s = 4.0;
   o.quiet = true;
-  const auto t0 = std::chrono::steady_clock::now();
   EXPECT_EQ(scenarios::tune_command(o), 0);
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 28.0)
-      << "a hanging trial is killed at its timeout, not waited for";
 
   const json r = read_json(dir / "tune" / "tune_report.json");
   ASSERT_EQ(r["trials"].size(), 12u);
@@ -271,6 +267,8 @@ awk -v v="$kvff" -v out="$out/report.json" 'BEGIN {
     }
     if (kvff >= 10) {
       EXPECT_EQ(status, "timeout") << t.dump();
+      // Killed at its timeout, not waited for: the stand-in would sleep 30 s.
+      EXPECT_LT(t["wall_s"].get<double>(), 29.0) << t.dump();
     }
     if (kvff < 3.5) {
       EXPECT_NE(t["message"].get<std::string>().find("killed by signal"), std::string::npos) << t.dump();

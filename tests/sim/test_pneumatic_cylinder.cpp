@@ -2,7 +2,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <iostream>
 #include <limits>
@@ -404,30 +403,6 @@ TEST(Numerics, SubStepConverges) {
             << " Pa, position difference " << std::abs(ca.x - cb.x) * 1e6 << " um\n";
   EXPECT_LT(max_dp, 1e-3 * coarse.supply_pressure);
   EXPECT_LT(std::abs(ca.x - cb.x), 1e-4);
-}
-
-TEST(Numerics, StepCostAtOneKilohertz) {
-  PneumaticCylinderParams p;
-  PneumaticCylinder cyl(p);
-  Carriage c;
-  constexpr int kSteps = 20000;
-  double busy = 0.0;
-  for (int k = 0; k < kSteps; ++k) {
-    cyl.set_command(5.0 + 3.0 * std::sin(2.0 * 3.14159265358979 * 2.0 * k * kDt));
-    const auto t0 = std::chrono::steady_clock::now();
-    cyl.step(kDt, c.x, c.v);
-    const auto t1 = std::chrono::steady_clock::now();
-    busy += std::chrono::duration<double>(t1 - t0).count();
-    // Advance the carriage outside the timed region.
-    const double f = cyl.pneumatic_force();
-    for (int i = 0; i < 100; ++i) {
-      c.v += 1e-5 * (f - cyl.friction_force(c.v) - p.viscous_damping * c.v) / p.moving_mass;
-      c.x = std::clamp(c.x + 1e-5 * c.v, -0.25, 0.25);
-    }
-  }
-  std::cout << "[ figures  ] one 1 ms step() with " << std::ceil(kDt / p.max_substep)
-            << " RK4 sub-steps: " << busy / kSteps * 1e6 << " us\n";
-  SUCCEED();
 }
 
 // ---------------------------------------------------------------- errors
