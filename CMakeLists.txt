@@ -55,8 +55,9 @@ configure_file(${PROJECT_SOURCE_DIR}/cmake/version.hpp.in ${PROJECT_BINARY_DIR}/
 
 add_subdirectory(perception)
 add_subdirectory(control)
+add_subdirectory(devices)
 add_subdirectory(apps)
-set(twinrig_export_targets perception control apps)
+set(twinrig_export_targets perception control devices apps)
 
 # Generators of the committed model assets (models/tools): generate_card_faces draws the card textures.
 if(TWINRIG_BUILD_TOOLS)
@@ -88,7 +89,7 @@ include(CMakePackageConfigHelpers)
 install(TARGETS ${twinrig_export_targets} EXPORT twinrigTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-foreach(dir perception control apps sim)
+foreach(dir perception control devices apps sim)
   if(TARGET ${dir})
     install(DIRECTORY ${dir}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
   endif()

@@ -43,6 +43,13 @@ target_compile_definitions(test_apps PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURC
 twinrig_warnings(test_apps)
 gtest_discover_tests(test_apps DISCOVERY_TIMEOUT 60)
 
+# The device backends (devices/) without hardware: fakenect round trip, webcam on a video file, absent devices.
+add_executable(test_devices devices/test_devices.cpp)
+target_link_libraries(test_devices PRIVATE devices GTest::gtest_main opencv_core opencv_videoio)
+target_include_directories(test_devices SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+twinrig_warnings(test_devices)
+gtest_discover_tests(test_devices DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
 if(TWINRIG_WITH_SIM)
   add_executable(test_sim
     sim/test_renderer.cpp
