@@ -22,7 +22,7 @@ add_library(scenarios STATIC
 )
 add_library(twinrig::scenarios ALIAS scenarios)
 target_include_directories(scenarios PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${PROJECT_BINARY_DIR}/generated)
-target_link_libraries(scenarios PUBLIC sim apps PRIVATE yaml-cpp nlohmann_json::nlohmann_json NLopt::nlopt ${OpenCV_LIBS})
+target_link_libraries(scenarios PUBLIC sim apps PRIVATE devices yaml-cpp nlohmann_json::nlohmann_json NLopt::nlopt ${OpenCV_LIBS})
 twinrig_warnings(scenarios)
 
 add_executable(twinrig src/main.cpp)

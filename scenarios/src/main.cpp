@@ -22,11 +22,18 @@ using namespace twinrig;
 namespace {
 
 int run_command(const fs::path& file, const scenarios::ScenarioOverrides& overrides, std::optional<std::uint64_t> seed,
-                fs::path out, bool record) {
+                fs::path out, bool record, const std::string& record_format) {
   scenarios::Scenario sc = scenarios::load_scenario(file, overrides);
   scenarios::RunOptions opt;
   opt.seed = seed;
-  opt.record = record;
+  // --record-format implies --record; fakenect needs a Kinect-like camera (checked before the run).
+  opt.record = record || !record_format.empty();
+  opt.footage = record_format == "fakenect" ? scenarios::FootageFormat::kFakenect
+                : record_format == "both"   ? scenarios::FootageFormat::kBoth
+                                            : scenarios::FootageFormat::kTum;
+  if (opt.footage != scenarios::FootageFormat::kTum)
+    if (const std::string why = scenarios::fakenect_unsupported(sc); !why.empty())
+      throw std::runtime_error(file.string() + ": --record-format " + record_format + ": " + why);
   opt.progress = ::isatty(STDERR_FILENO);
   opt.out_dir = out.empty() ? scenarios::default_run_folder(sc, seed.value_or(sc.seed)) : out;
   const scenarios::Report r = scenarios::run_scenario(sc, opt);
@@ -190,11 +197,16 @@ int main(int argc, char** argv) {
   fs::path run_file, run_out;
   std::optional<std::uint64_t> run_seed;
   bool record = false;
+  std::string record_format;
   auto* run = app.add_subcommand("run", "Run one scenario headless; writes report.json and junit.xml");
   run->add_option("scenario", run_file, "scenario YAML file")->required();
   run->add_option("--seed", run_seed, "override the scenario's seed");
   run->add_option("--out", run_out, "run folder (default renders/<scenario>/<date-time>-seed<N>)");
   run->add_flag("--record", record, "write footage: TUM RGB-D layout, camera.yaml, preview.avi");
+  run->add_option("--record-format", record_format,
+                  "footage layout (implies --record): tum (default), fakenect (libfreenect's dump layout in fakenect/, "
+                  "a 640 x 480 raw11 camera) or both")
+      ->check(CLI::IsMember({"tum", "fakenect", "both"}));
   scenarios::ScenarioOverrides overrides;
   run->add_option("--overlay", overrides.overlays, "YAML file merged over the scenario (repeatable)");
   run->add_option("--set", overrides.settings, "override one key: key.path=value (repeatable), e.g. task.gains.kp=300");
@@ -263,7 +275,7 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   try {
-    if (*run) return run_command(run_file, overrides, run_seed, run_out, record);
+    if (*run) return run_command(run_file, overrides, run_seed, run_out, record, record_format);
     if (*render) return render_command(render_file, render_out);
     if (*tune) return scenarios::tune_command(tune_opt);
     if (*bench_material) return scenarios::bench_material_command(bench_opt);

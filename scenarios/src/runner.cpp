@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "task.hpp"
+#include "twinrig/devices/fakenect.hpp"
 #include "twinrig/perception/image_io.hpp"
 #include "twinrig/perception/tum_dataset.hpp"
 #include "twinrig/sim/simulated_camera.hpp"
@@ -44,6 +45,16 @@ void write_snapshot(const perception::RgbdFrame& frame, const fs::path& folder, 
 
 }  // namespace
 
+std::string fakenect_unsupported(const Scenario& sc) {
+  if (!sc.has_camera) return "the scenario has no camera";
+  if (sc.camera.depth_format != perception::DepthFormat::kRaw11)
+    return "camera '" + sc.camera.camera + "' delivers metric depth; the fakenect layout holds a Kinect's raw 11-bit codes (--set camera.depth_format=raw11)";
+  if (sc.camera.intrinsics.width != devices::kFakenectWidth || sc.camera.intrinsics.height != devices::kFakenectHeight)
+    return "camera '" + sc.camera.camera + "' is " + std::to_string(sc.camera.intrinsics.width) + " x " +
+           std::to_string(sc.camera.intrinsics.height) + "; fakenect plays 640 x 480 only";
+  return {};
+}
+
 Report run_scenario(Scenario sc, const RunOptions& opt) {
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
@@ -60,6 +71,11 @@ Report run_scenario(Scenario sc, const RunOptions& opt) {
   if (ec) throw std::runtime_error(opt.out_dir.string() + ": cannot create run folder: " + ec.message());
 
   std::unique_ptr<perception::TumRecorder> recorder;
+  std::unique_ptr<devices::FakenectRecorder> fakenect;
+  const auto close_footage = [&] {
+    if (recorder) recorder->close();
+    if (fakenect) fakenect->close();
+  };
   double render_s = 0, score_s = 0;
   long long steps = 0;
   try {
@@ -70,11 +86,16 @@ Report run_scenario(Scenario sc, const RunOptions& opt) {
     std::unique_ptr<sim::SimulatedRgbdCamera> camera;
     if (sc.has_camera) camera = std::make_unique<sim::SimulatedRgbdCamera>(world, sc.camera);
     task->set_output(opt.out_dir, opt.record);
-    if (opt.record && camera) {
+    if (opt.record && camera && opt.footage != FootageFormat::kFakenect) {
       recorder = std::make_unique<perception::TumRecorder>(opt.out_dir, sc.camera.intrinsics, sc.camera.depth_format,
                                                            sc.camera.rate_hz);
       report.outputs["footage"] = ".";
       report.outputs["preview_video"] = "preview.avi";
+    }
+    if (opt.record && camera && opt.footage != FootageFormat::kTum) {
+      if (const std::string why = fakenect_unsupported(sc); !why.empty()) throw std::runtime_error("--record-format fakenect: " + why);
+      fakenect = std::make_unique<devices::FakenectRecorder>(opt.out_dir / "fakenect");
+      report.outputs["fakenect_dump"] = "fakenect/";
     }
     bool snapshot = false;
     auto last_progress = clock::now();
@@ -94,6 +115,7 @@ Report run_scenario(Scenario sc, const RunOptions& opt) {
           const auto s0 = clock::now();
           task->on_frame(*frame, *camera);
           if (recorder) recorder->write(*frame);
+          if (fakenect) fakenect->write(*frame);
           if (!snapshot) write_snapshot(*frame, opt.out_dir, report), snapshot = true;
           score_s += std::chrono::duration<double>(clock::now() - s0).count();
         }
@@ -112,11 +134,11 @@ Report run_scenario(Scenario sc, const RunOptions& opt) {
       report.metrics["frames.captured"] = static_cast<double>(camera->frames_captured());
       report.metrics["frames.dropped"] = static_cast<double>(camera->frames_dropped());
     }
-    if (recorder) recorder->close();
+    close_footage();
   } catch (const std::exception& e) {
     report.error = e.what();
     try {
-      if (recorder) recorder->close();
+      close_footage();
     } catch (const std::exception& e2) {
       report.error += std::string("; also: ") + e2.what();
     }

@@ -11,12 +11,22 @@
 
 namespace twinrig::scenarios {
 
+/// Layouts of the footage written with RunOptions::record: TUM (rgb/, depth/, ... preview.avi in the run
+/// folder), libfreenect's fakenect dump (fakenect/ in the run folder: INDEX.txt, r-/d- files; Kinect
+/// cameras only: 640 x 480 with raw 11-bit depth), or both.
+enum class FootageFormat { kTum, kFakenect, kBoth };
+
 struct RunOptions {
   std::filesystem::path out_dir;       ///< run folder; report.json, junit.xml and footage go here
   bool record = false;                 ///< write TUM-layout footage and the preview video
   bool progress = false;               ///< progress line on stderr
   std::optional<std::uint64_t> seed;   ///< overrides the scenario's seed
+  FootageFormat footage = FootageFormat::kTum;  ///< layouts written when `record`
 };
+
+/// Why `sc`'s camera cannot be recorded in the fakenect layout (not a 640 x 480 raw 11-bit camera),
+/// or empty when it can.
+std::string fakenect_unsupported(const Scenario& sc);
 
 /// Runs the scenario and writes report.json and junit.xml into options.out_dir, also when the run
 /// fails part-way (the error is in the report; footage written so far stays). Never throws for a
