@@ -16,7 +16,7 @@ twinrig_warnings(apps)
 # simulator they are the whole command line.
 add_library(twinrig_cli STATIC cli/rig_commands.cpp)
 target_include_directories(twinrig_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli ${PROJECT_BINARY_DIR}/generated)
-target_link_libraries(twinrig_cli PUBLIC apps CLI11::CLI11)
+target_link_libraries(twinrig_cli PUBLIC apps devices CLI11::CLI11)
 twinrig_warnings(twinrig_cli)
 if(NOT TWINRIG_WITH_SIM)
   add_executable(twinrig cli/main_rig.cpp)

@@ -4,6 +4,8 @@
 #include <iostream>
 #include <stdexcept>
 
+#include "twinrig/devices/kinect_source.hpp"
+#include "twinrig/devices/xtion_source.hpp"
 #include "twinrig/perception/tum_dataset.hpp"
 
 namespace twinrig::cli {
@@ -36,7 +38,57 @@ int replay_command(const fs::path& folder) {
   return 0;
 }
 
-// The material program on recorded footage (e.g. a real Kinect's, in the TUM layout): the user's click,
+// A live device's frames for `duration_s` seconds, timestamps counted from its first frame (a device clock
+// starts anywhere), so that --trial times are seconds into the take.
+class LiveTake : public perception::RgbdSource {
+ public:
+  LiveTake(std::unique_ptr<perception::RgbdSource> device, double duration_s) : device_(std::move(device)), duration_s_(duration_s) {}
+  std::optional<perception::RgbdFrame> next() override {
+    auto f = device_->next();
+    if (!f) return std::nullopt;
+    if (!t0_) t0_ = f->timestamp;
+    f->timestamp -= *t0_;
+    if (f->timestamp > duration_s_) return std::nullopt;
+    return f;
+  }
+  perception::CameraIntrinsics intrinsics() const override { return device_->intrinsics(); }
+
+ private:
+  std::unique_ptr<perception::RgbdSource> device_;
+  double duration_s_;
+  std::optional<double> t0_;
+};
+
+// The source characterise reads: footage, a fakenect dump through the Kinect backend, or a live device.
+std::unique_ptr<perception::RgbdSource> characterise_source(const RigCommands& c) {
+  const int given = !c.characterise_folder.empty() + c.kinect + c.xtion + !c.fakenect_dump.empty();
+  if (given != 1)
+    throw std::runtime_error("characterise: give exactly one source: a footage folder, --kinect, --xtion or --fakenect DIR");
+  if (!c.characterise_folder.empty()) return std::make_unique<perception::TumReplaySource>(c.characterise_folder);
+  if (!c.fakenect_dump.empty()) {
+    devices::KinectConfig k;
+    k.fakenect_dump = c.fakenect_dump;
+    k.timeout_s = c.device_timeout_s;
+    return std::make_unique<devices::KinectSource>(k);
+  }
+  if (!(c.duration_s > 0)) throw std::runtime_error("characterise --kinect / --xtion: --duration S (seconds of frames to take) is required");
+  if (c.kinect) {
+    devices::KinectConfig k;
+    k.timeout_s = c.device_timeout_s;
+    return std::make_unique<LiveTake>(std::make_unique<devices::KinectSource>(k), c.duration_s);
+  }
+  devices::XtionConfig x;
+  x.timeout_s = c.device_timeout_s;
+  return std::make_unique<LiveTake>(std::make_unique<devices::XtionSource>(x), c.duration_s);
+}
+
+std::string source_name(const RigCommands& c) {
+  if (!c.characterise_folder.empty()) return c.characterise_folder.string();
+  if (!c.fakenect_dump.empty()) return c.fakenect_dump.string();
+  return c.kinect ? "kinect" : "xtion";
+}
+
+// The material program on recorded footage (e.g. a real Kinect's, in the TUM layout) or a device: the user's click,
 // the trials' bw0 / bw1 / bw2 frame times; parameters from a squeeze scenario's task.characterise, or
 // the paper's defaults.
 int characterise_command(const RigCommands& c, const ScenarioHooks& hooks) {
@@ -55,11 +107,11 @@ int characterise_command(const RigCommands& c, const ScenarioHooks& hooks) {
       throw std::runtime_error("--trial '" + t + "': expected T0,T1,T2 (s, bw0 <= bw1 <= bw2: initial, most deformed, released)");
     times.push_back(x);
   }
-  perception::TumReplaySource source(c.characterise_folder);
-  const auto result = apps::characterise_footage(source, params, {c.click[0], c.click[1]}, times);
+  const auto source = characterise_source(c);
+  const auto result = apps::characterise_footage(*source, params, {c.click[0], c.click[1]}, times);
   for (std::size_t i = 0; i < result.trials.size(); ++i)
     std::cout << "  trial " << i + 1 << "  " << (result.trials[i] ? perception::to_string(*result.trials[i]) : "not classified") << "\n";
-  std::cout << c.characterise_folder.string() << ": " << (result.voted ? perception::to_string(*result.voted) : "not classified") << "\n";
+  std::cout << source_name(c) << ": " << (result.voted ? perception::to_string(*result.voted) : "not classified") << "\n";
   return result.voted ? 0 : 1;
 }
 
@@ -102,8 +154,15 @@ void add_rig_commands(CLI::App& app, RigCommands& c, bool with_scenarios) {
   c.replay = app.add_subcommand("replay", "Replay recorded footage (TUM layout) through the RgbdSource interface");
   c.replay->add_option("folder", c.replay_folder, "footage folder")->required();
 
-  c.characterise = app.add_subcommand("characterise", "The material paper's perception on recorded footage: class of each squeeze-release trial and the vote");
-  c.characterise->add_option("footage", c.characterise_folder, "footage folder (TUM RGB-D layout with camera.yaml)")->required();
+  c.characterise = app.add_subcommand("characterise", "The material paper's perception on footage or a device: class of each squeeze-release trial and the vote");
+  c.characterise->add_option("footage", c.characterise_folder, "footage folder (TUM RGB-D layout with camera.yaml); or a device option");
+  c.characterise->add_flag("--kinect", c.kinect, "frames from a Kinect v1 (libfreenect); needs --duration, --trial times from its first frame");
+  c.characterise->add_flag("--xtion", c.xtion, "frames from an Xtion (OpenNI2); needs --duration, --trial times from its first frame");
+  c.characterise->add_option("--fakenect", c.fakenect_dump, "a fakenect dump (fakenect-record, or twinrig run --record-format fakenect), "
+                                                             "played through libfreenect's fakenect library into the Kinect backend");
+  c.characterise->add_option("--duration", c.duration_s, "live devices: seconds of frames to take")->check(CLI::PositiveNumber);
+  c.characterise->add_option("--device-timeout", c.device_timeout_s, "devices: seconds without a frame that make an error (default 3)")
+      ->check(CLI::PositiveNumber);
   c.characterise->add_option("--click", c.click, "the user's fixation point U,V in pixels, on the object")->required()->delimiter(',')->expected(2);
   c.characterise->add_option("--trial", c.trials, "frame times T0,T1,T2 (s) of one trial's bw0, bw1, bw2 (repeatable)")->required();
   if (with_scenarios)

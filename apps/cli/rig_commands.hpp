@@ -46,7 +46,11 @@ struct RigCommands {
   std::filesystem::path replay_folder;
 
   CLI::App* characterise = nullptr;
-  std::filesystem::path characterise_folder;
+  std::filesystem::path characterise_folder;  // footage (TUM layout); or one of the device sources below
+  bool kinect = false, xtion = false;         // a live Kinect v1 (libfreenect) / Xtion (OpenNI2)
+  std::filesystem::path fakenect_dump;        // a fakenect dump played through libfreenect's fakenect library
+  double duration_s = 0;                      // live devices: seconds of frames to take
+  double device_timeout_s = 3.0;              // devices: no frame within this is an error
   std::vector<double> click;
   std::vector<std::string> trials;
   ScenarioRef characterise_scenario;
