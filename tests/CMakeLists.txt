@@ -44,11 +44,19 @@ twinrig_warnings(test_apps)
 gtest_discover_tests(test_apps DISCOVERY_TIMEOUT 60)
 
 # The device backends (devices/) without hardware: fakenect round trip, webcam on a video file, absent devices.
-add_executable(test_devices devices/test_devices.cpp)
+# `twinrig characterise` with device sources in both builds; with the simulator, a twin run's fakenect dump
+# played back through libfreenect's fakenect into the Kinect backend and the material program.
+add_executable(test_devices devices/test_devices.cpp devices/test_devices_cli.cpp)
 target_link_libraries(test_devices PRIVATE devices GTest::gtest_main opencv_core opencv_videoio)
 target_include_directories(test_devices SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(test_devices PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}" TWINRIG_BINARY="$<TARGET_FILE:twinrig>")
+add_dependencies(test_devices twinrig)
+if(TWINRIG_WITH_SIM)
+  target_sources(test_devices PRIVATE devices/test_devices_twin.cpp)
+  target_link_libraries(test_devices PRIVATE scenarios)
+endif()
 twinrig_warnings(test_devices)
-gtest_discover_tests(test_devices DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+gtest_discover_tests(test_devices DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 if(TWINRIG_WITH_SIM)
   add_executable(test_sim
