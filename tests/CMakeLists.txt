@@ -56,7 +56,12 @@ if(TWINRIG_WITH_SIM)
   target_link_libraries(test_devices PRIVATE scenarios)
 endif()
 twinrig_warnings(test_devices)
-gtest_discover_tests(test_devices DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+# Under the sanitizers: OpenNI2's drivers leak in OpenNI::initialize() (third-party), suppressed here.
+set(devices_test_env "")
+if(TWINRIG_SANITIZE)
+  set(devices_test_env ENVIRONMENT "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/devices/lsan.supp")
+endif()
+gtest_discover_tests(test_devices DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 ${devices_test_env})
 
 if(TWINRIG_WITH_SIM)
   add_executable(test_sim

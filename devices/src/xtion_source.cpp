@@ -42,12 +42,18 @@ bool set_vga_mode(openni::VideoStream& stream, openni::PixelFormat format) {
   return false;
 }
 
+// OpenNI2 is started once per process and left running: its shutdown unloads the drivers, which leak
+// what they allocated (LeakSanitizer reports it), and a later initialize would load them again.
+openni::Status start_openni() {
+  static const openni::Status status = openni::OpenNI::initialize();
+  return status;
+}
+
 }  // namespace
 
 struct XtionSource::Impl {
   XtionConfig config;
   std::string who;
-  bool initialised = false;
   openni::Device device;
   openni::VideoStream depth, colour;
   bool depth_started = false, colour_started = false;
@@ -106,7 +112,6 @@ struct XtionSource::Impl {
     if (depth.isValid()) depth.destroy();
     if (colour.isValid()) colour.destroy();
     if (device.isValid()) device.close();
-    if (initialised) openni::OpenNI::shutdown(), initialised = false;
   }
 };
 
@@ -117,8 +122,7 @@ XtionSource::XtionSource(XtionConfig config) : impl_(std::make_unique<Impl>()) {
   if (s.config.intrinsics.width != 640 || s.config.intrinsics.height != 480)
     throw DeviceError(s.who + ": the backend delivers 640 x 480 frames; the intrinsics say otherwise");
   try {
-    if (openni::OpenNI::initialize() != openni::STATUS_OK) s.fail("OpenNI2 cannot start");
-    s.initialised = true;
+    if (start_openni() != openni::STATUS_OK) s.fail("OpenNI2 cannot start");
     openni::Array<openni::DeviceInfo> devices;
     openni::OpenNI::enumerateDevices(&devices);
     if (s.config.uri.empty()) {
