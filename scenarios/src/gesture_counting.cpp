@@ -48,7 +48,8 @@ class GestureCounting : public Task {
  public:
   GestureCounting(const Scenario& sc, sim::MujocoWorld& world)
       : task_(sc.gesture_counting), world_(world), hand_(world),
-        renderer_(world, task_.camera, task_.intrinsics), photometric_(task_.photometric, sc.seed), rng_(sc.seed) {
+        renderer_(world, task_.camera, task_.intrinsics), photometric_(task_.photometric, sc.seed), rng_(sc.seed),
+        sleeve_rng_(sc.seed ^ 0x5133e7e5u) {
     const mjModel* m = world.model();
     backdrop_material_ = world.id(mjOBJ_MATERIAL, "gesture_backdrop");
     backdrop_texture_ = m->mat_texid[backdrop_material_];
@@ -212,6 +213,9 @@ class GestureCounting : public Task {
     const sim::OperatorHandPose hp =
         sim::hand_facing_camera(world_, task_.camera, r.distance_m, right, up, r.roll_deg * kDeg, pitch * kDeg, yaw * kDeg);
     hand_.show(r.truth, hp, task_.skin_tones[r.tone]);
+    if (!task_.sleeve_colours.empty())
+      hand_.set_sleeve_colour(
+          task_.sleeve_colours[std::uniform_int_distribution<std::size_t>(0, task_.sleeve_colours.size() - 1)(sleeve_rng_)]);
 
     // Backdrop colour and texture; lights.
     const auto& bg = task_.backgrounds[std::uniform_int_distribution<std::size_t>(0, task_.backgrounds.size() - 1)(rng_)];
@@ -379,6 +383,7 @@ class GestureCounting : public Task {
   sim::RgbdRenderer renderer_;
   sim::PhotometricCamera photometric_;  // the webcam's colour model (off unless task.webcam.photometric)
   std::mt19937_64 rng_;
+  std::mt19937_64 sleeve_rng_;   // the sleeve's colour: a stream of its own, so the other draws stay as they were
   Eigen::Matrix3d r_wc_ = Eigen::Matrix3d::Identity();
   Eigen::Vector3d p_wc_ = Eigen::Vector3d::Zero();
   int backdrop_material_ = -1, backdrop_texture_ = -1;

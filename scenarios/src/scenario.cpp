@@ -776,6 +776,8 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
                                                  {0.55, 0.37, 0.25}, {0.42, 0.27, 0.18}, {0.30, 0.19, 0.13}, {0.22, 0.14, 0.10}});
       task.backgrounds = t.colours("backgrounds", {{0.25, 0.35, 0.60}, {0.25, 0.50, 0.30}, {0.50, 0.50, 0.50}, {0.20, 0.45, 0.45},
                                                    {0.40, 0.30, 0.55}, {0.18, 0.20, 0.25}, {0.75, 0.75, 0.78}, {0.35, 0.45, 0.20}});
+      task.sleeve_colours = t.colours("sleeve_colours", {{0.12, 0.16, 0.28}, {0.05, 0.05, 0.06}, {0.45, 0.47, 0.50}, {0.80, 0.80, 0.78},
+                                                         {0.15, 0.28, 0.18}, {0.35, 0.10, 0.12}, {0.30, 0.42, 0.60}});
       const long long needed = static_cast<long long>(task.renders) * task.settle_steps;
       if (std::llround(sc.duration_s / sc.timestep_s) < needed) {
         std::ostringstream msg;

@@ -1,5 +1,6 @@
 #include "twinrig/sim/operator_hand.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -14,6 +15,14 @@ constexpr double kThumbExtended[3] = {0.87, 0.10, 0.10};
 constexpr double kThumbFolded[3] = {-0.61, 0.50, 1.20};
 // Where hide() parks the hand: far below everything.
 constexpr double kParkingDepthM = -50.0;
+// Nails: this share of the skin colour, the rest a light pink (linear RGB).
+constexpr double kNailSkinShare = 0.55;
+constexpr double kNailPink[3] = {0.95, 0.80, 0.78};
+
+void check_colour(const std::array<double, 3>& rgb, const char* what) {
+  for (double c : rgb)
+    if (!(c >= 0.0 && c <= 1.0)) throw std::invalid_argument(std::string(what) + " colour components must be in [0, 1]");
+}
 
 }  // namespace
 
@@ -75,6 +84,17 @@ OperatorHand::OperatorHand(MujocoWorld& world) : world_(world) {
   mocap_ = m->body_mocapid[body];
   if (mocap_ < 0) throw ModelError(world.file().string() + ": body 'operator_hand' must be a mocap body");
   material_ = world.id(mjOBJ_MATERIAL, "operator_skin");
+  nail_material_ = mj_name2id(m, mjOBJ_MATERIAL, "operator_nail");
+  sleeve_material_ = mj_name2id(m, mjOBJ_MATERIAL, "operator_sleeve");
+  // The skin texture's mean per channel, by which show() divides the skin colour.
+  if (const int tex = m->mat_texid[material_]; tex >= 0) {
+    const std::size_t n = static_cast<std::size_t>(m->tex_width[tex]) * m->tex_height[tex];
+    const mjtByte* rgb = m->tex_rgb + m->tex_adr[tex];
+    std::array<double, 3> sum{0, 0, 0};
+    for (std::size_t i = 0; i < n; ++i)
+      for (int c = 0; c < 3; ++c) sum[c] += rgb[3 * i + c];
+    for (int c = 0; c < 3; ++c) texture_mean_[c] = n ? std::max(sum[c] / (255.0 * static_cast<double>(n)), 0.05) : 1.0;
+  }
   for (const auto& name : joint_names()) {
     const int j = world.id(mjOBJ_JOINT, name);
     if (m->jnt_type[j] != mjJNT_HINGE) throw ModelError(world.file().string() + ": joint '" + name + "' must be a hinge");
@@ -99,8 +119,7 @@ void OperatorHand::set_mocap(const Eigen::Vector3d& p, const Eigen::Quaterniond&
 
 void OperatorHand::show(int fingers_extended, const OperatorHandPose& pose, const std::array<double, 3>& skin_rgb) {
   const std::array<bool, 5> ext = extended_fingers(fingers_extended);
-  for (double c : skin_rgb)
-    if (!(c >= 0.0 && c <= 1.0)) throw std::invalid_argument("OperatorHand::show: skin colour components must be in [0, 1]");
+  check_colour(skin_rgb, "OperatorHand::show: skin");
   mjModel* m = world_.mutable_model();
   mjData* d = world_.mutable_data();
   set_mocap(pose.position, pose.orientation);
@@ -115,12 +134,22 @@ void OperatorHand::show(int fingers_extended, const OperatorHandPose& pose, cons
     m->qpos_spring[qpos_[j]] = target_[j];
     d->qvel[dof_[j]] = 0.0;
   }
-  for (int k = 0; k < 3; ++k) m->mat_rgba[4 * material_ + k] = static_cast<float>(skin_rgb[k]);
+  for (int k = 0; k < 3; ++k) m->mat_rgba[4 * material_ + k] = static_cast<float>(std::min(1.0, skin_rgb[k] / texture_mean_[k]));
   m->mat_rgba[4 * material_ + 3] = 1.0f;
+  if (nail_material_ >= 0)
+    for (int k = 0; k < 3; ++k)
+      m->mat_rgba[4 * nail_material_ + k] = static_cast<float>(kNailSkinShare * skin_rgb[k] + (1.0 - kNailSkinShare) * kNailPink[k]);
   // Positions of bodies, geoms, cameras and lights for a render right away.
   mj_kinematics(m, d);
   mj_comPos(m, d);
   mj_camlight(m, d);
+}
+
+void OperatorHand::set_sleeve_colour(const std::array<double, 3>& rgb) {
+  check_colour(rgb, "OperatorHand::set_sleeve_colour:");
+  if (sleeve_material_ < 0) return;
+  mjModel* m = world_.mutable_model();
+  for (int k = 0; k < 3; ++k) m->mat_rgba[4 * sleeve_material_ + k] = static_cast<float>(rgb[k]);
 }
 
 void OperatorHand::hide() {

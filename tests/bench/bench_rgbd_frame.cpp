@@ -2,6 +2,9 @@
 // whole device frame (what SimulatedRgbdCamera::capture does). Target: <= 20 ms median per frame.
 #include <benchmark/benchmark.h>
 
+#include <cstdlib>
+
+#include "twinrig/sim/operator_hand.hpp"
 #include "twinrig/sim/simulated_camera.hpp"
 
 namespace {
@@ -62,5 +65,27 @@ void BM_DeviceFrame(benchmark::State& state) {
 BENCHMARK(BM_DeviceFrame)->ArgName("shadows")->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
+
+
+// One 640x480 colour frame of the gesture webcam with the operator's hand showing five fingers (the
+// skinned hand: mjv_updateScene skins its ~16k vertices on the CPU, then render + read-back). The
+// stage file can be changed with TWINRIG_GESTURE_STAGE (e.g. an older hand for comparison).
+void BM_GestureFrame(benchmark::State& state) {
+  const char* stage = std::getenv("TWINRIG_GESTURE_STAGE");
+  sim::MujocoWorld world(stage ? std::string(stage) : std::string(TWINRIG_SOURCE_DIR) + "/models/gesture_stage.xml");
+  sim::OperatorHand hand(world);
+  perception::CameraIntrinsics k;
+  k.width = 640, k.height = 480, k.fx = k.fy = 554.0, k.cx = 319.5, k.cy = 239.5;
+  sim::RenderSettings settings;
+  settings.shadows = state.range(0) != 0;
+  sim::RgbdRenderer renderer(world, "webcam", k, settings);
+  hand.show(5, sim::hand_facing_camera(world, "webcam", 0.5, 0.0, -0.04, 0.2), {0.65, 0.45, 0.32});
+  sim::IdealFrame frame;
+  for (auto _ : state) {
+    renderer.render(frame);
+    benchmark::DoNotOptimize(frame.colour.data.data());
+  }
+}
+BENCHMARK(BM_GestureFrame)->ArgName("shadows")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 BENCHMARK_MAIN();

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <set>
 #include <filesystem>
 #include <fstream>
 
@@ -24,6 +25,29 @@ perception::CameraIntrinsics webcam() {
   k.fx = k.fy = 554.0;
   k.cx = 319.5, k.cy = 239.5;
   return k;
+}
+
+// The hand's textures beside a scene written into `dir` (operator_hand.xml names textures/operator_*.png).
+void copy_hand_textures(const std::filesystem::path& dir) {
+  std::filesystem::create_directories(dir / "textures");
+  for (const char* f : {"operator_skin.png", "operator_fabric.png"})
+    std::filesystem::copy_file(kModels / "textures" / f, dir / "textures" / f, std::filesystem::copy_options::overwrite_existing);
+}
+
+// Pixels of `a` that differ from `b` (any channel by more than `tol` levels).
+perception::Image<std::uint8_t> differs(const perception::ColourImage& a, const perception::ColourImage& b, int tol = 6) {
+  perception::Image<std::uint8_t> out(a.width, a.height, 1, 0);
+  for (int v = 0; v < a.height; ++v)
+    for (int u = 0; u < a.width; ++u)
+      for (int c = 0; c < 3; ++c)
+        if (std::abs(int(a.at(u, v, c)) - int(b.at(u, v, c))) > tol) out.at(u, v) = 255;
+  return out;
+}
+
+int count(const perception::Image<std::uint8_t>& m) {
+  int n = 0;
+  for (auto x : m.data) n += x != 0;
+  return n;
 }
 
 }  // namespace
@@ -72,6 +96,7 @@ TEST(OperatorHand, IncludedInAnotherSceneTouchesNothing) {
   std::filesystem::create_directories(dir);
   std::filesystem::copy_file(kModels / "operator_hand.xml", dir / "operator_hand.xml",
                              std::filesystem::copy_options::overwrite_existing);
+  copy_hand_textures(dir);
   std::ofstream(dir / "scene.xml")
       << "<mujoco><compiler angle='degree'/><include file='operator_hand.xml'/><worldbody>"
          "<geom name='floor' type='plane' size='2 2 0.1'/><camera name='cam' pos='0 -1 0.5' xyaxes='1 0 0 0 0 1'/>"
@@ -99,6 +124,7 @@ TEST(OperatorHand, BoothInARigSceneCountsAgainstItsBackdropNotTheTable) {
   std::filesystem::create_directories(dir);
   for (const char* f : {"operator_hand.xml", "gesture_booth.xml"})
     std::filesystem::copy_file(kModels / f, dir / f, std::filesystem::copy_options::overwrite_existing);
+  copy_hand_textures(dir);
   std::ofstream(dir / "scene.xml")
       << "<mujoco><compiler angle='degree'/><include file='operator_hand.xml'/><include file='gesture_booth.xml'/>"
          "<visual><global offwidth='640' offheight='480'/></visual><worldbody><light pos='0 0 3'/>"
@@ -134,4 +160,141 @@ TEST(OperatorHand, MissingHandIsAModelError) {
   sim::MujocoWorld world(file);
   EXPECT_THROW(sim::OperatorHand{world}, sim::ModelError);
   std::filesystem::remove(file);
+}
+
+TEST(OperatorHand, SkinsAreBoundToTheHandBodiesAndTheCapsulesAreNotDrawn) {
+  sim::MujocoWorld world(kModels / "gesture_stage.xml");
+  const mjModel* m = world.model();
+  const int skin = world.id(mjOBJ_SKIN, "operator_skin");
+  world.id(mjOBJ_SKIN, "operator_nails");
+  world.id(mjOBJ_SKIN, "operator_sleeve");
+  // Every hand body is a bone of the skin; per vertex the weights sum to 1.
+  std::set<std::string> bones;
+  std::vector<double> weight(m->skin_vertnum[skin], 0.0);
+  for (int b = m->skin_boneadr[skin]; b < m->skin_boneadr[skin] + m->skin_bonenum[skin]; ++b) {
+    bones.insert(mj_id2name(m, mjOBJ_BODY, m->skin_bonebodyid[b]));
+    for (int i = m->skin_bonevertadr[b]; i < m->skin_bonevertadr[b] + m->skin_bonevertnum[b]; ++i)
+      weight[m->skin_bonevertid[i]] += m->skin_bonevertweight[i];
+  }
+  EXPECT_TRUE(bones.count("operator_hand"));
+  for (const auto& j : sim::OperatorHand::joint_names()) EXPECT_TRUE(bones.count(j)) << j << " is not a bone of the skin";
+  for (double w : weight) ASSERT_NEAR(w, 1.0, 1e-3);
+  EXPECT_GT(m->skin_vertnum[skin], 3000);
+  EXPECT_GE(m->skin_texcoordadr[skin], 0) << "the skin has texture coordinates";
+  EXPECT_GE(m->mat_texid[m->skin_matid[skin]], 0) << "the skin's material has its detail texture";
+  // The nails: on each of the five distal phalanges.
+  const int nails = world.id(mjOBJ_SKIN, "operator_nails");
+  std::set<std::string> nail_bones;
+  for (int b = m->skin_boneadr[nails]; b < m->skin_boneadr[nails] + m->skin_bonenum[nails]; ++b)
+    nail_bones.insert(mj_id2name(m, mjOBJ_BODY, m->skin_bonebodyid[b]));
+  for (const char* d : {"operator_index_3", "operator_middle_3", "operator_ring_3", "operator_little_3", "operator_thumb_2"})
+    EXPECT_TRUE(nail_bones.count(d)) << d << " has no nail";
+  // The capsules keep mass and inertia but are in a geom group the renderer does not draw.
+  mjvOption option;
+  mjv_defaultOption(&option);
+  for (int g = 0; g < m->ngeom; ++g) {
+    const char* body = mj_id2name(m, mjOBJ_BODY, m->geom_bodyid[g]);
+    if (body && std::string(body).rfind("operator_", 0) == 0) {
+      EXPECT_FALSE(option.geomgroup[m->geom_group[g]]) << mj_id2name(m, mjOBJ_GEOM, g) << " would be drawn";
+      EXPECT_GT(m->body_mass[m->geom_bodyid[g]], 0.0);
+    }
+  }
+  for (int k = 0; k < m->nskin; ++k) EXPECT_TRUE(option.skingroup[m->skin_group[k]]);
+}
+
+TEST(OperatorHand, RenderedSkinCoversTheCapsulesHidesAndIsDeterministic) {
+  constexpr double kCuffZ = -0.12;   // m in the hand frame: the sleeve's cuff (generate_operator_hand.py, SLEEVE_CUFF_Z)
+  const char* dump = std::getenv("TWINRIG_GESTURE_DUMP");
+  sim::MujocoWorld world(kModels / "gesture_stage.xml");
+  sim::OperatorHand hand(world);
+  sim::RgbdRenderer renderer(world, "webcam", webcam());
+  mjModel* m = world.mutable_model();
+  // The backdrop alone.
+  hand.hide();
+  sim::IdealFrame empty;
+  renderer.render(empty);
+  const std::array<double, 3> tone{0.65, 0.45, 0.32};
+  for (int k : {0, 2, 5}) {
+    const auto pose = sim::hand_facing_camera(world, "webcam", 0.5, 0.0, -0.04, 0.2 * (k - 2), 0.05, 0.05);
+    hand.show(k, pose, tone);
+    hand.set_sleeve_colour({0.75, 0.75, 0.78});   // a light grey sleeve: different from the backdrop
+    sim::IdealFrame skin;
+    renderer.render(skin);
+    // The capsules drawn instead of the skins (groups swapped), same pose.
+    std::vector<int> geom_group(m->geom_group, m->geom_group + m->ngeom), skin_group(m->skin_group, m->skin_group + m->nskin);
+    for (int g = 0; g < m->ngeom; ++g)
+      if (m->geom_group[g] == 3) m->geom_group[g] = 0;
+    for (int s = 0; s < m->nskin; ++s) m->skin_group[s] = 3;
+    sim::IdealFrame capsules;
+    renderer.render(capsules);
+    std::copy(geom_group.begin(), geom_group.end(), m->geom_group);
+    std::copy(skin_group.begin(), skin_group.end(), m->skin_group);
+    // The hand's silhouette against the capsules' in the image, above the cuff of the sleeve (the
+    // forearm capsule runs on under the sleeve): pixels whose 3-D point lies above the cuff in the hand frame.
+    double r[9], c[3];
+    renderer.camera_pose(r, c);
+    const Eigen::Matrix3d r_wc = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(r);
+    const auto above_cuff = [&](perception::Image<std::uint8_t> mask, const perception::DepthImage& depth) {
+      for (int v = 0; v < mask.height; ++v)
+        for (int u = 0; u < mask.width; ++u) {
+          if (!mask.at(u, v)) continue;
+          const Eigen::Vector3d x = r_wc * webcam().back_project(u, v, depth.at(u, v)) + Eigen::Vector3d(c[0], c[1], c[2]);
+          if ((pose.orientation.conjugate() * (x - pose.position)).z() < kCuffZ) mask.at(u, v) = 0;
+        }
+      return mask;
+    };
+    const auto a = above_cuff(differs(skin.colour, empty.colour), skin.depth);
+    const auto b = above_cuff(differs(capsules.colour, empty.colour), capsules.depth);
+    int both = 0, either = 0;
+    for (std::size_t i = 0; i < a.data.size(); ++i) both += a.data[i] && b.data[i], either += a.data[i] || b.data[i];
+    const double iou = static_cast<double>(both) / either;
+    EXPECT_GT(iou, 0.75) << "k " << k;
+    EXPECT_GT(count(a), 0.9 * count(b)) << "k " << k;
+    EXPECT_LT(count(a), 1.5 * count(b)) << "k " << k;
+    // The skin in skin colour: the counting code finds the hand and counts k.
+    EXPECT_EQ(perception::count_fingers(skin.colour).fingers, k);
+    // Same scene, same bytes.
+    sim::IdealFrame again;
+    renderer.render(again);
+    EXPECT_EQ(again.colour.data, skin.colour.data);
+    if (dump) {
+      perception::write_colour_png(std::filesystem::path(dump) / ("skin_" + std::to_string(k) + ".png"), skin.colour);
+      perception::write_colour_png(std::filesystem::path(dump) / ("capsules_" + std::to_string(k) + ".png"), capsules.colour);
+    }
+  }
+  hand.hide();
+  sim::IdealFrame hidden;
+  renderer.render(hidden);
+  EXPECT_EQ(count(differs(hidden.colour, empty.colour, 0)), 0) << "hide() leaves no pixel of the hand";
+  // Another world from the same files renders the same bytes.
+  sim::MujocoWorld world2(kModels / "gesture_stage.xml");
+  sim::OperatorHand hand2(world2);
+  sim::RgbdRenderer renderer2(world2, "webcam", webcam());
+  const auto pose = sim::hand_facing_camera(world, "webcam", 0.5, 0.0, -0.04, 0.2, 0.05, 0.05);
+  hand.show(3, pose, tone);
+  hand2.show(3, sim::hand_facing_camera(world2, "webcam", 0.5, 0.0, -0.04, 0.2, 0.05, 0.05), tone);
+  hand2.set_sleeve_colour({0.75, 0.75, 0.78});
+  sim::IdealFrame f1, f2;
+  renderer.render(f1);
+  renderer2.render(f2);
+  EXPECT_EQ(f1.colour.data, f2.colour.data);
+}
+
+TEST(OperatorHand, SkinColourIsTheMeanAlbedoAndColoursAreChecked) {
+  sim::MujocoWorld world(kModels / "gesture_stage.xml");
+  sim::OperatorHand hand(world);
+  const mjModel* m = world.model();
+  const int mat = world.id(mjOBJ_MATERIAL, "operator_skin"), nail = world.id(mjOBJ_MATERIAL, "operator_nail");
+  hand.show(1, sim::hand_facing_camera(world, "webcam", 0.5), {0.42, 0.27, 0.18});
+  const int tex = m->mat_texid[mat];
+  ASSERT_GE(tex, 0);
+  double mean_r = 0;
+  const int n = m->tex_width[tex] * m->tex_height[tex];
+  for (int i = 0; i < n; ++i) mean_r += m->tex_rgb[m->tex_adr[tex] + 3 * i] / 255.0;
+  mean_r /= n;
+  EXPECT_NEAR(m->mat_rgba[4 * mat] * mean_r, 0.42, 1e-3);
+  EXPECT_GT(m->mat_rgba[4 * nail], 0.42) << "nails are lighter";
+  EXPECT_GT(m->mat_rgba[4 * nail + 2] / m->mat_rgba[4 * nail + 1], 0.18 / 0.27) << "and pinker";
+  EXPECT_THROW(hand.set_sleeve_colour({1.2, 0, 0}), std::invalid_argument);
+  EXPECT_THROW(hand.show(1, sim::hand_facing_camera(world, "webcam", 0.5), {-0.1, 0, 0}), std::invalid_argument);
 }

@@ -169,6 +169,7 @@ struct GestureCountingTask {
   sim::PhotometricConfig photometric;  ///< the webcam's photometric model (task.webcam.photometric); off by default
   std::vector<std::array<double, 3>> skin_tones;   ///< hand colours (linear RGB 0..1), light to dark
   std::vector<std::array<double, 3>> backgrounds;  ///< backdrop colours
+  std::vector<std::array<double, 3>> sleeve_colours;  ///< colours of the operator's sleeve, one drawn per render
   GestureRandomisation randomise;
   perception::GestureParams perception;
   int mosaic_tiles = 24;               ///< renders shown in gesture_mosaic.png (the first ones)

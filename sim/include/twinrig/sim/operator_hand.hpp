@@ -46,15 +46,23 @@ std::array<bool, 5> extended_fingers(int k);
 class OperatorHand {
  public:
   /// @throws ModelError when the model lacks the mocap body "operator_hand", a finger joint or the
-  /// material "operator_skin" of models/operator_hand.xml.
+  /// material "operator_skin" of models/operator_hand.xml. The materials "operator_nail" and
+  /// "operator_sleeve" (the nails' and the sleeve's skins) are used when present.
   explicit OperatorHand(MujocoWorld& world);
 
   /// Shows `fingers_extended` (0..5) fingers at `pose` in skin colour `skin_rgb` (linear 0..1 each).
   /// Sets the mocap pose, the joint angles and their spring rest angles, zero joint velocities and the
   /// material colour, then the world's kinematics (positions only: render or step right after).
+  /// The skin's detail texture is multiplied by the material colour; the colour set is `skin_rgb`
+  /// divided by the texture's mean per channel (clamped to 1), so that the skin's mean albedo is
+  /// `skin_rgb`. The nails get a lighter, pinker colour derived from `skin_rgb`.
   /// Cheap: no allocation, no dynamics. @throws std::invalid_argument for k outside 0..5 or a colour
   /// outside [0, 1].
   void show(int fingers_extended, const OperatorHandPose& pose, const std::array<double, 3>& skin_rgb);
+  /// Colour of the sleeve over the forearm (linear RGB 0..1, multiplied by its fabric texture); no
+  /// effect when the model has no material "operator_sleeve". @throws std::invalid_argument for a colour
+  /// outside [0, 1].
+  void set_sleeve_colour(const std::array<double, 3>& rgb);
   /// Moves the hand far below the world origin (out of every camera's view), keeping its finger pose.
   void hide();
 
@@ -69,7 +77,8 @@ class OperatorHand {
   void set_mocap(const Eigen::Vector3d& p, const Eigen::Quaterniond& q);
   MujocoWorld& world_;
   int mocap_ = -1;
-  int material_ = -1;
+  int material_ = -1, nail_material_ = -1, sleeve_material_ = -1;
+  std::array<double, 3> texture_mean_{1.0, 1.0, 1.0};  // mean texel of the skin's texture per channel
   std::vector<int> qpos_, dof_;
   std::vector<double> target_;
   int shown_ = -1;
