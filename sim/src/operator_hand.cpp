@@ -134,7 +134,11 @@ void OperatorHand::show(int fingers_extended, const OperatorHandPose& pose, cons
     m->qpos_spring[qpos_[j]] = target_[j];
     d->qvel[dof_[j]] = 0.0;
   }
-  for (int k = 0; k < 3; ++k) m->mat_rgba[4 * material_ + k] = static_cast<float>(std::min(1.0, skin_rgb[k] / texture_mean_[k]));
+  // Material colour = skin / texture mean; when a channel would exceed 1, all are scaled down alike,
+  // which keeps the skin's hue (a clamped red channel alone would turn light skin yellow).
+  double rgba[3], peak = 1.0;
+  for (int k = 0; k < 3; ++k) rgba[k] = skin_rgb[k] / texture_mean_[k], peak = std::max(peak, rgba[k]);
+  for (int k = 0; k < 3; ++k) m->mat_rgba[4 * material_ + k] = static_cast<float>(rgba[k] / peak);
   m->mat_rgba[4 * material_ + 3] = 1.0f;
   if (nail_material_ >= 0)
     for (int k = 0; k < 3; ++k)

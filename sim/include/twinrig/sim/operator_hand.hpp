@@ -54,8 +54,9 @@ class OperatorHand {
   /// Sets the mocap pose, the joint angles and their spring rest angles, zero joint velocities and the
   /// material colour, then the world's kinematics (positions only: render or step right after).
   /// The skin's detail texture is multiplied by the material colour; the colour set is `skin_rgb`
-  /// divided by the texture's mean per channel (clamped to 1), so that the skin's mean albedo is
-  /// `skin_rgb`. The nails get a lighter, pinker colour derived from `skin_rgb`.
+  /// divided by the texture's mean per channel, so that the skin's mean albedo is `skin_rgb` (when a
+  /// channel would exceed 1, all three are scaled down alike: the hue is kept, the lightest tones come
+  /// out up to 10 % darker). The nails get a lighter, pinker colour derived from `skin_rgb`.
   /// Cheap: no allocation, no dynamics. @throws std::invalid_argument for k outside 0..5 or a colour
   /// outside [0, 1].
   void show(int fingers_extended, const OperatorHandPose& pose, const std::array<double, 3>& skin_rgb);
