@@ -33,7 +33,8 @@ task:
   mosaic: {tiles: 24, columns: 6}
 criteria:
   # The rig's targets, which the real webcam photos meet (94 %, docs/validation.md); with the realistic
-  # webcam the twin predicts them (93-94 % on seeds 1-3), with an ideal camera it counts 100 %.
+  # webcam the twin predicts them (skinned hand: 90.8 / 92.9 / 90.0 % on seeds 1-3, but k = 5 only 75 % on
+  # seed 1, below its criterion; docs/gesture.md); the capsule hand gave 93-94 %.
   gesture.accuracy: {min: 0.9}
   gesture.accuracy_k0: {min: 0.8}
   gesture.accuracy_k1: {min: 0.8}
