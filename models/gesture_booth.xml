@@ -2,12 +2,13 @@
      The gesture booth, includable in any scene (<include file="gesture_booth.xml"/>; no compiler, option or
      default element, quaternions only): a static body "gesture_booth" holding a 640x480 webcam ("webcam",
      60 deg horizontal field of view at fx = 554 px) looking along the body's +y at a backdrop 1.5 m away
-     (material "gesture_backdrop": a grey checker tinted by its rgba, texture switchable), skin-coloured
-     distractor discs on it ("gesture_distractor_<i>", i < 6) and two lights. The skin test needs a
+     (material "gesture_backdrop": a grey checker tinted by its rgba, texture switchable, e.g. to the painted wall "gesture_wall"), skin-coloured
+     distractor discs on it ("gesture_distractor_<i>", i < 6), a key light of three spots (one casts a shadow, the others soften it) and a fill light. The skin test needs a
      background that is not skin-coloured (a wooden table is), hence a booth of its own. -->
 <mujoco model="gesture_booth">
   <asset>
     <texture name="gesture_backdrop" type="2d" builtin="checker" rgb1="1 1 1" rgb2="0.8 0.8 0.8" width="256" height="256"/>
+    <texture name="gesture_wall" type="2d" file="textures/gesture_wall.png"/>
     <material name="gesture_backdrop" texture="gesture_backdrop" texrepeat="8 6" rgba="0.25 0.35 0.6 1" specular="0"/>
     <material name="gesture_distractor_0" rgba="0.8 0.6 0.45 1" specular="0.05" shininess="0.2"/>
     <material name="gesture_distractor_1" rgba="0.8 0.6 0.45 1" specular="0.05" shininess="0.2"/>
@@ -18,8 +19,10 @@
   </asset>
   <worldbody>
     <body name="gesture_booth" pos="0.0 -4.0 0.0">
-      <light name="gesture_key" pos="0.5 -0.3 2.2" dir="-0.3 0.6 -0.6" diffuse="0.35 0.35 0.35" specular="0 0 0" castshadow="false"/>
-      <light name="gesture_fill" pos="-0.6 0.2 1.6" dir="0.4 0.5 -0.2" diffuse="0.15 0.15 0.15" specular="0 0 0" castshadow="false"/>
+      <light name="gesture_key_0" pos="0.475 -0.3 2.2" dir="-0.3 0.6 -0.6" diffuse="0.21 0.21 0.21" specular="0.09 0.09 0.09" cutoff="50" castshadow="true"/>
+      <light name="gesture_key_1" pos="0.625 -0.3 2.1" dir="-0.3 0.6 -0.6" diffuse="0.07 0.07 0.07" specular="0.03 0.03 0.03" cutoff="50" castshadow="false"/>
+      <light name="gesture_key_2" pos="0.375 -0.3 2.325" dir="-0.3 0.6 -0.6" diffuse="0.07 0.07 0.07" specular="0.03 0.03 0.03" cutoff="50" castshadow="false"/>
+      <light name="gesture_fill" pos="-0.6 0.2 1.6" dir="0.4 0.5 -0.2" diffuse="0.15 0.15 0.15" specular="0.03 0.03 0.03" castshadow="false"/>
       <camera name="webcam" pos="0 0 1.2" xyaxes="1 0 0 0 0 1" fovy="46.8"/>
       <geom name="gesture_backdrop" type="plane" pos="0 1.5 1.2" quat="0.707106781 0.707106781 0 0" size="1.6 1.2 0.1" material="gesture_backdrop" contype="0" conaffinity="0"/>
       <geom name="gesture_distractor_0" type="cylinder" pos="-0.5 1.488 1.5" quat="0.707106781 0.707106781 0 0" size="0.02 0.002" material="gesture_distractor_0" contype="0" conaffinity="0"/>

@@ -5,6 +5,6 @@
   <include file="operator_hand.xml"/>
   <include file="gesture_booth.xml"/>
   <option timestep="0.002" gravity="0 0 -9.81"/>
-  <visual><global offwidth="640" offheight="480"/>
+  <visual><global offwidth="640" offheight="480"/><quality shadowsize="1024"/>
     <headlight ambient="0.3 0.3 0.3" diffuse="0.25 0.25 0.25" specular="0 0 0"/></visual>
 </mujoco>

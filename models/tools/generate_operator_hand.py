@@ -38,15 +38,20 @@ FOREARM_RADIUS = 0.028              # narrower than the palm: the distance-trans
 FOREARM_LENGTH = 0.56               # long enough to leave a webcam's image at 0.4-0.8 m
 
 # name, base x, abduction about the palm normal (deg, + towards the thumb; spread as when counting),
-# phalanx lengths, radius
+# phalanx lengths, radius. Spread and lengths measured on the real photos of hands_plain_wall/ with the
+# perception's own geometry (docs/gesture.md, "The hand against the real photos"): there the directions
+# of neighbouring fingers' F_R components from the palm centre differ by 20 / 21 / 23.5 deg (median,
+# index-middle, middle-ring, ring-little) and the fingers stick out of R_p2 by 2.8 / 3.0 / 2.9 / 2.4
+# finger widths W / 4; the earlier hand (abduction 12 / 2 / -9 / -20 deg, 16 % longer phalanges) gave
+# 15 / 15 / 15 deg and 3.6 / 3.9 / 3.6 / 2.95.
 FINGERS = [
-    ("index", 0.0275, 12.0, (0.045, 0.026, 0.022), 0.0085),
-    ("middle", 0.0085, 2.0, (0.050, 0.030, 0.023), 0.0090),
-    ("ring", -0.0110, -9.0, (0.046, 0.028, 0.022), 0.0085),
-    ("little", -0.0295, -20.0, (0.036, 0.021, 0.020), 0.0075),
+    ("index", 0.0275, 20.0, (0.036, 0.021, 0.018), 0.0106),
+    ("middle", 0.0085, 2.0, (0.040, 0.024, 0.019), 0.0110),
+    ("ring", -0.0110, -15.0, (0.038, 0.023, 0.018), 0.0104),
+    ("little", -0.0295, -32.0, (0.040, 0.023, 0.021), 0.0096),
 ]
 THUMB_BASE = (0.030, 0.006, -0.040)
-THUMB = ((0.045, 0.011), (0.033, 0.0095), (0.027, 0.009))   # metacarpal, proximal, distal: length, radius
+THUMB = ((0.045, 0.0130), (0.033, 0.0118), (0.027, 0.0110))   # metacarpal, proximal, distal: length, radius
 
 
 def quat_y(deg):
@@ -307,7 +312,7 @@ class HandShape:
 
 
 GRID_STEP = 0.0024      # m: surface-net cell (about 3 px at 0.4 m before the webcam)
-BOUNDS = ((-0.062, 0.122), (-0.032, 0.036), (-0.185, 0.162))
+BOUNDS = ((-0.098, 0.122), (-0.032, 0.036), (-0.185, 0.162))   # the spread little finger's tip reaches x = -0.08
 BLEND_SIGMA = 0.0022     # m: bone weights fall by 1/e per this much extra distance
 WEIGHT_MIN = 0.03
 
@@ -652,6 +657,27 @@ def fabric_texture():
     return w, h, rows
 
 
+WALL_TEXTURE = (256, 192)
+
+
+def wall_texture():
+    """A painted wall, tinted by the backdrop's material colour: even, with a soft lateral fall-off of the
+    light (15 % across; the real plain wall of hands_plain_wall/ is 25 % darker on one side), faint
+    low-frequency patchiness (+-2 %) and a fine roller stipple (+-1.5 %)."""
+    w, h = WALL_TEXTURE
+    rows = []
+    for v in range(h):
+        row = bytearray()
+        for u in range(w):
+            x, y = u / (w - 1), v / (h - 1)
+            k = 0.93 - 0.15 * (x - 0.5) - 0.04 * (y - 0.5) ** 2
+            k += 0.04 * (value_noise(u / 48, v / 48, 21, 1000) - 0.5)
+            k += 0.03 * (hash01(u, v, 22) - 0.5)
+            row += bytes([max(0, min(255, int(round(255 * k))))] * 3)
+        rows.append(bytes(row))
+    return w, h, rows
+
+
 def hand_mjcf(mesh, nails, sleeve):
     frames = mesh["shape"].frames
     body = [
@@ -702,6 +728,33 @@ BACKDROP_Y = 1.5
 DISTRACTORS = 6
 
 
+# The key light: three spot lights spread over a KEY_SPREAD-wide square about one point, with a specular
+# part for the skin's sheen. The first (KEY_SHARES[0] of the intensity) casts a shadow (a 1024 px shadow
+# map, SHADOW_SIZE, whose filtered edge is about 1 px at the hand), the other two light the shadow from
+# beside it, so that the shadow is partial and its edge soft, as under a real room light. Three
+# shadow-casting spots would give a true penumbra but cost 3-4 times the frame time of one with OSMesa
+# (BM_GestureFrame at load 10: one 52 ms, two 118 ms, three 170 ms, none 47 ms; docs/gesture.md).
+KEY_POS = (0.5, -0.3, 2.2)
+KEY_DIR = (-0.3, 0.6, -0.6)
+KEY_DIFFUSE = 0.35
+KEY_SPECULAR = 0.15
+KEY_SHARES = (0.6, 0.2, 0.2)
+KEY_SPREAD = 0.25   # m
+SHADOW_SIZE = 1024
+
+
+def key_lights():
+    out = []
+    offsets = [(-0.1, 0.0), (0.5, -0.4), (-0.5, 0.5)]
+    for i, ((ox, oz), share) in enumerate(zip(offsets, KEY_SHARES)):
+        pos = (KEY_POS[0] + ox * KEY_SPREAD, KEY_POS[1], KEY_POS[2] + oz * KEY_SPREAD)
+        d, sp = KEY_DIFFUSE * share, KEY_SPECULAR * share
+        out.append(f'      <light name="gesture_key_{i}" pos="{pos[0]:.4g} {pos[1]:.4g} {pos[2]:.4g}" dir="{KEY_DIR[0]} {KEY_DIR[1]} {KEY_DIR[2]}" '
+                   f'diffuse="{d:.4g} {d:.4g} {d:.4g}" specular="{sp:.4g} {sp:.4g} {sp:.4g}" cutoff="50" '
+                   f'castshadow="{"true" if i == 0 else "false"}"/>')
+    return out
+
+
 def booth_mjcf():
     blobs = []
     for i in range(DISTRACTORS):
@@ -717,19 +770,20 @@ def booth_mjcf():
         '     The gesture booth, includable in any scene (<include file="gesture_booth.xml"/>; no compiler, option or',
         '     default element, quaternions only): a static body "gesture_booth" holding a 640x480 webcam ("webcam",',
         '     60 deg horizontal field of view at fx = 554 px) looking along the body\'s +y at a backdrop 1.5 m away',
-        '     (material "gesture_backdrop": a grey checker tinted by its rgba, texture switchable), skin-coloured',
-        '     distractor discs on it ("gesture_distractor_<i>", i < ' + str(DISTRACTORS) + ') and two lights. The skin test needs a',
+        '     (material "gesture_backdrop": a grey checker tinted by its rgba, texture switchable, e.g. to the painted wall "gesture_wall"), skin-coloured',
+        '     distractor discs on it ("gesture_distractor_<i>", i < ' + str(DISTRACTORS) + '), a key light of three spots (one casts a shadow, the others soften it) and a fill light. The skin test needs a',
         '     background that is not skin-coloured (a wooden table is), hence a booth of its own. -->',
         '<mujoco model="gesture_booth">',
         '  <asset>',
         '    <texture name="gesture_backdrop" type="2d" builtin="checker" rgb1="1 1 1" rgb2="0.8 0.8 0.8" width="256" height="256"/>',
+        '    <texture name="gesture_wall" type="2d" file="textures/gesture_wall.png"/>',
         '    <material name="gesture_backdrop" texture="gesture_backdrop" texrepeat="8 6" rgba="0.25 0.35 0.6 1" specular="0"/>',
         *mats,
         '  </asset>',
         '  <worldbody>',
         f'    <body name="gesture_booth" pos="{BOOTH_POS[0]} {BOOTH_POS[1]} {BOOTH_POS[2]}">',
-        '      <light name="gesture_key" pos="0.5 -0.3 2.2" dir="-0.3 0.6 -0.6" diffuse="0.35 0.35 0.35" specular="0 0 0" castshadow="false"/>',
-        '      <light name="gesture_fill" pos="-0.6 0.2 1.6" dir="0.4 0.5 -0.2" diffuse="0.15 0.15 0.15" specular="0 0 0" castshadow="false"/>',
+        *key_lights(),
+        '      <light name="gesture_fill" pos="-0.6 0.2 1.6" dir="0.4 0.5 -0.2" diffuse="0.15 0.15 0.15" specular="0.03 0.03 0.03" castshadow="false"/>',
         f'      <camera name="webcam" pos="0 0 {WEBCAM_HEIGHT}" xyaxes="1 0 0 0 0 1" fovy="46.8"/>',
         f'      <geom name="gesture_backdrop" type="plane" pos="0 {BACKDROP_Y} {WEBCAM_HEIGHT}" quat="0.707106781 0.707106781 0 0" '
         'size="1.6 1.2 0.1" material="gesture_backdrop" contype="0" conaffinity="0"/>',
@@ -750,7 +804,7 @@ def stage_mjcf():
         '  <include file="operator_hand.xml"/>',
         '  <include file="gesture_booth.xml"/>',
         '  <option timestep="0.002" gravity="0 0 -9.81"/>',
-        '  <visual><global offwidth="640" offheight="480"/>',
+        f'  <visual><global offwidth="640" offheight="480"/><quality shadowsize="{SHADOW_SIZE}"/>',
         '    <headlight ambient="0.3 0.3 0.3" diffuse="0.25 0.25 0.25" specular="0 0 0"/></visual>',
         '</mujoco>',
         '',
@@ -771,6 +825,7 @@ def main():
     os.makedirs(textures, exist_ok=True)
     write_png(os.path.join(textures, "operator_skin.png"), *skin_texture())
     write_png(os.path.join(textures, "operator_fabric.png"), *fabric_texture())
+    write_png(os.path.join(textures, "gesture_wall.png"), *wall_texture())
     print(f"operator_hand.xml: skin {len(mesh['verts'])} vertices, {len(mesh['faces'])} faces; "
           f"nails {len(nails['verts'])} vertices; sleeve {len(sleeve['verts'])} vertices")
 

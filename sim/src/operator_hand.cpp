@@ -102,6 +102,16 @@ OperatorHand::OperatorHand(MujocoWorld& world) : world_(world) {
     dof_.push_back(m->jnt_dofadr[j]);
   }
   target_.assign(qpos_.size(), 0.0);
+  // The fingers' base bodies and their modelled abduction (a turn about the hand's y, the palm normal).
+  const char* fingers[4] = {"index", "middle", "ring", "little"};
+  for (int f = 0; f < 4; ++f) {
+    const int b = world.id(mjOBJ_BODY, std::string("operator_") + fingers[f] + "_1");
+    const mjtNum* q = m->body_quat + 4 * b;
+    if (std::abs(q[1]) > 1e-6 || std::abs(q[3]) > 1e-6)
+      throw ModelError(world.file().string() + ": body 'operator_" + fingers[f] + "_1' must be turned about y only");
+    finger_base_[f] = b;
+    finger_abduction_[f] = 2.0 * std::atan2(q[2], q[0]);
+  }
   // The model's own pose until show() is called.
   const mjData* d = world.data();
   pose_.position = Eigen::Vector3d(d->mocap_pos + 3 * mocap_);
@@ -117,9 +127,13 @@ void OperatorHand::set_mocap(const Eigen::Vector3d& p, const Eigen::Quaterniond&
   d->mocap_quat[4 * mocap_ + 2] = u.y(), d->mocap_quat[4 * mocap_ + 3] = u.z();
 }
 
-void OperatorHand::show(int fingers_extended, const OperatorHandPose& pose, const std::array<double, 3>& skin_rgb) {
+void OperatorHand::show(int fingers_extended, const OperatorHandPose& pose, const std::array<double, 3>& skin_rgb,
+                        const OperatorHandStyle& style) {
   const std::array<bool, 5> ext = extended_fingers(fingers_extended);
   check_colour(skin_rgb, "OperatorHand::show: skin");
+  if (!(style.spread >= 0.0 && style.spread <= 2.0)) throw std::invalid_argument("OperatorHand::show: spread must be in [0, 2]");
+  if (!(std::abs(style.thumb_swing_rad) <= 0.5))
+    throw std::invalid_argument("OperatorHand::show: thumb_swing_rad must be in [-0.5, 0.5]");
   mjModel* m = world_.mutable_model();
   mjData* d = world_.mutable_data();
   set_mocap(pose.position, pose.orientation);
@@ -127,6 +141,12 @@ void OperatorHand::show(int fingers_extended, const OperatorHandPose& pose, cons
   shown_ = fingers_extended;
   // Joint targets: thumb first, then index, middle, ring, little (joint_names() order).
   for (int i = 0; i < 3; ++i) target_[i] = ext[0] ? kThumbExtended[i] : kThumbFolded[i];
+  if (ext[0]) target_[0] += style.thumb_swing_rad;
+  for (int f = 0; f < 4; ++f) {
+    const double half = 0.5 * style.spread * finger_abduction_[f];
+    mjtNum* q = m->body_quat + 4 * finger_base_[f];
+    q[0] = std::cos(half), q[1] = 0.0, q[2] = std::sin(half), q[3] = 0.0;
+  }
   for (int f = 1; f < 5; ++f)
     for (int i = 0; i < 3; ++i) target_[3 * f + i] = ext[f] ? kFingerExtended[i] : kFingerCurled[i];
   for (std::size_t j = 0; j < qpos_.size(); ++j) {

@@ -2,6 +2,7 @@
 
 #include <GL/osmesa.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <vector>
@@ -17,6 +18,8 @@ struct RgbdRenderer::Gl {
   mjvCamera camera;
   std::vector<unsigned char> rgb;
   std::vector<float> depth;
+  std::vector<float> seg_depth;   // depth buffer of the segmentation pass
+  std::vector<int> skin_geoms;    // geoms of the skins' bone bodies: the ids given to skin pixels
   bool scene_made = false, con_made = false;
 
   ~Gl() {
@@ -63,6 +66,12 @@ RgbdRenderer::RgbdRenderer(MujocoWorld& world, const std::string& camera,
   g.camera.fixedcamid = camera_id_;
   g.rgb.resize(static_cast<std::size_t>(k.width) * k.height * 3);
   g.depth.resize(static_cast<std::size_t>(k.width) * k.height);
+  g.seg_depth.resize(g.depth.size());
+  // Geoms of the bodies that skins are bound to (their bones), for the geom ids of skin pixels.
+  std::vector<bool> bone(static_cast<std::size_t>(m->nbody), false);
+  for (int i = 0; i < m->nskinbone; ++i) bone[static_cast<std::size_t>(m->skin_bonebodyid[i])] = true;
+  for (int i = 0; i < m->ngeom; ++i)
+    if (bone[static_cast<std::size_t>(m->geom_bodyid[i])]) g.skin_geoms.push_back(i);
 }
 
 RgbdRenderer::~RgbdRenderer() = default;
@@ -79,6 +88,37 @@ void RgbdRenderer::camera_pose(double r[9], double p[3]) const {
 }
 
 namespace {
+
+// A pixel whose colour-pass surface is this much nearer than its segmentation-pass geom shows a skin (m).
+constexpr double kSkinDepthGapM = 0.002;
+
+// Distance (m) from world point x to geom i's surface (negative inside): exact for capsules, spheres,
+// boxes and cylinders taken as capsules; the bounding sphere for other types.
+double geom_distance(const mjModel* m, const mjData* d, int i, const double x[3]) {
+  const mjtNum* c = d->geom_xpos + 3 * i;
+  const mjtNum* r = d->geom_xmat + 9 * i;  // columns: the geom's axes in the world
+  double l[3];                             // x in the geom frame
+  for (int k = 0; k < 3; ++k) l[k] = r[k] * (x[0] - c[0]) + r[3 + k] * (x[1] - c[1]) + r[6 + k] * (x[2] - c[2]);
+  const mjtNum* s = m->geom_size + 3 * i;
+  switch (m->geom_type[i]) {
+    case mjGEOM_SPHERE: return std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]) - s[0];
+    case mjGEOM_CAPSULE:
+    case mjGEOM_CYLINDER: {
+      const double z = std::clamp(l[2], -s[1], s[1]) - l[2];
+      return std::sqrt(l[0] * l[0] + l[1] * l[1] + z * z) - s[0];
+    }
+    case mjGEOM_BOX: {
+      double out = 0.0, in = -1e9;
+      for (int k = 0; k < 3; ++k) {
+        const double q = std::abs(l[k]) - s[k];
+        out += q > 0 ? q * q : 0.0;
+        in = std::max(in, q);
+      }
+      return out > 0 ? std::sqrt(out) : in;
+    }
+    default: return std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]) - m->geom_rbound[i];
+  }
+}
 
 // Scales the scene by `factor` along unit axis `a` about point `c`: x' = c + S (x - c),
 // S = I + (factor - 1) a a^T. Applied to geoms, skins and lights after mjv_updateScene.
@@ -165,16 +205,34 @@ void RgbdRenderer::render(IdealFrame& out, bool with_geom_ids) {
     g.scene.flags[mjRND_IDCOLOR] = 1;
     g.scene.flags[mjRND_SHADOW] = 0;
     mjr_render(viewport, &g.scene, &g.con);
-    mjr_readPixels(g.rgb.data(), nullptr, viewport, &g.con);
+    mjr_readPixels(g.rgb.data(), g.seg_depth.data(), viewport, &g.con);
     g.scene.flags[mjRND_SEGMENT] = 0;
     g.scene.flags[mjRND_IDCOLOR] = 0;
     if (out.geom_id.width != w || out.geom_id.height != h) out.geom_id = perception::Image<int>(w, h, 1, -1);
     for (int v = 0; v < h; ++v)
       for (int u = 0; u < w; ++u) {
-        const unsigned char* c = g.rgb.data() + (static_cast<std::size_t>(h - 1 - v) * w + u) * 3;
+        const std::size_t gl_pixel = static_cast<std::size_t>(h - 1 - v) * w + u;
+        const unsigned char* c = g.rgb.data() + gl_pixel * 3;
         const int seg = (c[0] | (c[1] << 8) | (c[2] << 16)) - 1;
         const bool geom = seg >= 0 && seg < g.scene.ngeom && g.scene.geoms[seg].objtype == mjOBJ_GEOM;
-        out.geom_id.at(u, v) = geom ? g.scene.geoms[seg].objid : -1;
+        int id = geom ? g.scene.geoms[seg].objid : -1;
+        // A skin: something of the colour pass that is no geom of the segmentation pass, or nearer than it
+        // (MuJoCo's segmentation pass gives skins no geom colour). Its id: the nearest bone geom.
+        const float zc = g.depth[gl_pixel], zs = g.seg_depth[gl_pixel];
+        const bool skin =
+            zc < 1.0f && (!geom || (zs >= 1.0f ? true : n / (1.0 - zc * a) < n / (1.0 - zs * a) - kSkinDepthGapM));
+        if (skin && !g.skin_geoms.empty()) {
+          const double z = out.depth.at(u, v);
+          const double xc[3] = {(u - k_.cx) / k_.fx * z, (v - k_.cy) / k_.fy * z, z};
+          double xw[3];
+          for (int i = 0; i < 3; ++i) xw[i] = p[i] + r[3 * i] * xc[0] + r[3 * i + 1] * xc[1] + r[3 * i + 2] * xc[2];
+          double best = 1e18;
+          for (int gi : g.skin_geoms)
+            if (const double dist = geom_distance(m, d, gi, xw); dist < best) best = dist, id = gi;
+        } else if (skin) {
+          id = -1;
+        }
+        out.geom_id.at(u, v) = id;
       }
   }
 }

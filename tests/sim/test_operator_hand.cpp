@@ -27,10 +27,11 @@ perception::CameraIntrinsics webcam() {
   return k;
 }
 
-// The hand's textures beside a scene written into `dir` (operator_hand.xml names textures/operator_*.png).
+// The hand's and the booth's textures beside a scene written into `dir` (operator_hand.xml and gesture_booth.xml
+// name textures/*.png).
 void copy_hand_textures(const std::filesystem::path& dir) {
   std::filesystem::create_directories(dir / "textures");
-  for (const char* f : {"operator_skin.png", "operator_fabric.png"})
+  for (const char* f : {"operator_skin.png", "operator_fabric.png", "gesture_wall.png"})
     std::filesystem::copy_file(kModels / "textures" / f, dir / "textures" / f, std::filesystem::copy_options::overwrite_existing);
 }
 
@@ -297,4 +298,79 @@ TEST(OperatorHand, SkinColourIsTheMeanAlbedoAndColoursAreChecked) {
   EXPECT_GT(m->mat_rgba[4 * nail + 2] / m->mat_rgba[4 * nail + 1], 0.18 / 0.27) << "and pinker";
   EXPECT_THROW(hand.set_sleeve_colour({1.2, 0, 0}), std::invalid_argument);
   EXPECT_THROW(hand.show(1, sim::hand_facing_camera(world, "webcam", 0.5), {-0.1, 0, 0}), std::invalid_argument);
+}
+
+TEST(OperatorHand, SkinPixelsCarryTheGeomIdOfTheirNearestBone) {
+  // Skins are not geoms: the renderer gives a skin pixel the id of the nearest geom of the skins' bone
+  // bodies (the hand's hidden capsules), so the hand can be labelled finger by finger.
+  sim::MujocoWorld world(kModels / "gesture_stage.xml");
+  sim::OperatorHand hand(world);
+  sim::RgbdRenderer renderer(world, "webcam", webcam());
+  const mjModel* m = world.model();
+  hand.hide();
+  sim::IdealFrame empty;
+  renderer.render(empty, true);
+  const int backdrop = world.id(mjOBJ_GEOM, "gesture_backdrop");
+  hand.show(5, sim::hand_facing_camera(world, "webcam", 0.5, 0.0, -0.04), {0.65, 0.45, 0.32});
+  hand.set_sleeve_colour({0.75, 0.75, 0.78});
+  sim::IdealFrame f;
+  renderer.render(f, true);
+  const int hand_body = world.id(mjOBJ_BODY, "operator_hand");
+  std::set<std::string> bodies;
+  int hand_pixels = 0, unlabelled = 0, backdrop_pixels = 0;
+  const auto drawn = differs(f.colour, empty.colour);
+  for (int v = 0; v < f.colour.height; ++v)
+    for (int u = 0; u < f.colour.width; ++u) {
+      const int id = f.geom_id.at(u, v);
+      if (id == backdrop) ++backdrop_pixels;
+      if (!drawn.at(u, v)) continue;   // the hand's pixels: those that differ from the backdrop alone
+      if (id < 0) { ++unlabelled; continue; }
+      int b = m->geom_bodyid[id];
+      if (b == hand_body || m->body_rootid[b] == hand_body) {
+        ++hand_pixels;
+        bodies.insert(mj_id2name(m, mjOBJ_BODY, b));
+      }
+    }
+  EXPECT_GT(hand_pixels, 5000);
+  EXPECT_LT(unlabelled, hand_pixels / 100);
+  EXPECT_GT(backdrop_pixels, 640 * 480 / 2) << "the backdrop keeps its own id";
+  // Every finger's distal phalanx is seen (k = 5) and labelled as such; the palm and forearm too.
+  for (const char* b : {"operator_hand", "operator_thumb_2", "operator_index_3", "operator_middle_3", "operator_ring_3",
+                        "operator_little_3"})
+    EXPECT_TRUE(bodies.count(b)) << b;
+  // The backdrop alone: no hand id anywhere.
+  for (int id : empty.geom_id.data) EXPECT_TRUE(id == -1 || m->geom_bodyid[id] != hand_body) << id;
+}
+
+TEST(OperatorHand, StyleSpreadsTheFingersAndSwingsTheThumb) {
+  sim::MujocoWorld world(kModels / "gesture_stage.xml");
+  sim::OperatorHand hand(world);
+  const mjModel* m = world.model();
+  const mjData* d = world.data();
+  const auto pose = sim::hand_facing_camera(world, "webcam", 0.5, 0.0, -0.04);
+  const int index = world.id(mjOBJ_BODY, "operator_index_3"), little = world.id(mjOBJ_BODY, "operator_little_3");
+  const auto tip_gap = [&] {
+    return (Eigen::Vector3d(d->xpos + 3 * index) - Eigen::Vector3d(d->xpos + 3 * little)).norm();
+  };
+  hand.show(5, pose, {0.65, 0.45, 0.32});
+  const double gap1 = tip_gap();
+  const double thumb1 = d->qpos[m->jnt_qposadr[world.id(mjOBJ_JOINT, "operator_thumb_0")]];
+  sim::OperatorHandStyle wide;
+  wide.spread = 1.3;
+  wide.thumb_swing_rad = 0.2;
+  hand.show(5, pose, {0.65, 0.45, 0.32}, wide);
+  EXPECT_GT(tip_gap(), gap1 * 1.1);
+  EXPECT_NEAR(d->qpos[m->jnt_qposadr[world.id(mjOBJ_JOINT, "operator_thumb_0")]], thumb1 + 0.2, 1e-12);
+  EXPECT_LT(hand.max_joint_error(), 1e-12);
+  sim::OperatorHandStyle closed;
+  closed.spread = 0.0;
+  hand.show(5, pose, {0.65, 0.45, 0.32}, closed);
+  EXPECT_LT(tip_gap(), gap1 * 0.8);
+  hand.show(5, pose, {0.65, 0.45, 0.32});
+  EXPECT_NEAR(tip_gap(), gap1, 1e-12) << "the default style is the model's own hand";
+  sim::OperatorHandStyle bad;
+  bad.spread = 2.5;
+  EXPECT_THROW(hand.show(5, pose, {0.65, 0.45, 0.32}, bad), std::invalid_argument);
+  bad.spread = 1.0, bad.thumb_swing_rad = 0.6;
+  EXPECT_THROW(hand.show(5, pose, {0.65, 0.45, 0.32}, bad), std::invalid_argument);
 }

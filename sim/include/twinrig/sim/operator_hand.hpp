@@ -40,6 +40,16 @@ void place_gesture_booth(MujocoWorld& world, const Eigen::Vector3d& position, do
 /// @throws std::invalid_argument unless 0 <= k <= 5.
 std::array<bool, 5> extended_fingers(int k);
 
+/// How the hand holds its fingers beyond which are extended (a real operator's hand varies; the ranges
+/// of gesture_counting are measured on real photos, docs/gesture.md).
+struct OperatorHandStyle {
+  /// Factor on the four fingers' abduction (their spread about the palm normal) of the model: 1 = as
+  /// modelled, 0 = parallel. Sets the base bodies' orientations (the skin follows its bones). [0, 2].
+  double spread = 1.0;
+  /// Added to the extended thumb's swing away from the fingers (rad, + wider). [-0.5, 0.5].
+  double thumb_swing_rad = 0.0;
+};
+
 /// Drives the hand. The hinges are stiff joint springs whose rest angles are the commanded pose, so the
 /// pose holds while physics steps (gravity sags it by about 1e-4 rad) without any call per step; the
 /// hand touches nothing (contype = conaffinity = 0).
@@ -59,7 +69,9 @@ class OperatorHand {
   /// out up to 10 % darker). The nails get a lighter, pinker colour derived from `skin_rgb`.
   /// Cheap: no allocation, no dynamics. @throws std::invalid_argument for k outside 0..5 or a colour
   /// outside [0, 1].
-  void show(int fingers_extended, const OperatorHandPose& pose, const std::array<double, 3>& skin_rgb);
+  /// `style` spreads the fingers and swings the thumb (defaults: the model's own hand).
+  void show(int fingers_extended, const OperatorHandPose& pose, const std::array<double, 3>& skin_rgb,
+            const OperatorHandStyle& style = {});
   /// Colour of the sleeve over the forearm (linear RGB 0..1, multiplied by its fabric texture); no
   /// effect when the model has no material "operator_sleeve". @throws std::invalid_argument for a colour
   /// outside [0, 1].
@@ -81,6 +93,8 @@ class OperatorHand {
   int material_ = -1, nail_material_ = -1, sleeve_material_ = -1;
   std::array<double, 3> texture_mean_{1.0, 1.0, 1.0};  // mean texel of the skin's texture per channel
   std::vector<int> qpos_, dof_;
+  std::array<int, 4> finger_base_{-1, -1, -1, -1};       // bodies operator_<finger>_1 (index..little)
+  std::array<double, 4> finger_abduction_{0, 0, 0, 0};   // their modelled abduction about the palm normal (rad)
   std::vector<double> target_;
   int shown_ = -1;
   OperatorHandPose pose_;

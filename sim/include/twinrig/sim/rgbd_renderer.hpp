@@ -21,7 +21,11 @@ struct RenderSettings {
 struct IdealFrame {
   perception::ColourImage colour;      ///< RGB 8 bit, row 0 at the top
   perception::DepthImage depth;        ///< metres along the optical axis; 0 where nothing is hit
-  perception::Image<int> geom_id;      ///< MuJoCo geom id per pixel, -1 for none (if requested)
+  /// MuJoCo geom id per pixel, -1 for none (if requested). Skins (MuJoCo <skin>, e.g. the operator's
+  /// hand) are not geoms: their pixels carry the id of the geom, among those of the skins' bone bodies
+  /// (drawn or not, e.g. the hand's hidden capsules), nearest the surface point seen; -1 if the model
+  /// has no such geom.
+  perception::Image<int> geom_id;
 };
 
 /// Renders the named MJCF camera with exact pinhole intrinsics, although MuJoCo 2.2.2 cameras only
