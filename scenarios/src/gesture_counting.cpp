@@ -40,19 +40,34 @@ struct Render {
   int tone = 0, distractors = 0, rejected = 0;
   double distance_m = 0, roll_deg = 0, palm_radius_px = 0;
   double pose_error_rad = 0;   // hand joints against their commanded angles at the render
+  bool back = false;           // the back of the hand faces the webcam
+  bool wall = false;           // the backdrop is a painted wall
+  double spread = 1.0, thumb_swing_deg = 0.0;
 };
 
-constexpr int kSettleFrames = 10;  // auto-exposure frames watched per render
+sim::RenderSettings render_settings(const GestureCountingTask& task) {
+  sim::RenderSettings s;
+  s.shadows = task.shadows;
+  return s;
+}
+
+constexpr int kSettleFrames = 10;
+constexpr double kFingertipReachM = 0.17;  // palm centre to the middle fingertip (0.127 m), pitched towards the webcam, a margin  // auto-exposure frames watched per render
 
 class GestureCounting : public Task {
  public:
   GestureCounting(const Scenario& sc, sim::MujocoWorld& world)
       : task_(sc.gesture_counting), world_(world), hand_(world),
-        renderer_(world, task_.camera, task_.intrinsics), photometric_(task_.photometric, sc.seed), rng_(sc.seed),
+        renderer_(world, task_.camera, task_.intrinsics, render_settings(task_)), photometric_(task_.photometric, sc.seed), rng_(sc.seed),
+        style_rng_(sc.seed ^ 0x7e1d5a3bu),
         sleeve_rng_(sc.seed ^ 0x5133e7e5u) {
     const mjModel* m = world.model();
     backdrop_material_ = world.id(mjOBJ_MATERIAL, "gesture_backdrop");
     backdrop_texture_ = m->mat_texid[backdrop_material_];
+    backdrop_repeat_[0] = m->mat_texrepeat[2 * backdrop_material_], backdrop_repeat_[1] = m->mat_texrepeat[2 * backdrop_material_ + 1];
+    wall_texture_ = mj_name2id(m, mjOBJ_TEXTURE, "gesture_wall");
+    if (task_.randomise.wall_probability > 0 && wall_texture_ < 0)
+      throw ScenarioError(sc.file.string() + ": task.randomise.wall_probability: the model has no texture 'gesture_wall'");
     for (int i = 0;; ++i) {
       const std::string name = "gesture_distractor_" + std::to_string(i);
       const int g = mj_name2id(m, mjOBJ_GEOM, name.c_str());
@@ -158,11 +173,13 @@ class GestureCounting : public Task {
 
     // Every render as a CSV row, and the mosaic.
     std::ostringstream csv;
-    csv << "render,true_k,counted,hand_found,tone,distance_m,roll_deg,palm_radius_px,distractors,rejected_components\n";
+    csv << "render,true_k,counted,hand_found,tone,distance_m,roll_deg,palm_radius_px,distractors,rejected_components,back,spread,"
+           "thumb_swing_deg,wall\n";
     for (int i = 0; i < n; ++i) {
       const Render& r = results_[i];
       csv << i << "," << r.truth << "," << r.counted << "," << r.hand_found << "," << r.tone << "," << r.distance_m << ","
-          << r.roll_deg << "," << r.palm_radius_px << "," << r.distractors << "," << r.rejected << "\n";
+          << r.roll_deg << "," << r.palm_radius_px << "," << r.distractors << "," << r.rejected << "," << r.back << "," << r.spread
+          << "," << r.thumb_swing_deg << "," << r.wall << "\n";
     }
     perception::atomic_write_file(out / "gesture_renders.csv", csv.str());
     outputs["gesture_renders"] = "gesture_renders.csv";
@@ -208,11 +225,22 @@ class GestureCounting : public Task {
     r.roll_deg = uniform(-g.roll_deg, g.roll_deg);
     // The palm a quarter of the half-image below the centre, so that the fingers stay in the image.
     const double half_height = r.distance_m * 0.5 * task_.intrinsics.height / task_.intrinsics.fy;
-    const double right = uniform(-g.offset_m, g.offset_m), up = -0.25 * half_height + uniform(-g.offset_m, g.offset_m);
+    const double right = uniform(-g.offset_m, g.offset_m);
+    // Near the webcam the operator keeps the fingertips in view (as in the real photos): the palm no higher
+    // than kFingertipReachM (palm centre to fingertips, with a margin) below the image's top edge.
+    const double up = std::min(-0.25 * half_height + uniform(-g.offset_m, g.offset_m),
+                               half_height - kFingertipReachM * std::cos(r.roll_deg * kDeg));
     const double pitch = uniform(-g.pitch_deg, g.pitch_deg), yaw = uniform(-g.yaw_deg, g.yaw_deg);
-    const sim::OperatorHandPose hp =
-        sim::hand_facing_camera(world_, task_.camera, r.distance_m, right, up, r.roll_deg * kDeg, pitch * kDeg, yaw * kDeg);
-    hand_.show(r.truth, hp, task_.skin_tones[r.tone]);
+    // The hand's own variation (spread, thumb, which side faces the webcam): a stream of its own.
+    sim::OperatorHandStyle style;
+    style.spread = std::uniform_real_distribution<double>(g.spread_min, g.spread_max)(style_rng_);
+    style.thumb_swing_rad = std::uniform_real_distribution<double>(g.thumb_swing_min_deg, g.thumb_swing_max_deg)(style_rng_) * kDeg;
+    r.back = std::uniform_real_distribution<double>(0.0, 1.0)(style_rng_) < g.back_probability;
+    r.spread = style.spread, r.thumb_swing_deg = style.thumb_swing_rad / kDeg;
+    // The back of the hand: turned half a turn about the fingers (the last turn of hand_facing_camera).
+    const sim::OperatorHandPose hp = sim::hand_facing_camera(world_, task_.camera, r.distance_m, right, up, r.roll_deg * kDeg,
+                                                             pitch * kDeg, (yaw + (r.back ? 180.0 : 0.0)) * kDeg);
+    hand_.show(r.truth, hp, task_.skin_tones[r.tone], style);
     if (!task_.sleeve_colours.empty())
       hand_.set_sleeve_colour(
           task_.sleeve_colours[std::uniform_int_distribution<std::size_t>(0, task_.sleeve_colours.size() - 1)(sleeve_rng_)]);
@@ -223,6 +251,17 @@ class GestureCounting : public Task {
       m->mat_rgba[4 * backdrop_material_ + k] =
           static_cast<float>(std::clamp(bg[k] + uniform(-g.background_jitter, g.background_jitter), 0.0, 1.0));
     m->mat_texid[backdrop_material_] = uniform(0, 1) < g.texture_probability ? backdrop_texture_ : -1;
+    m->mat_texrepeat[2 * backdrop_material_] = backdrop_repeat_[0], m->mat_texrepeat[2 * backdrop_material_ + 1] = backdrop_repeat_[1];
+    // A painted wall (its own stream): one of the wall colours over the wall texture, stretched once across.
+    r.wall = std::uniform_real_distribution<double>(0.0, 1.0)(style_rng_) < g.wall_probability && !task_.wall_colours.empty();
+    if (r.wall) {
+      const auto& wc = task_.wall_colours[std::uniform_int_distribution<std::size_t>(0, task_.wall_colours.size() - 1)(style_rng_)];
+      for (int k = 0; k < 3; ++k)
+        m->mat_rgba[4 * backdrop_material_ + k] = static_cast<float>(std::clamp(
+            wc[k] + std::uniform_real_distribution<double>(-g.background_jitter, g.background_jitter)(style_rng_), 0.0, 1.0));
+      m->mat_texid[backdrop_material_] = wall_texture_;
+      m->mat_texrepeat[2 * backdrop_material_] = 1.0f, m->mat_texrepeat[2 * backdrop_material_ + 1] = 1.0f;
+    }
     const double light = uniform(1.0 - g.light, 1.0);
     for (std::size_t k = 0; k < base_light_.size(); ++k) m->light_diffuse[k] = static_cast<float>(light * base_light_[k]);
     for (int k = 0; k < 3; ++k) {
@@ -383,10 +422,12 @@ class GestureCounting : public Task {
   sim::RgbdRenderer renderer_;
   sim::PhotometricCamera photometric_;  // the webcam's colour model (off unless task.webcam.photometric)
   std::mt19937_64 rng_;
+  std::mt19937_64 style_rng_;    // the hand's spread, thumb swing and side: likewise
   std::mt19937_64 sleeve_rng_;   // the sleeve's colour: a stream of its own, so the other draws stay as they were
   Eigen::Matrix3d r_wc_ = Eigen::Matrix3d::Identity();
   Eigen::Vector3d p_wc_ = Eigen::Vector3d::Zero();
-  int backdrop_material_ = -1, backdrop_texture_ = -1;
+  int backdrop_material_ = -1, backdrop_texture_ = -1, wall_texture_ = -1;
+  float backdrop_repeat_[2] = {1.0f, 1.0f};
   std::vector<int> distractors_, distractor_materials_, hand_geoms_;
   std::vector<double> distractor_depth_;
   std::vector<float> base_light_;

@@ -52,6 +52,13 @@ perception::ColourImage from_bgr(const cv::Mat& m) {
 
 cv::Point pixel(const Eigen::Vector2d& p) { return {static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y()))}; }
 
+// The gesture webcam renders the booth's soft shadows, as gesture_counting does (models/gesture_booth.xml).
+sim::RenderSettings webcam_settings() {
+  sim::RenderSettings s;
+  s.shadows = true;
+  return s;
+}
+
 class PickAndPlace : public Task {
  public:
   PickAndPlace(const Scenario& sc, sim::MujocoWorld& world)
@@ -59,7 +66,7 @@ class PickAndPlace : public Task {
         device_(world, manipulator_device_config(sc.pick_and_place.rig, sc.seed)), suction_(world, suction_config()),
         controller_(geometry_, task_.rig.gains, task_.rig.cylinder.piston_area, 1.0 / task_.rig.control_rate_hz),
         path_(vec(task_.park), 0.0), hand_(world),
-        webcam_(world, task_.webcam, perception::CameraIntrinsics{640, 480, 554.0, 554.0, 319.5, 239.5, 0.0, 0.0}),
+        webcam_(world, task_.webcam, perception::CameraIntrinsics{640, 480, 554.0, 554.0, 319.5, 239.5, 0.0, 0.0}, webcam_settings()),
         database_(perception::CardDatabase::load_folder(task_.card_database)), rng_(sc.seed) {
     auto reachable = [&](const Eigen::Vector3d& p, const std::string& key) {
       if (!control::inverse_kinematics(geometry_, p))

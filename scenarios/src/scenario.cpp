@@ -764,6 +764,7 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
       k.cx = cam.number("cx", (k.width - 1) / 2.0, -0.5, k.width - 0.5);
       k.cy = cam.number("cy", (k.height - 1) / 2.0, -0.5, k.height - 0.5);
       k.k1 = k.k2 = 0.0;
+      task.shadows = cam.boolean("shadows", task.shadows);
       if (cam.has("photometric")) {
         Section p = cam.section("photometric");
         task.photometric = read_photometric(p);
@@ -776,6 +777,8 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
                                                  {0.55, 0.37, 0.25}, {0.42, 0.27, 0.18}, {0.30, 0.19, 0.13}, {0.22, 0.14, 0.10}});
       task.backgrounds = t.colours("backgrounds", {{0.25, 0.35, 0.60}, {0.25, 0.50, 0.30}, {0.50, 0.50, 0.50}, {0.20, 0.45, 0.45},
                                                    {0.40, 0.30, 0.55}, {0.18, 0.20, 0.25}, {0.75, 0.75, 0.78}, {0.35, 0.45, 0.20}});
+      // Painted walls: the real plain wall of hands_plain_wall/ (sRGB 101, 107, 98: grey-green), off-white, pale blue-grey.
+      task.wall_colours = t.colours("wall_colours", {{0.47, 0.50, 0.45}, {0.72, 0.72, 0.68}, {0.52, 0.56, 0.60}});
       task.sleeve_colours = t.colours("sleeve_colours", {{0.12, 0.16, 0.28}, {0.05, 0.05, 0.06}, {0.45, 0.47, 0.50}, {0.80, 0.80, 0.78},
                                                          {0.15, 0.28, 0.18}, {0.35, 0.10, 0.12}, {0.30, 0.42, 0.60}});
       const long long needed = static_cast<long long>(task.renders) * task.settle_steps;
@@ -803,6 +806,14 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
         g.distractor_radius_max_m = r.number("distractor_radius_max", g.distractor_radius_max_m, 0.001, 0.5);
         if (g.distractor_radius_max_m < g.distractor_radius_min_m)
           r.fail_key("distractor_radius_max", "must not be below distractor_radius_min");
+        g.spread_min = r.number("spread_min", g.spread_min, 0.0, 2.0);
+        g.spread_max = r.number("spread_max", g.spread_max, 0.0, 2.0);
+        if (g.spread_max < g.spread_min) r.fail_key("spread_max", "must not be below spread_min");
+        g.thumb_swing_min_deg = r.number("thumb_swing_min_deg", g.thumb_swing_min_deg, -28.0, 28.0);
+        g.thumb_swing_max_deg = r.number("thumb_swing_max_deg", g.thumb_swing_max_deg, -28.0, 28.0);
+        if (g.thumb_swing_max_deg < g.thumb_swing_min_deg) r.fail_key("thumb_swing_max_deg", "must not be below thumb_swing_min_deg");
+        g.back_probability = r.number("back_probability", g.back_probability, 0.0, 1.0);
+        g.wall_probability = r.number("wall_probability", g.wall_probability, 0.0, 1.0);
         r.finish();
       }
       {

@@ -91,8 +91,14 @@ TEST(GestureCounting, BadKeysAreClearErrors) {
             std::string::npos);
   EXPECT_NE(load_error({"task.skin_tones=[[0.5, 0.4]]"}).find("task.skin_tones: element 0: expected [r, g, b]"), std::string::npos);
   EXPECT_NE(load_error({"task.backgrounds=[[0.5, 0.4, 1.5]]"}).find("components must be numbers in [0, 1]"), std::string::npos);
-  EXPECT_NE(load_error({"task.randomise.distance_max=0.3"}).find("task.randomise.distance_max: must not be below distance_min"),
+  EXPECT_NE(load_error({"task.randomise.distance_max=0.2"}).find("task.randomise.distance_max: must not be below distance_min"),
             std::string::npos);
+  EXPECT_NE(load_error({"task.randomise.spread_max=0.5"}).find("task.randomise.spread_max: must not be below spread_min"),
+            std::string::npos);
+  EXPECT_NE(load_error({"task.randomise.thumb_swing_max_deg=-10"}).find("task.randomise.thumb_swing_max_deg: must not be below"),
+            std::string::npos);
+  EXPECT_NE(load_error({"task.randomise.back_probability=1.5"}).find("task.randomise.back_probability"), std::string::npos);
+  EXPECT_NE(load_error({"task.wall_colours=[[0.5, 0.4]]"}).find("task.wall_colours: element 0: expected [r, g, b]"), std::string::npos);
   EXPECT_NE(load_error({"task.perception.hue_max=0.3"}).find("task.perception.hue_max: must exceed hue_min"), std::string::npos);
   EXPECT_NE(load_error({"task.webcam.colour=red"}).find("unknown key 'task.webcam.colour'"), std::string::npos);
   EXPECT_NE(load_error({"camera.name=webcam", "camera.fx=554", "camera.fy=554"}).find("renders through its own webcam"),

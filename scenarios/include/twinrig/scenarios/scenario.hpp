@@ -156,6 +156,10 @@ struct GestureRandomisation {
   double background_jitter = 0.04;   ///< added to each backdrop colour component, uniform in [-j, j]
   int distractors_max = 6;       ///< skin-coloured discs on the backdrop, 0..max per render
   double distractor_radius_min_m = 0.015, distractor_radius_max_m = 0.045;
+  double spread_min = 1.0, spread_max = 1.0;   ///< factor on the fingers' modelled spread (sim::OperatorHandStyle)
+  double thumb_swing_min_deg = 0.0, thumb_swing_max_deg = 0.0;  ///< added to the extended thumb's swing
+  double wall_probability = 0.0;  ///< share of renders with a painted-wall backdrop (a colour of wall_colours, texture gesture_wall)
+  double back_probability = 0.0;  ///< share of renders showing the back of the hand (turned 180 deg about the fingers)
 };
 
 /// The gesture_counting task: the parallel-manipulator paper's finger counting (sec. 4) on webcam
@@ -167,8 +171,10 @@ struct GestureCountingTask {
   int settle_steps = 5;                ///< physics steps between posing the hand and the render
   double colour_noise = 2.0;           ///< webcam pixel noise, standard deviation in 8-bit levels
   sim::PhotometricConfig photometric;  ///< the webcam's photometric model (task.webcam.photometric); off by default
+  bool shadows = false;                ///< shadows of the lights that cast them (task.webcam.shadows)
   std::vector<std::array<double, 3>> skin_tones;   ///< hand colours (linear RGB 0..1), light to dark
   std::vector<std::array<double, 3>> backgrounds;  ///< backdrop colours
+  std::vector<std::array<double, 3>> wall_colours; ///< painted-wall colours (randomise.wall_probability)
   std::vector<std::array<double, 3>> sleeve_colours;  ///< colours of the operator's sleeve, one drawn per render
   GestureRandomisation randomise;
   perception::GestureParams perception;
