@@ -44,6 +44,13 @@ sim::SuctionCupConfig suction_config(const sim::MujocoWorld& world) {
   return c;
 }
 
+// The gesture webcam renders the booth's soft shadows, as gesture_counting does (models/gesture_booth.xml).
+sim::RenderSettings webcam_settings() {
+  sim::RenderSettings s;
+  s.shadows = true;
+  return s;
+}
+
 Eigen::Matrix4d camera_pose(const sim::RgbdRenderer& renderer) {
   double r[9], p[3];
   renderer.camera_pose(r, p);
@@ -202,7 +209,8 @@ class PickAndPlace : public Task {
   PickAndPlace(const Scenario& sc, sim::MujocoWorld& world)
       : sc_(sc), world_(world), params_(program_params(sc.pick_and_place, world)),
         manipulator_(world, manipulator_device_config(sc.pick_and_place.rig, sc.seed)), suction_(world, suction_config(world)),
-        webcam_(world, sc.pick_and_place.webcam, perception::CameraIntrinsics{640, 480, 554.0, 554.0, 319.5, 239.5, 0.0, 0.0}),
+        webcam_(world, sc.pick_and_place.webcam, perception::CameraIntrinsics{640, 480, 554.0, 554.0, 319.5, 239.5, 0.0, 0.0},
+                webcam_settings()),
         person_(world, sc.pick_and_place.webcam, sc.pick_and_place.wanted,
                 sim::random_card_layout(sc.pick_and_place.cards_on_table, sim::CardLayoutParams{}, sc.seed), sc.seed),
         program_(make_program()), scorer_(sc, world, suction_, params_.table_z_m) {

@@ -11,8 +11,9 @@ constexpr std::array<std::array<double, 3>, 5> kSkinTones{{{0.93, 0.76, 0.65}, {
 
 }  // namespace
 
-SimulatedWebcam::SimulatedWebcam(MujocoWorld& world, const std::string& camera, const perception::CameraIntrinsics& k)
-    : renderer_(world, camera, k) {}
+SimulatedWebcam::SimulatedWebcam(MujocoWorld& world, const std::string& camera, const perception::CameraIntrinsics& k,
+                                 const RenderSettings& settings)
+    : renderer_(world, camera, k, settings) {}
 
 std::optional<perception::ColourImage> SimulatedWebcam::capture() {
   renderer_.render(frame_);

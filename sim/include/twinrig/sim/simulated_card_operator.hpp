@@ -19,7 +19,8 @@ namespace twinrig::sim {
 class SimulatedWebcam : public perception::ColourCamera {
  public:
   /// @throws ModelError if the camera is missing.
-  SimulatedWebcam(MujocoWorld& world, const std::string& camera, const perception::CameraIntrinsics& k);
+  SimulatedWebcam(MujocoWorld& world, const std::string& camera, const perception::CameraIntrinsics& k,
+                  const RenderSettings& settings = {});
   std::optional<perception::ColourImage> capture() override;
   perception::CameraIntrinsics intrinsics() const override { return renderer_.intrinsics(); }
 
