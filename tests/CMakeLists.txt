@@ -18,6 +18,7 @@ add_executable(test_perception_control
   perception/test_object_selection.cpp
   perception/test_opencv_image.cpp
   perception/test_surf.cpp
+  perception/test_random.cpp
   perception/test_raw_depth.cpp
   perception/test_tum_dataset.cpp
   perception/test_intrinsics.cpp

@@ -6,9 +6,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <random>
 #include <stdexcept>
 #include <string>
+
+#include "twinrig/perception/random.hpp"
 
 namespace twinrig::perception {
 
@@ -92,8 +93,7 @@ HomographyFit ransac_homography(const std::vector<Eigen::Vector2d>& src, const s
         "refit_rounds >= 0");
   const int n = static_cast<int>(src.size());
   const double limit = 2.0 * p.threshold_px * p.threshold_px;
-  std::mt19937_64 rng(p.seed);
-  std::uniform_int_distribution<int> pick(0, n - 1);
+  SplitMix64 rng(p.seed);
 
   // Inliers of a model (none when it is singular) and the sum of their errors, which breaks ties between
   // models with as many inliers (the tighter fit wins) so the result depends less on the sample order.
@@ -125,7 +125,7 @@ HomographyFit ransac_homography(const std::vector<Eigen::Vector2d>& src, const s
     std::array<int, 4> idx{};
     for (int k = 0; k < 4; ++k) {
       int c;
-      do c = pick(rng);
+      do c = static_cast<int>(rng.below(static_cast<std::uint64_t>(n)));
       while (std::find(idx.begin(), idx.begin() + k, c) != idx.begin() + k);
       idx[k] = c;
     }

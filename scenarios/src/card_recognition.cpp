@@ -5,13 +5,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <random>
 
 #include "task.hpp"
 #include "twinrig/perception/atomic_file.hpp"
 #include "twinrig/perception/card_recognition.hpp"
 #include "twinrig/perception/image_io.hpp"
 #include "twinrig/sim/card_layout.hpp"
+#include "twinrig/perception/random.hpp"
 
 namespace twinrig::scenarios {
 namespace {
@@ -46,10 +46,10 @@ class CardRecognition : public Task {
     // Layout n is put down half a frame period before frame n (n = 1 .. layouts) and settles meanwhile.
     const double t = static_cast<double>(step) * world_.timestep();
     if (next_ <= task_.layouts && t + 1e-9 >= (next_ - 0.5) * period_) {
-      const int count = task_.cards_min + static_cast<int>(rng_() % static_cast<std::uint64_t>(task_.cards_max - task_.cards_min + 1));
+      const int count = task_.cards_min + static_cast<int>(rng_.below(static_cast<std::uint64_t>(task_.cards_max - task_.cards_min + 1)));
       std::vector<std::string> pool = task_.labels, chosen;
       for (int k = 0; k < count; ++k) {
-        const std::size_t i = rng_() % pool.size();
+        const std::size_t i = rng_.below(pool.size());
         chosen.push_back(pool[i]);
         pool.erase(pool.begin() + static_cast<std::ptrdiff_t>(i));
       }
@@ -67,10 +67,7 @@ class CardRecognition : public Task {
     perception::ColourImage img = frame.colour;
     if (task_.colour_noise > 0) {
       for (auto& c : img.data) {
-        // Box-Muller on the task's own generator: the same bytes on every standard library.
-        const double u1 = (static_cast<double>(rng_() >> 11) + 0.5) * 0x1.0p-53, u2 = static_cast<double>(rng_() >> 11) * 0x1.0p-53;
-        const double n = task_.colour_noise * std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
-        c = static_cast<std::uint8_t>(std::clamp(std::lround(c + n), 0L, 255L));
+        c = static_cast<std::uint8_t>(std::clamp(std::lround(c + rng_.normal(0.0, task_.colour_noise)), 0L, 255L));
       }
     }
     const auto detections = perception::recognise_cards(img, db_, task_.recognition);
@@ -182,7 +179,7 @@ class CardRecognition : public Task {
   const Scenario& sc_;
   CardRecognitionTask task_;  // a copy: the RANSAC seed is set from the run's seed
   sim::MujocoWorld& world_;
-  std::mt19937_64 rng_;
+  perception::SplitMix64 rng_;
   perception::CardDatabase db_;
   std::vector<int> rail_qpos_, rail_dof_, actuators_;
   double period_ = 0.2;

@@ -12,7 +12,6 @@
 #include <fstream>
 #include <limits>
 #include <numeric>
-#include <random>
 #include <sstream>
 
 #include <opencv2/core.hpp>
@@ -25,6 +24,7 @@
 #include "twinrig/sim/operator_hand.hpp"
 #include "twinrig/sim/photometric_camera.hpp"
 #include "twinrig/sim/rgbd_renderer.hpp"
+#include "twinrig/perception/random.hpp"
 
 namespace twinrig::scenarios {
 namespace {
@@ -51,8 +51,8 @@ sim::RenderSettings render_settings(const GestureCountingTask& task) {
   return s;
 }
 
-constexpr int kSettleFrames = 10;
-constexpr double kFingertipReachM = 0.17;  // palm centre to the middle fingertip (0.127 m), pitched towards the webcam, a margin  // auto-exposure frames watched per render
+constexpr int kSettleFrames = 10;             // auto-exposure frames watched per render
+constexpr double kFingertipReachM = 0.17;     // palm centre to the middle fingertip (0.127 m), pitched towards the webcam, a margin
 
 class GestureCounting : public Task {
  public:
@@ -94,7 +94,7 @@ class GestureCounting : public Task {
     // k in shuffled blocks of 0..5 (balanced), skin tones likewise.
     for (int i = 0; i < task_.renders; i += 6) {
       std::array<int, 6> block{0, 1, 2, 3, 4, 5};
-      std::shuffle(block.begin(), block.end(), rng_);
+      perception::shuffle(block.begin(), block.end(), rng_);
       for (int k : block) truths_.push_back(k);
     }
     truths_.resize(task_.renders);
@@ -102,13 +102,12 @@ class GestureCounting : public Task {
     for (int i = 0; i < task_.renders; i += tones) {
       std::vector<int> block(tones);
       std::iota(block.begin(), block.end(), 0);
-      std::shuffle(block.begin(), block.end(), rng_);
+      perception::shuffle(block.begin(), block.end(), rng_);
       tones_.insert(tones_.end(), block.begin(), block.end());
     }
     tones_.resize(task_.renders);
-    std::normal_distribution<double> gauss(0.0, task_.colour_noise);
     noise_table_.resize(kNoiseTable);
-    for (double& v : noise_table_) v = gauss(rng_);
+    for (double& v : noise_table_) v = rng_.normal(0.0, task_.colour_noise);
   }
 
   void set_output(const std::filesystem::path& out_dir, bool record) override {
@@ -204,7 +203,7 @@ class GestureCounting : public Task {
   }
 
  private:
-  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng_); }
+  double uniform(double lo, double hi) { return rng_.uniform(lo, hi); }
 
   void camera_frame() {
     double r[9], p[3];
@@ -233,9 +232,9 @@ class GestureCounting : public Task {
     const double pitch = uniform(-g.pitch_deg, g.pitch_deg), yaw = uniform(-g.yaw_deg, g.yaw_deg);
     // The hand's own variation (spread, thumb, which side faces the webcam): a stream of its own.
     sim::OperatorHandStyle style;
-    style.spread = std::uniform_real_distribution<double>(g.spread_min, g.spread_max)(style_rng_);
-    style.thumb_swing_rad = std::uniform_real_distribution<double>(g.thumb_swing_min_deg, g.thumb_swing_max_deg)(style_rng_) * kDeg;
-    r.back = std::uniform_real_distribution<double>(0.0, 1.0)(style_rng_) < g.back_probability;
+    style.spread = style_rng_.uniform(g.spread_min, g.spread_max);
+    style.thumb_swing_rad = style_rng_.uniform(g.thumb_swing_min_deg, g.thumb_swing_max_deg) * kDeg;
+    r.back = style_rng_.uniform(0.0, 1.0) < g.back_probability;
     r.spread = style.spread, r.thumb_swing_deg = style.thumb_swing_rad / kDeg;
     // The back of the hand: turned half a turn about the fingers (the last turn of hand_facing_camera).
     const sim::OperatorHandPose hp = sim::hand_facing_camera(world_, task_.camera, r.distance_m, right, up, r.roll_deg * kDeg,
@@ -243,22 +242,22 @@ class GestureCounting : public Task {
     hand_.show(r.truth, hp, task_.skin_tones[r.tone], style);
     if (!task_.sleeve_colours.empty())
       hand_.set_sleeve_colour(
-          task_.sleeve_colours[std::uniform_int_distribution<std::size_t>(0, task_.sleeve_colours.size() - 1)(sleeve_rng_)]);
+          task_.sleeve_colours[sleeve_rng_.below(task_.sleeve_colours.size())]);
 
     // Backdrop colour and texture; lights.
-    const auto& bg = task_.backgrounds[std::uniform_int_distribution<std::size_t>(0, task_.backgrounds.size() - 1)(rng_)];
+    const auto& bg = task_.backgrounds[rng_.below(task_.backgrounds.size())];
     for (int k = 0; k < 3; ++k)
       m->mat_rgba[4 * backdrop_material_ + k] =
           static_cast<float>(std::clamp(bg[k] + uniform(-g.background_jitter, g.background_jitter), 0.0, 1.0));
     m->mat_texid[backdrop_material_] = uniform(0, 1) < g.texture_probability ? backdrop_texture_ : -1;
     m->mat_texrepeat[2 * backdrop_material_] = backdrop_repeat_[0], m->mat_texrepeat[2 * backdrop_material_ + 1] = backdrop_repeat_[1];
     // A painted wall (its own stream): one of the wall colours over the wall texture, stretched once across.
-    r.wall = std::uniform_real_distribution<double>(0.0, 1.0)(style_rng_) < g.wall_probability && !task_.wall_colours.empty();
+    r.wall = style_rng_.uniform(0.0, 1.0) < g.wall_probability && !task_.wall_colours.empty();
     if (r.wall) {
-      const auto& wc = task_.wall_colours[std::uniform_int_distribution<std::size_t>(0, task_.wall_colours.size() - 1)(style_rng_)];
+      const auto& wc = task_.wall_colours[style_rng_.below(task_.wall_colours.size())];
       for (int k = 0; k < 3; ++k)
         m->mat_rgba[4 * backdrop_material_ + k] = static_cast<float>(std::clamp(
-            wc[k] + std::uniform_real_distribution<double>(-g.background_jitter, g.background_jitter)(style_rng_), 0.0, 1.0));
+            wc[k] + style_rng_.uniform(-g.background_jitter, g.background_jitter), 0.0, 1.0));
       m->mat_texid[backdrop_material_] = wall_texture_;
       m->mat_texrepeat[2 * backdrop_material_] = 1.0f, m->mat_texrepeat[2 * backdrop_material_ + 1] = 1.0f;
     }
@@ -270,7 +269,7 @@ class GestureCounting : public Task {
     }
 
     // Distractors: skin-coloured discs on the backdrop, clear of the hand in the image.
-    r.distractors = std::uniform_int_distribution<int>(0, g.distractors_max)(rng_);
+    r.distractors = static_cast<int>(rng_.below(static_cast<std::uint64_t>(g.distractors_max) + 1));
     place_distractors(r.distractors);
     mj_kinematics(m, world_.mutable_data());
     results_pending_ = r;
@@ -325,7 +324,7 @@ class GestureCounting : public Task {
           if (!clear) continue;
           world_pos = r_wc_ * k.back_project(p.x(), p.y(), z) + p_wc_;
           m->geom_size[3 * geom] = radius;
-          const auto& tone = task_.skin_tones[std::uniform_int_distribution<std::size_t>(0, task_.skin_tones.size() - 1)(rng_)];
+          const auto& tone = task_.skin_tones[rng_.below(task_.skin_tones.size())];
           const int mat = distractor_materials_[j];
           for (int c = 0; c < 3; ++c) m->mat_rgba[4 * mat + c] = static_cast<float>(std::clamp(tone[c] * uniform(0.9, 1.1), 0.0, 1.0));
           break;
@@ -354,7 +353,7 @@ class GestureCounting : public Task {
     photometric_.apply(frame.colour, i, task_.intrinsics.fx);
     if (task_.colour_noise > 0) {
       // Webcam noise: Gaussian samples from a table, picked by a xorshift generator seeded per render.
-      std::uint64_t x = rng_() | 1u;
+      std::uint64_t x = rng_.next() | 1u;
       for (auto& c : frame.colour.data) {
         x ^= x << 13, x ^= x >> 7, x ^= x << 17;
         c = static_cast<std::uint8_t>(std::clamp(static_cast<int>(std::lround(c + noise_table_[x & (kNoiseTable - 1)])), 0, 255));
@@ -421,9 +420,9 @@ class GestureCounting : public Task {
   sim::OperatorHand hand_;
   sim::RgbdRenderer renderer_;
   sim::PhotometricCamera photometric_;  // the webcam's colour model (off unless task.webcam.photometric)
-  std::mt19937_64 rng_;
-  std::mt19937_64 style_rng_;    // the hand's spread, thumb swing and side: likewise
-  std::mt19937_64 sleeve_rng_;   // the sleeve's colour: a stream of its own, so the other draws stay as they were
+  perception::SplitMix64 rng_;
+  perception::SplitMix64 style_rng_;    // the hand's spread, thumb swing and side: likewise
+  perception::SplitMix64 sleeve_rng_;   // the sleeve's colour: a stream of its own, so the other draws stay as they were
   Eigen::Matrix3d r_wc_ = Eigen::Matrix3d::Identity();
   Eigen::Vector3d p_wc_ = Eigen::Vector3d::Zero();
   int backdrop_material_ = -1, backdrop_texture_ = -1, wall_texture_ = -1;

@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <random>
 
 #include "twinrig/apps/material_characterisation.hpp"
 #include "plot.hpp"
@@ -12,6 +11,7 @@
 #include "twinrig/control/squeeze_controller.hpp"
 #include "twinrig/sim/elasto_plastic.hpp"
 #include "twinrig/sim/simulated_hand.hpp"
+#include "twinrig/perception/random.hpp"
 
 namespace twinrig::scenarios {
 namespace {
@@ -164,10 +164,10 @@ class Squeeze : public Task {
   // The repetition's variation, from the seed: the object's placement on the palm and the lighting.
   void randomise(std::uint64_t seed) {
     const SqueezeRandomisation& r = task_.randomise;
-    std::mt19937_64 rng(seed ^ 0x706c6163656d656eULL);  // "placemen"
-    std::uniform_real_distribution<double> sym(-1.0, 1.0);
-    const double dx = r.along_m * sym(rng), dy = r.across_m * sym(rng), yaw = r.yaw_deg * M_PI / 180.0 * sym(rng);
-    const double light = 1.0 + r.light * sym(rng);
+    perception::SplitMix64 rng(seed ^ 0x706c6163656d656eULL);  // "placemen"
+    const double dx = r.along_m * rng.uniform(-1.0, 1.0), dy = r.across_m * rng.uniform(-1.0, 1.0);
+    const double yaw = r.yaw_deg * M_PI / 180.0 * rng.uniform(-1.0, 1.0);
+    const double light = 1.0 + r.light * rng.uniform(-1.0, 1.0);
     mjModel* m = world_.mutable_model();
     mjData* d = world_.mutable_data();
     const int j = world_.id(mjOBJ_JOINT, "object_free");
@@ -204,9 +204,8 @@ class Squeeze : public Task {
     camera.renderer().camera_pose(rc, pc);
     const Eigen::Matrix3d r_wc = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rc);
     const Eigen::Vector2d centre = frame.intrinsics.project(r_wc.transpose() * (top - Eigen::Vector3d(pc[0], pc[1], pc[2])));
-    std::mt19937_64 rng(seed_ ^ 0x6669786174696f6eULL);  // "fixation"
-    std::uniform_real_distribution<double> unit(0.0, 1.0);
-    const double r = task_.characterise.fixation_jitter_px * std::sqrt(unit(rng)), a = 2 * M_PI * unit(rng);
+    perception::SplitMix64 rng(seed_ ^ 0x6669786174696f6eULL);  // "fixation"
+    const double r = task_.characterise.fixation_jitter_px * std::sqrt(rng.uniform()), a = 2 * M_PI * rng.uniform();
     return centre + r * Eigen::Vector2d(std::cos(a), std::sin(a));
   }
 

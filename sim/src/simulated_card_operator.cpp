@@ -36,10 +36,11 @@ void SimulatedCardOperator::ask_for_card(const std::vector<std::string>& numbere
   if (!r.wanted.empty() && it != numbered_labels.end() && it - numbered_labels.begin() < 5)
     r.fingers_shown = static_cast<int>(it - numbered_labels.begin()) + 1;
   requests_.push_back(r);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  const OperatorHandPose pose =
-      hand_facing_camera(world_, webcam_, 0.55 + 0.05 * u(rng_), 0.04 * u(rng_), -0.04 + 0.02 * u(rng_), 0.3 * u(rng_));
-  const auto& skin = kSkinTones[std::uniform_int_distribution<std::size_t>(0, kSkinTones.size() - 1)(rng_)];
+  // In this order: distance, right, up, roll (a call's arguments have no order of evaluation).
+  const double distance = 0.55 + 0.05 * rng_.uniform(-1.0, 1.0), right = 0.04 * rng_.uniform(-1.0, 1.0);
+  const double up = -0.04 + 0.02 * rng_.uniform(-1.0, 1.0), roll = 0.3 * rng_.uniform(-1.0, 1.0);
+  const OperatorHandPose pose = hand_facing_camera(world_, webcam_, distance, right, up, roll);
+  const auto& skin = kSkinTones[rng_.below(kSkinTones.size())];
   hand_.show(r.fingers_shown, pose, skin);
 }
 

@@ -77,16 +77,23 @@ TEST(Homography, CollinearSamplesAreRejected) {
   EXPECT_TRUE(degenerate_sample({Eigen::Vector2d(0, 0), {1, 1}, {2, 2.001}, {5, 0}}, 0.01));
   EXPECT_TRUE(degenerate_sample({Eigen::Vector2d(0, 0), {0, 0}, {2, 7}, {5, 0}}, 0.01)) << "a repeated point";
   EXPECT_FALSE(degenerate_sample({Eigen::Vector2d(0, 0), {10, 0}, {10, 10}, {0, 10}}, 0.01));
-  // Half the points on one line: RANSAC draws degenerate samples, rejects them, and still fits.
+  // Half the points on one line: RANSAC draws degenerate samples (about 3 in 10 samples), rejects them,
+  // and still fits. Exact data ends the search at the first good sample, so over 20 sampler seeds.
   Data d = correspondences(40, 0.0, 0.0, 5);
   for (int i = 0; i < 20; ++i) {
     d.src[i] = Eigen::Vector2d(10 + 12 * i, 50 + 6 * i);
     d.dst[i] = apply_homography(card_homography(), d.src[i]);
   }
-  const HomographyFit f = ransac_homography(d.src, d.dst);
-  ASSERT_TRUE(f.ok);
-  EXPECT_GT(f.degenerate_samples, 0);
-  EXPECT_LT(relative_error(f.h, card_homography()), 1e-6);
+  int degenerate = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    HomographyRansacParams p;
+    p.seed = seed;
+    const HomographyFit f = ransac_homography(d.src, d.dst, p);
+    ASSERT_TRUE(f.ok) << "seed " << seed;
+    EXPECT_LT(relative_error(f.h, card_homography()), 1e-6) << "seed " << seed;
+    degenerate += f.degenerate_samples;
+  }
+  EXPECT_GT(degenerate, 0);
 }
 
 TEST(Homography, OutliersAndNoiseSideBySideWithOpenCv) {

@@ -1,7 +1,6 @@
 #include <gtest/gtest.h>
 
 #include "twinrig/perception/opencv_image.hpp"
-#include "twinrig/perception/random.hpp"
 
 using namespace twinrig::perception;
 
@@ -37,33 +36,4 @@ TEST(OpencvImage, WrongTypesAreRefused) {
   EXPECT_THROW(to_bgr(ColourImage(4, 4, 1)), std::invalid_argument);
   EXPECT_THROW(from_bgr(cv::Mat(4, 4, CV_8UC1)), std::invalid_argument);
   EXPECT_THROW(image_of<float>(cv::Mat(4, 4, CV_8UC1)), std::invalid_argument);
-}
-
-TEST(SplitMix64, TheStreamIsFixedByTheSeed) {
-  // splitmix64 from seed 0: the reference values of the algorithm (Steele, Lea and Flood 2014; Vigna's splitmix64.c).
-  SplitMix64 r(0);
-  EXPECT_EQ(r.next(), 0xE220A8397B1DCDAFull);
-  EXPECT_EQ(r.next(), 0x6E789E6AA1B965F4ull);
-  EXPECT_EQ(splitmix64(0), 0xE220A8397B1DCDAFull);
-}
-
-TEST(SplitMix64, DrawsHaveTheirDistributions) {
-  SplitMix64 r(42);
-  const int n = 200000;
-  double sum = 0, sum2 = 0, usum = 0;
-  std::vector<int> counts(7, 0);
-  for (int i = 0; i < n; ++i) {
-    const double x = r.normal();
-    sum += x, sum2 += x * x;
-    const double u = r.uniform(-1.0, 3.0);
-    ASSERT_GE(u, -1.0);
-    ASSERT_LT(u, 3.0);
-    usum += u;
-    ++counts[r.below(7)];
-  }
-  EXPECT_NEAR(sum / n, 0.0, 0.01);
-  EXPECT_NEAR(sum2 / n, 1.0, 0.015);
-  EXPECT_NEAR(usum / n, 1.0, 0.01);
-  for (int c : counts) EXPECT_NEAR(c, n / 7.0, 5 * std::sqrt(n / 7.0));
-  EXPECT_EQ(r.below(1), 0u);
 }

@@ -2,6 +2,7 @@
 // The project's one random generator, splitmix64 (Steele, Lea and Flood, OOPSLA 2014), and the transforms
 // every random draw goes through. Both are fixed by this file, unlike std::*_distribution, whose results
 // differ between standard libraries: the same seed gives the same bytes with libstdc++ and libc++.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
@@ -59,5 +60,11 @@ class SplitMix64 {
   double spare_ = 0.0;
   bool has_spare_ = false;
 };
+
+/// Shuffles [first, last) in place (Fisher-Yates from the back), every order equally likely.
+template <class RandomIt>
+void shuffle(RandomIt first, RandomIt last, SplitMix64& rng) {
+  for (auto n = last - first; n > 1; --n) std::iter_swap(first + (n - 1), first + static_cast<decltype(n)>(rng.below(static_cast<std::uint64_t>(n))));
+}
 
 }  // namespace twinrig::perception

@@ -3,12 +3,12 @@
 // (apps::CardPickAndPlace) talks to through perception::ColourCamera and control::CardOperatorIO.
 #include <array>
 #include <cstdint>
-#include <random>
 #include <string>
 #include <vector>
 
 #include "twinrig/control/card_operator_io.hpp"
 #include "twinrig/perception/colour_camera.hpp"
+#include "twinrig/perception/random.hpp"
 #include "twinrig/sim/card_layout.hpp"
 #include "twinrig/sim/operator_hand.hpp"
 #include "twinrig/sim/rgbd_renderer.hpp"
@@ -56,7 +56,7 @@ class SimulatedCardOperator : public control::CardOperatorIO {
   std::vector<std::string> wanted_;
   std::vector<CardPose> layout_;
   OperatorHand hand_;
-  std::mt19937_64 rng_;
+  perception::SplitMix64 rng_;
   std::vector<Request> requests_;
 };
 
