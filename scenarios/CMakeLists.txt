@@ -7,6 +7,7 @@ add_library(scenarios STATIC
   src/child_process.cpp
   src/gesture_counting.cpp
   src/manipulator_tracking.cpp
+  src/model_checks.cpp
   src/pick_and_place.cpp
   src/plot.cpp
   src/report.cpp

@@ -49,7 +49,7 @@ int render_command(const fs::path& file, fs::path out) {
   scenarios::Scenario sc = scenarios::load_scenario(file);
   if (!sc.has_camera) throw std::runtime_error(file.string() + ": the scenario has no camera section to render");
   if (out.empty()) out = fs::path("renders") / sc.name / "render";
-  sim::MujocoWorld world(sc.model, sc.timestep_s);
+  sim::MujocoWorld world(*sim::cached_model(sc.model), sc.model, sc.timestep_s);  // compiled by the load
   sim::SimulatedRgbdCamera camera(world, sc.camera);
   camera.capture(true);
   auto frame = camera.next();

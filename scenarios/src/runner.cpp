@@ -55,6 +55,26 @@ Report run_scenario(Scenario sc, const RunOptions& opt) {
   report.scenario = sc.name;
   report.scenario_file = sc.file.string();
   report.seed = sc.seed;
+
+  // Set-up before anything is written: a model that does not fit the scenario is bad input (a
+  // ScenarioError naming the model), not a run; other set-up failures (e.g. no OpenGL) are the run's.
+  std::unique_ptr<sim::MujocoWorld> world;
+  std::unique_ptr<Task> task;
+  std::unique_ptr<sim::SimulatedRgbdCamera> camera;
+  std::string setup_error;
+  try {
+    world = std::make_unique<sim::MujocoWorld>(*sim::cached_model(sc.model), sc.model, sc.timestep_s);
+    // The task first: its model edits (e.g. card faces, textures) must be in the model when the camera's
+    // renderer uploads it.
+    task = make_task(sc, *world);
+    if (sc.has_camera) camera = std::make_unique<sim::SimulatedRgbdCamera>(*world, sc.camera);
+  } catch (const sim::ModelError& e) {
+    throw ScenarioError(sc.file.string() + ": model: " + e.what());
+  } catch (const ScenarioError&) {
+    throw;
+  } catch (const std::exception& e) {
+    setup_error = e.what();
+  }
   std::error_code ec;
   fs::create_directories(opt.out_dir, ec);
   if (ec) throw std::runtime_error(opt.out_dir.string() + ": cannot create run folder: " + ec.message());
@@ -63,12 +83,7 @@ Report run_scenario(Scenario sc, const RunOptions& opt) {
   double render_s = 0, score_s = 0;
   long long steps = 0;
   try {
-    sim::MujocoWorld world(sc.model, sc.timestep_s);
-    // The task first: its model edits (e.g. card faces, textures) must be in the model when the camera's
-    // renderer uploads it.
-    std::unique_ptr<Task> task = make_task(sc, world);
-    std::unique_ptr<sim::SimulatedRgbdCamera> camera;
-    if (sc.has_camera) camera = std::make_unique<sim::SimulatedRgbdCamera>(world, sc.camera);
+    if (!setup_error.empty()) throw std::runtime_error(setup_error);
     task->set_output(opt.out_dir, opt.record);
     if (opt.record && camera) {
       recorder = std::make_unique<perception::TumRecorder>(opt.out_dir, sc.camera.intrinsics, sc.camera.depth_format,
@@ -79,14 +94,14 @@ Report run_scenario(Scenario sc, const RunOptions& opt) {
     bool snapshot = false;
     auto last_progress = clock::now();
     const auto progress = [&](bool final) {
-      std::cerr << "\r" << sc.name << ": t = " << world.time() << " / " << sc.duration_s << " s";
+      std::cerr << "\r" << sc.name << ": t = " << world->time() << " / " << sc.duration_s << " s";
       if (camera) std::cerr << ", " << camera->frames_captured() << " frames";
       std::cerr << (final ? "\n" : "") << std::flush;
     };
     const long long total_steps = std::llround(sc.duration_s / sc.timestep_s);
     // The runner's clock: one physics step at a time; the task and the camera at their own rates.
     for (; steps <= total_steps; ++steps) {
-      if (steps > 0) world.step();
+      if (steps > 0) world->step();
       if (camera) {
         const auto r0 = clock::now();
         if (camera->capture_if_due(true)) render_s += std::chrono::duration<double>(clock::now() - r0).count();
@@ -105,7 +120,7 @@ Report run_scenario(Scenario sc, const RunOptions& opt) {
       }
     }
     if (opt.progress) progress(true);
-    report.sim_time_s = world.time();
+    report.sim_time_s = world->time();
     task->finish(report.metrics, opt.out_dir, report.outputs);
     task->annotate(report.labels, report.timing);
     if (camera) {

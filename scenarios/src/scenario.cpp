@@ -9,6 +9,9 @@
 #include <set>
 #include <sstream>
 
+#include "model_checks.hpp"
+#include "twinrig/sim/mujoco_world.hpp"
+
 namespace twinrig::scenarios {
 namespace {
 
@@ -515,6 +518,13 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
   sc.model = std::filesystem::path(model).is_absolute() ? std::filesystem::path(model)
                                                          : file.parent_path() / model;
   if (!std::filesystem::exists(sc.model)) top.fail_key("model", "model file '" + sc.model.string() + "' does not exist");
+  // Compiled now (and kept for the run): a model MuJoCo refuses never starts a run.
+  std::shared_ptr<const mjModel> compiled;
+  try {
+    compiled = sim::cached_model(sc.model);
+  } catch (const sim::ModelError& e) {
+    top.fail_key("model", e.what());
+  }
   sc.duration_s = top.number("duration", std::nullopt, 0.0, 3600.0, true);
 
   {
@@ -914,6 +924,23 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
     cr.finish();
   }
   top.finish();
+
+  const bool lines = overrides.empty();
+  check_model_names(sc, *compiled, [&](const std::string& key) {
+    // The key's line in the file, found by walking its dotted path.
+    int line = -1;
+    YAML::Node n = root;
+    for (std::size_t start = 0; lines && n && n.IsMap();) {
+      const auto dot = key.find('.', start);
+      const YAML::Node next = static_cast<const YAML::Node&>(n)[key.substr(start, dot - start)];
+      if (!next) break;
+      n.reset(next);
+      line = n.Mark().line;
+      if (dot == std::string::npos) break;
+      start = dot + 1;
+    }
+    return f + (line >= 0 ? ":" + std::to_string(line + 1) : "") + ": " + key;
+  });
   return sc;
 }
 

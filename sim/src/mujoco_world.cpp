@@ -1,7 +1,10 @@
 #include "twinrig/sim/mujoco_world.hpp"
 
 #include <cmath>
+#include <fstream>
+#include <map>
 #include <mutex>
+#include <regex>
 #include <sstream>
 
 namespace twinrig::sim {
@@ -40,16 +43,71 @@ const char* warning_name(int w) {
 
 std::string mujoco_version() { return mj_versionString(); }
 
-MujocoWorld::MujocoWorld(const std::filesystem::path& mjcf, double timestep) : file_(mjcf) {
+namespace {
+
+// MuJoCo's message on one line, and the model line it names (0: none). Its messages end with
+// "Line number=N" (tinyxml), "line N" (the element) or "line = N" (the compiler); an include error
+// nests the included file's message first, so the last one is the line in this file.
+std::string model_error_message(const std::filesystem::path& mjcf, const std::string& mujoco) {
+  std::string text;
+  for (char c : mujoco) text += c == '\n' ? ' ' : c;
+  while (!text.empty() && text.back() == ' ') text.pop_back();
+  static const std::regex kLine(R"((?:Line number=|line |line = )(\d+))");
+  long line = 0;
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), kLine); it != std::sregex_iterator(); ++it)
+    line = std::stol((*it)[1].str());
+  std::ostringstream msg;
+  msg << mjcf.string();
+  if (line > 0) msg << ":" << line;
+  msg << ": MuJoCo: " << (text.empty() ? "cannot load the model" : text);
+  return msg.str();
+}
+
+}  // namespace
+
+std::shared_ptr<const mjModel> load_model(const std::filesystem::path& mjcf) {
   install_handlers();
-  if (!std::filesystem::exists(mjcf)) throw ModelError(mjcf.string() + ": no such model file");
-  char error[1024] = "";
+  std::error_code ec;
+  if (!std::filesystem::exists(mjcf, ec)) throw ModelError(mjcf.string() + ": no such model file");
+  if (!std::filesystem::is_regular_file(mjcf, ec)) throw ModelError(mjcf.string() + ": not a file (an MJCF model file is expected)");
+  char error[2048] = "";
+  mjModel* m = nullptr;
+  // MuJoCo 2.2 keeps the last parsed XML in a global (mj_saveLastXML): one compile at a time.
+  static std::mutex compiling;
+  std::lock_guard lock(compiling);
   try {
-    model_ = mj_loadXML(mjcf.c_str(), nullptr, error, sizeof error);
+    m = mj_loadXML(mjcf.c_str(), nullptr, error, sizeof error);
   } catch (const std::exception& e) {
-    throw ModelError(mjcf.string() + ": " + e.what());
+    throw ModelError(model_error_message(mjcf, e.what()));
   }
-  if (!model_) throw ModelError(mjcf.string() + ": MuJoCo cannot load the model: " + error);
+  if (!m) throw ModelError(model_error_message(mjcf, error));
+  return std::shared_ptr<const mjModel>(m, [](const mjModel* p) { mj_deleteModel(const_cast<mjModel*>(p)); });
+}
+
+std::shared_ptr<const mjModel> cached_model(const std::filesystem::path& mjcf) {
+  std::ifstream in(mjcf, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  std::error_code ec;
+  const std::filesystem::path canonical = std::filesystem::weakly_canonical(mjcf, ec);
+  const std::string key = (ec ? mjcf : canonical).string() + '\0' + text.str();
+  static std::mutex mutex;
+  static std::map<std::string, std::shared_ptr<const mjModel>> cache;
+  {
+    std::lock_guard lock(mutex);
+    if (const auto it = cache.find(key); it != cache.end()) return it->second;
+  }
+  auto model = load_model(mjcf);  // outside the cache's lock: compiling takes a while
+  std::lock_guard lock(mutex);
+  return cache.emplace(key, std::move(model)).first->second;
+}
+
+MujocoWorld::MujocoWorld(const std::filesystem::path& mjcf, double timestep) : MujocoWorld(*load_model(mjcf), mjcf, timestep) {}
+
+MujocoWorld::MujocoWorld(const mjModel& compiled, const std::filesystem::path& mjcf, double timestep) : file_(mjcf) {
+  install_handlers();
+  model_ = mj_copyModel(nullptr, &compiled);
+  if (!model_) throw ModelError(mjcf.string() + ": cannot copy the compiled model");
   if (timestep > 0) model_->opt.timestep = timestep;
   data_ = mj_makeData(model_);
   if (!data_) {

@@ -97,13 +97,7 @@ TEST(GestureCounting, BadKeysAreClearErrors) {
   EXPECT_NE(load_error({"task.webcam.colour=red"}).find("unknown key 'task.webcam.colour'"), std::string::npos);
   EXPECT_NE(load_error({"camera.name=webcam", "camera.fx=554", "camera.fy=554"}).find("renders through its own webcam"),
             std::string::npos);
-  // More distractors than the model has: the run fails with a message naming the key.
-  scenarios::ScenarioOverrides o;
-  o.settings = {"task.randomise.distractors_max=40"};
-  const auto sc = scenarios::load_scenario(kScenario, o);
-  const fs::path out = fs::temp_directory_path() / ("twinrig_gesture_bad_" + std::to_string(::getpid()));
-  const auto r = scenarios::run_scenario(sc, {out, false, false, std::nullopt});
-  fs::remove_all(out);
-  EXPECT_NE(r.error.find("task.randomise.distractors_max: 40 distractors asked for but the model has 6"), std::string::npos) << r.error;
-  EXPECT_FALSE(r.passed());
+  // More distractors than the model has: found at load, naming the key.
+  EXPECT_NE(load_error({"task.randomise.distractors_max=40"}).find("task.randomise.distractors_max: 40 distractors asked for but the model has 6"),
+            std::string::npos);
 }

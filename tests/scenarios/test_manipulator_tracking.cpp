@@ -39,12 +39,15 @@ TEST(ManipulatorTracking, SameSeedSameMetrics) {
   fs::remove_all(b);
 }
 
-TEST(ManipulatorTracking, UnreachableStartIsAClearRunError) {
+TEST(ManipulatorTracking, UnreachableStartIsBadInputAndStartsNoRun) {
   auto sc = scenarios::load_scenario(fs::path(TWINRIG_SOURCE_DIR) / "scenarios/manipulator_tracking.yaml");
   sc.manipulator_tracking.start = {0.0, 0.0, -1.5};
   const fs::path out = fs::temp_directory_path() / ("twinrig_manip_bad_" + std::to_string(::getpid()));
-  const auto r = scenarios::run_scenario(sc, {out, false, false, std::nullopt});
-  EXPECT_FALSE(r.passed());
-  EXPECT_NE(r.error.find("outside the manipulator's workspace"), std::string::npos) << r.error;
-  fs::remove_all(out);
+  try {
+    scenarios::run_scenario(sc, {out, false, false, std::nullopt});
+    ADD_FAILURE() << "no error";
+  } catch (const scenarios::ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("outside the manipulator's workspace"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(out));
 }

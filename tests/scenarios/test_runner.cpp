@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <regex>
 #include <sstream>
 
 #include "twinrig/scenarios/runner.hpp"
@@ -80,16 +81,38 @@ TEST(Runner, SameScenarioAndSeedGiveIdenticalReportAndBytes) {
 }
 
 TEST(Runner, FailureInsideTheRunIsReportedNotThrown) {
+  // The table world under a gravity that throws the free bodies out at once: the run diverges.
   scenarios::Scenario sc = short_table_scenario();
-  sc.camera_accuracy.table_geom = "no_such_table";
+  const fs::path model = fs::temp_directory_path() / ("twinrig_run_diverging_" + std::to_string(::getpid()) + ".xml");
+  const std::string text = std::regex_replace(read(kSource / "models/camera_table.xml"), std::regex("gravity=\"0 0 -9.81\""),
+                                              "gravity=\"0 0 -1e9\"");
+  ASSERT_NE(text.find("-1e9"), std::string::npos);
+  std::ofstream(model) << text;
+  sc.model = model;
   const fs::path out = temp("fail");
   const scenarios::Report r = scenarios::run_scenario(sc, {out, true, false, std::nullopt});
   EXPECT_FALSE(r.passed());
-  EXPECT_NE(r.error.find("no geom named 'no_such_table'"), std::string::npos) << r.error;
+  EXPECT_NE(r.error.find("simulation diverged"), std::string::npos) << r.error;
   const auto j = nlohmann::json::parse(read(out / "report.json"));
   EXPECT_EQ(j["passed"], false);
   EXPECT_NE(read(out / "junit.xml").find("<error"), std::string::npos);
+  EXPECT_TRUE(fs::exists(out / "rgb.txt")) << "the footage written before the failure stays";
   fs::remove_all(out);
+  fs::remove(model);
+}
+
+TEST(Runner, AModelThatDoesNotFitIsThrownBeforeTheFolderIsMade) {
+  scenarios::Scenario sc = short_table_scenario();
+  sc.camera_accuracy.table_geom = "no_such_table";
+  const fs::path out = temp("misfit");
+  try {
+    scenarios::run_scenario(sc, {out, true, false, std::nullopt});
+    ADD_FAILURE() << "no error";
+  } catch (const scenarios::ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("camera_table.yaml: model: "), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("no geom named 'no_such_table'"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(out));
 }
 
 TEST(Runner, CommandLineRunsAScenarioWithFootage) {

@@ -52,9 +52,35 @@ struct BadCase {
   std::string expected;  // must appear in the message (after "file:")
 };
 
+fs::path write_model(const std::string& name, const std::string& text) {
+  const fs::path p = fs::temp_directory_path() / ("twinrig_bad_model_" + name + "_" + std::to_string(::getpid()) + ".xml");
+  std::ofstream(p) << text;
+  return p;
+}
+
 std::vector<BadCase> bad_cases() {
   const std::string v = valid_scenario();
+  const std::string model = "model: " + kModel;
+  const fs::path not_well_formed = write_model("not_well_formed", "<mujoco>\n<worldbody>\n<geom type=\"box\" size=\"1 1 1\"\n</worldbody></mujoco>\n");
+  const fs::path yaml_as_model = write_model("yaml", "name: tiny\nseed: 3\n");
+  const fs::path bad_keyword = write_model("bad_keyword", "<mujoco>\n<worldbody>\n<geom type=\"boxx\" size=\"1 1 1\"/>\n</worldbody></mujoco>\n");
+  const fs::path unknown_root = write_model("unknown_root", "<scene>\n</scene>\n");
   return {
+      {"model_not_well_formed", replace(v, model, "model: " + not_well_formed.string()),
+       ":3: model: " + not_well_formed.string() + ":3: MuJoCo: XML parse error 6: Error=XML_ERROR_PARSING_ELEMENT"},
+      {"model_not_xml", replace(v, model, "model: " + yaml_as_model.string()),
+       ":3: model: " + yaml_as_model.string() + ":1: MuJoCo: XML parse error 8"},
+      {"model_bad_keyword", replace(v, model, "model: " + bad_keyword.string()),
+       ":3: model: " + bad_keyword.string() + ":3: MuJoCo: XML Error: invalid keyword: 'boxx' Element 'geom', line 3"},
+      {"model_not_mjcf", replace(v, model, "model: " + unknown_root.string()),
+       ":3: model: " + unknown_root.string() + ": MuJoCo: XML Error: Unrecognized XML model type: 'scene'"},
+      {"model_is_a_folder", replace(v, model, "model: " + fs::temp_directory_path().string()), ":3: model: " + fs::temp_directory_path().string() + ": not a file"},
+      {"camera_not_in_model", replace(v, "  name: xtion\n", "  name: kinect\n"),
+       ":6: camera.name: the model " + kModel + " has no camera named 'kinect'"},
+      {"table_geom_not_in_model", replace(v, "table_geom: table_top", "table_geom: desk"), ":13: task.table_geom: the model " + kModel + " has no geom named 'desk'"},
+      {"table_geom_not_a_box", replace(v, "table_geom: table_top", "table_geom: floor"), ":13: task.table_geom: geom 'floor' must be a box"},
+      {"marker_not_in_model", replace(v, "  table_geom: table_top\n", "  table_geom: table_top\n  markers: [marker_0, marker_99]\n"),
+       ":14: task.markers: the model " + kModel + " has no geom named 'marker_99'"},
       {"empty", "", "the file is empty"},
       {"not_yaml", "name: [unclosed\n", "YAML syntax error: end of sequence flow not found"},
       {"not_a_mapping", "- just\n- a list\n", "the file must be a mapping"},

@@ -19,8 +19,11 @@ struct RunOptions {
 };
 
 /// Runs the scenario and writes report.json and junit.xml into options.out_dir, also when the run
-/// fails part-way (the error is in the report; footage written so far stays). Never throws for a
-/// failure inside the run; throws only when the run folder cannot be written.
+/// fails part-way (the error is in the report; footage written so far stays). Sets up the world, the
+/// task and the camera before it creates the folder.
+/// @throws ScenarioError "scenario: model: ..." when the model does not fit the scenario (a name the task
+/// looks up is missing, MuJoCo refuses the file), before anything is written; std::runtime_error when
+/// the run folder cannot be written. Never throws for a failure inside the run.
 Report run_scenario(Scenario scenario, const RunOptions& options);
 
 /// The present UTC date and time as YYYYMMDD-HHMMSS, for output folder names.

@@ -34,6 +34,8 @@ class MujocoWorld {
   /// Loads an MJCF file. `timestep` > 0 overrides the model's option/timestep (seconds).
   /// @throws ModelError naming the file with MuJoCo's message.
   explicit MujocoWorld(const std::filesystem::path& mjcf, double timestep = 0.0);
+  /// A world on a copy of an already compiled model (see load_model); `mjcf` names it in messages.
+  MujocoWorld(const mjModel& compiled, const std::filesystem::path& mjcf, double timestep = 0.0);
   ~MujocoWorld();
   MujocoWorld(const MujocoWorld&) = delete;
   MujocoWorld& operator=(const MujocoWorld&) = delete;
@@ -63,6 +65,14 @@ class MujocoWorld {
   mjData* data_ = nullptr;
   DivergenceLimits limits_;
 };
+
+/// Compiles an MJCF file. @throws ModelError "file:line: MuJoCo: <MuJoCo's message>" (the line when
+/// MuJoCo gives one) for a missing, unreadable, not well-formed or invalid model.
+std::shared_ptr<const mjModel> load_model(const std::filesystem::path& mjcf);
+
+/// load_model, remembered for the life of the process: a later call for the same file with the same
+/// contents returns the same model (files it includes are not compared). Thread-safe.
+std::shared_ptr<const mjModel> cached_model(const std::filesystem::path& mjcf);
 
 /// The MuJoCo version string the library reports (for reports).
 std::string mujoco_version();
