@@ -1,6 +1,7 @@
 #include "twinrig/perception/tum_dataset.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -155,31 +156,124 @@ void TumRecorder::close() {
 // ---------------------------------------------------------------------------------------------
 namespace {
 
-struct IndexLine {
-  double t;
-  std::string file;
-};
-
-std::vector<IndexLine> read_index(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path.string() + ": cannot open");
-  std::vector<IndexLine> lines;
-  std::string line;
-  int number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    if (line.empty() || line[0] == '#') continue;
-    std::istringstream ls(line);
-    IndexLine l;
-    if (!(ls >> l.t >> l.file))
-      throw std::runtime_error(path.string() + ":" + std::to_string(number) + ": expected 'timestamp filename'");
-    lines.push_back(std::move(l));
-  }
-  return lines;
+// The columns of one line as associate.py splits them (commas and tabs are spaces); none for a
+// comment or blank line.
+std::vector<std::string> columns(std::string line) {
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  for (char& c : line)
+    if (c == ',' || c == '\t' || c == '\r') c = ' ';
+  std::vector<std::string> out;
+  std::istringstream ls(line);
+  for (std::string w; ls >> w;) out.push_back(w);
+  if (!out.empty() && out[0][0] == '#') out.clear();
+  return out;
 }
 
-// camera.yaml as the recorder writes it: one "key: value" per line, '#' comments.
-CameraIntrinsics read_camera_yaml(const fs::path& path, DepthFormat& format) {
+// A finite number spelled exactly by `s`.
+std::optional<double> number(const std::string& s) {
+  double v = 0;
+  const char* end = s.data() + s.size();
+  const auto r = std::from_chars(s.data(), end, v);
+  if (r.ec != std::errc() || r.ptr != end || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
+template <class OnLine>
+void for_each_line(const std::string& text, OnLine on_line) {
+  std::istringstream in(text);
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    const auto cols = columns(line);
+    if (!cols.empty()) on_line(cols, number);
+  }
+}
+
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path.string() + ": cannot open");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string where(const std::string& name, int line) { return name + ":" + std::to_string(line) + ": "; }
+
+}  // namespace
+
+std::vector<TumListEntry> parse_tum_list(const std::string& text, const std::string& name) {
+  std::vector<TumListEntry> out;
+  for_each_line(text, [&](const std::vector<std::string>& cols, int line) {
+    const auto t = number(cols[0]);
+    if (!t || cols.size() < 2)
+      throw std::runtime_error(where(name, line) + "expected 'timestamp filename', got '" + cols[0] + (cols.size() > 1 ? " " + cols[1] : "") + "'");
+    out.push_back({*t, cols[1], line});
+  });
+  return out;
+}
+
+std::vector<TumAssociation> parse_tum_associations(const std::string& text, const std::string& name) {
+  std::vector<TumAssociation> out;
+  for_each_line(text, [&](const std::vector<std::string>& cols, int line) {
+    TumAssociation a;
+    a.line = line;
+    const auto t1 = number(cols[0]);
+    std::size_t second = 2;
+    // The second group starts at the first number followed by a column that is not one (a file).
+    while (second + 1 < cols.size() && !(number(cols[second]) && !number(cols[second + 1]))) ++second;
+    if (!t1 || cols.size() < 4 || second + 1 >= cols.size())
+      throw std::runtime_error(where(name, line) + "expected 'timestamp file timestamp file'");
+    a.t1 = *t1, a.file1 = cols[1];
+    a.t2 = *number(cols[second]), a.file2 = cols[second + 1];
+    out.push_back(std::move(a));
+  });
+  return out;
+}
+
+std::vector<std::pair<std::size_t, std::size_t>> associate_by_time(const std::vector<double>& a, const std::vector<double>& b,
+                                                                   double max_difference) {
+  // Candidates within the window (b searched in time order), then greedy by (difference, t_a, t_b)
+  // as associate.py sorts its tuples.
+  std::vector<std::size_t> by_time(b.size());
+  for (std::size_t j = 0; j < b.size(); ++j) by_time[j] = j;
+  std::sort(by_time.begin(), by_time.end(), [&](std::size_t x, std::size_t y) { return b[x] < b[y]; });
+  struct Candidate {
+    double diff;
+    std::size_t i, j;
+  };
+  std::vector<Candidate> candidates;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    auto it = std::lower_bound(by_time.begin(), by_time.end(), a[i] - max_difference,
+                               [&](std::size_t j, double t) { return b[j] < t; });
+    for (; it != by_time.end() && b[*it] <= a[i] + max_difference; ++it)
+      if (std::abs(a[i] - b[*it]) < max_difference) candidates.push_back({std::abs(a[i] - b[*it]), i, *it});
+  }
+  std::sort(candidates.begin(), candidates.end(), [&](const Candidate& x, const Candidate& y) {
+    if (x.diff != y.diff) return x.diff < y.diff;
+    if (a[x.i] != a[y.i]) return a[x.i] < a[y.i];
+    return b[x.j] < b[y.j];
+  });
+  std::vector<bool> used_a(a.size()), used_b(b.size());
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;
+  for (const Candidate& c : candidates)
+    if (!used_a[c.i] && !used_b[c.j]) {
+      used_a[c.i] = used_b[c.j] = true;
+      pairs.emplace_back(c.i, c.j);
+    }
+  std::sort(pairs.begin(), pairs.end(), [&](const auto& x, const auto& y) { return a[x.first] < a[y.first]; });
+  return pairs;
+}
+
+namespace {
+
+// camera.yaml: one "key: value" per line, '#' comments. Ours, or an ORB-SLAM settings file
+// ("Camera.fx", "DepthMapFactor").
+struct CameraFile {
+  CameraIntrinsics intrinsics;
+  DepthFormat format = DepthFormat::kMetres;
+  double depth_scale = kTumDepthScale;
+};
+
+CameraFile read_camera_yaml(const fs::path& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path.string() + ": cannot read");
   std::map<std::string, std::string> values;
@@ -190,6 +284,7 @@ CameraIntrinsics read_camera_yaml(const fs::path& path, DepthFormat& format) {
     const auto hash = line.find('#');
     if (hash != std::string::npos) line.erase(hash);
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    if (line.rfind("%YAML", 0) == 0 || line.rfind("---", 0) == 0) continue;  // OpenCV FileStorage header
     const auto colon = line.find(':');
     if (colon == std::string::npos)
       throw std::runtime_error(path.string() + ":" + std::to_string(number) + ": expected 'key: value'");
@@ -198,13 +293,17 @@ CameraIntrinsics read_camera_yaml(const fs::path& path, DepthFormat& format) {
       s.erase(s.find_last_not_of(" \t\r") + 1);
       return s;
     };
-    values[trim(line.substr(0, colon))] = trim(line.substr(colon + 1));
+    std::string key = trim(line.substr(0, colon));
+    if (key.rfind("Camera.", 0) == 0) key.erase(0, 7);
+    values[key] = trim(line.substr(colon + 1));
   }
-  const auto need = [&](const char* key, std::optional<double> fallback = std::nullopt) {
-    const auto it = values.find(key);
+  const auto need = [&](std::initializer_list<const char*> keys, std::optional<double> fallback = std::nullopt) {
+    auto it = values.end();
+    for (const char* k : keys)
+      if (it == values.end()) it = values.find(k);
     if (it == values.end()) {
       if (fallback) return *fallback;
-      throw std::runtime_error(path.string() + ": key '" + key + "' missing");
+      throw std::runtime_error(path.string() + ": key '" + *keys.begin() + "' missing");
     }
     std::size_t used = 0;
     double v = 0;
@@ -214,25 +313,47 @@ CameraIntrinsics read_camera_yaml(const fs::path& path, DepthFormat& format) {
       used = 0;
     }
     if (used == 0 || used != it->second.size() || !std::isfinite(v))
-      throw std::runtime_error(path.string() + ": key '" + key + "': expected a number, got '" + it->second + "'");
+      throw std::runtime_error(path.string() + ": key '" + it->first + "': expected a number, got '" + it->second + "'");
     return v;
   };
-  CameraIntrinsics k;
-  k.width = static_cast<int>(need("width"));
-  k.height = static_cast<int>(need("height"));
-  k.fx = need("fx");
-  k.fy = need("fy");
-  k.cx = need("cx");
-  k.cy = need("cy");
-  k.k1 = need("k1", 0.0);
-  k.k2 = need("k2", 0.0);
-  if (k.width <= 0 || k.height <= 0 || k.fx <= 0 || k.fy <= 0)
-    throw std::runtime_error(path.string() + ": width, height, fx and fy must be > 0");
+  CameraFile c;
+  CameraIntrinsics& k = c.intrinsics;
+  const double width = need({"width"}), height = need({"height"});
+  if (!(width >= 1 && width <= 100000 && height >= 1 && height <= 100000) || width != std::floor(width) || height != std::floor(height))
+    throw std::runtime_error(path.string() + ": width and height must be whole numbers of pixels in 1..100000");
+  k.width = static_cast<int>(width);
+  k.height = static_cast<int>(height);
+  k.fx = need({"fx"});
+  k.fy = need({"fy"});
+  k.cx = need({"cx"});
+  k.cy = need({"cy"});
+  k.k1 = need({"k1"}, 0.0);
+  k.k2 = need({"k2"}, 0.0);
+  if (k.fx <= 0 || k.fy <= 0) throw std::runtime_error(path.string() + ": fx and fy must be > 0");
+  c.depth_scale = need({"depth_scale", "DepthMapFactor", "depth_factor"}, kTumDepthScale);
+  if (!(c.depth_scale > 0)) throw std::runtime_error(path.string() + ": depth_scale must be > 0 (16-bit units per metre)");
   const std::string f = values.count("depth_format") ? values["depth_format"] : "metres";
   if (f != "metres" && f != "raw11")
     throw std::runtime_error(path.string() + ": depth_format must be 'metres' or 'raw11', got '" + f + "'");
-  format = f == "raw11" ? DepthFormat::kRaw11 : DepthFormat::kMetres;
-  return k;
+  c.format = f == "raw11" ? DepthFormat::kRaw11 : DepthFormat::kMetres;
+  return c;
+}
+
+// Whether an image file holds one 16-bit channel (a depth map), from its header only.
+bool reads_as_16bit(const fs::path& file) {
+  const cv::Mat m = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
+  return !m.empty() && m.depth() == CV_16U && m.channels() == 1;
+}
+
+// The first path component says "depth" or "rgb" (TUM: rgb/, depth/; others: color/, image/).
+std::optional<bool> folder_says_depth(const std::string& file) {
+  const std::string top = fs::path(file).begin()->string();
+  std::string lower;
+  for (char c : top) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (lower.find("depth") != std::string::npos) return true;
+  if (lower.find("rgb") != std::string::npos || lower.find("colo") != std::string::npos || lower.find("image") != std::string::npos)
+    return false;
+  return std::nullopt;
 }
 
 }  // namespace
@@ -240,39 +361,70 @@ CameraIntrinsics read_camera_yaml(const fs::path& path, DepthFormat& format) {
 TumReplaySource::TumReplaySource(fs::path folder, std::optional<CameraIntrinsics> fallback)
     : folder_(std::move(folder)) {
   if (!fs::is_directory(folder_)) throw std::runtime_error(folder_.string() + ": no such folder");
-  if (fs::exists(folder_ / "camera.yaml"))
-    intrinsics_ = read_camera_yaml(folder_ / "camera.yaml", format_);
-  else
-    intrinsics_ = fallback.value_or(kinect_v1_intrinsics());
-
-  if (fs::exists(folder_ / "associations.txt")) {
-    std::ifstream in(folder_ / "associations.txt");
-    std::string line;
-    int number = 0;
-    while (std::getline(in, line)) {
-      ++number;
-      if (line.empty() || line[0] == '#') continue;
-      std::istringstream ls(line);
-      Entry e;
-      if (!(ls >> e.t_rgb >> e.rgb >> e.t_depth >> e.depth))
-        throw std::runtime_error((folder_ / "associations.txt").string() + ":" + std::to_string(number) +
-                                 ": expected 't_rgb rgb_file t_depth depth_file'");
-      entries_.push_back(std::move(e));
-    }
+  if (fs::exists(folder_ / "camera.yaml")) {
+    const CameraFile c = read_camera_yaml(folder_ / "camera.yaml");
+    intrinsics_ = c.intrinsics;
+    format_ = c.format;
+    depth_scale_ = c.depth_scale;
   } else {
-    // Pair each colour frame with the nearest depth frame, as TUM's associate.py does.
-    const auto rgb = read_index(folder_ / "rgb.txt");
-    const auto depth = read_index(folder_ / "depth.txt");
-    constexpr double kMaxDifference = 0.02;  // s, associate.py's default
-    std::size_t j = 0;
-    for (const auto& r : rgb) {
-      while (j + 1 < depth.size() && std::abs(depth[j + 1].t - r.t) <= std::abs(depth[j].t - r.t)) ++j;
-      if (j < depth.size() && std::abs(depth[j].t - r.t) <= kMaxDifference)
-        entries_.push_back({r.t, depth[j].t, r.file, depth[j].file});
+    intrinsics_ = fallback.value_or(kinect_v1_intrinsics());
+  }
+  const fs::path rgb_list = folder_ / "rgb.txt", depth_list = folder_ / "depth.txt", assoc_list = folder_ / "associations.txt";
+  std::optional<std::vector<TumListEntry>> rgb, depth;
+  if (fs::exists(rgb_list)) rgb = parse_tum_list(read_text(rgb_list), rgb_list.string());
+  if (fs::exists(depth_list)) depth = parse_tum_list(read_text(depth_list), depth_list.string());
+
+  if (fs::exists(assoc_list)) {
+    const auto pairs = parse_tum_associations(read_text(assoc_list), assoc_list.string());
+    // Which column is depth: the lists name it, else the folder names, else the file reads as 16-bit.
+    bool depth_first = false;
+    if (!pairs.empty()) {
+      const TumAssociation& a = pairs.front();
+      const auto listed = [](const std::optional<std::vector<TumListEntry>>& list, const std::string& file) {
+        return list && std::any_of(list->begin(), list->end(), [&](const TumListEntry& e) { return e.file == file; });
+      };
+      if (listed(depth, a.file1) != listed(depth, a.file2))
+        depth_first = listed(depth, a.file1);
+      else if (listed(rgb, a.file1) != listed(rgb, a.file2))
+        depth_first = listed(rgb, a.file2);
+      else if (const auto d1 = folder_says_depth(a.file1), d2 = folder_says_depth(a.file2); d1 && d2 && *d1 != *d2)
+        depth_first = *d1;
+      else if (const bool b1 = reads_as_16bit(folder_ / a.file1), b2 = reads_as_16bit(folder_ / a.file2); b1 != b2)
+        depth_first = b1;
+      else
+        throw std::runtime_error(assoc_list.string() + ":" + std::to_string(a.line) + ": cannot tell which of '" + a.file1 + "' and '" +
+                                 a.file2 + "' is the depth image (neither rgb.txt / depth.txt, the folder names nor the images say)");
     }
+    for (const TumAssociation& a : pairs)
+      entries_.push_back(depth_first ? Entry{a.t2, a.t1, a.file2, a.file1} : Entry{a.t1, a.t2, a.file1, a.file2});
+  } else {
+    if (!rgb || !depth)
+      throw std::runtime_error(folder_.string() + ": neither associations.txt nor both rgb.txt and depth.txt (TUM RGB-D layout)");
+    std::vector<double> tr, td;
+    for (const auto& e : *rgb) tr.push_back(e.t);
+    for (const auto& e : *depth) td.push_back(e.t);
+    for (const auto& [i, j] : associate_by_time(tr, td)) entries_.push_back({tr[i], td[j], (*rgb)[i].file, (*depth)[j].file});
   }
   if (format_ == DepthFormat::kRaw11)
     for (auto& e : entries_) e.depth = "depth_raw/" + fs::path(e.depth).filename().string();
+
+  // Every file named must be there: say how many are not, and the first few.
+  std::vector<std::string> missing;
+  std::size_t named = 0;
+  for (const Entry& e : entries_)
+    for (const std::string* f : {&e.rgb, &e.depth}) {
+      ++named;
+      std::error_code ec;
+      if (!fs::is_regular_file(folder_ / *f, ec)) missing.push_back(*f);
+    }
+  if (!missing.empty()) {
+    constexpr std::size_t kShown = 5;
+    std::string list;
+    for (std::size_t i = 0; i < std::min(kShown, missing.size()); ++i) list += (i ? ", " : "") + missing[i];
+    if (missing.size() > kShown) list += ", ...";
+    throw std::runtime_error(folder_.string() + ": " + std::to_string(missing.size()) + " of " + std::to_string(named) + " files named in " +
+                             (fs::exists(assoc_list) ? "associations.txt" : "rgb.txt and depth.txt") + " are missing: " + list);
+  }
 }
 
 std::optional<RgbdFrame> TumReplaySource::next() {
@@ -302,7 +454,7 @@ std::optional<RgbdFrame> TumReplaySource::next() {
   } else {
     f.depth_m = DepthImage(k.width, k.height);
     std::transform(d16.begin<std::uint16_t>(), d16.end<std::uint16_t>(), f.depth_m.data.begin(),
-                   [](std::uint16_t d) { return static_cast<float>(d / kTumDepthScale); });
+                   [scale = depth_scale_](std::uint16_t d) { return static_cast<float>(d / scale); });
   }
   ++cursor_;
   return f;

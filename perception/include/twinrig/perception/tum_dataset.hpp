@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "twinrig/perception/rgbd_source.hpp"
@@ -42,18 +43,52 @@ class TumRecorder {
   std::unique_ptr<State> state_;
 };
 
-/// Replays footage in the TUM layout as an RgbdSource. Reads associations.txt when present, else
-/// pairs each colour frame with the depth frame nearest in time (within 20 ms). Intrinsics come from
-/// camera.yaml when present, else from `fallback` (default: Kinect v1 as in the TUM benchmark).
+/// One data line of a TUM list file (rgb.txt, depth.txt): "timestamp filename [more columns]".
+struct TumListEntry {
+  double t = 0;        ///< s
+  std::string file;    ///< relative to the folder
+  int line = 0;        ///< 1-based line in the file
+};
+
+/// One data line of associations.txt: two "timestamp filename [more columns]" groups, in the file's
+/// order (TUM's associate.py writes the first list it was given first: either rgb or depth).
+struct TumAssociation {
+  double t1 = 0, t2 = 0;
+  std::string file1, file2;
+  int line = 0;
+};
+
+/// Parses a TUM list file as TUM's associate.py reads it: '#' comment lines, blank lines, CR line
+/// ends, commas or tabs between columns and columns after the filename are accepted.
+/// @throws std::runtime_error "name:line: ..." for a line without a finite timestamp and a filename.
+std::vector<TumListEntry> parse_tum_list(const std::string& text, const std::string& name);
+
+/// Parses associations.txt (same rules as parse_tum_list; the second group starts at the first numeric
+/// column after the first filename that is followed by a non-numeric one). @throws std::runtime_error "name:line: ...".
+std::vector<TumAssociation> parse_tum_associations(const std::string& text, const std::string& name);
+
+/// TUM's associate.py rule: candidate pairs with |a - b| < max_difference, taken greedily from the
+/// smallest difference, each stamp used at most once; the pairs (index into a, index into b) sorted by a.
+std::vector<std::pair<std::size_t, std::size_t>> associate_by_time(const std::vector<double>& a, const std::vector<double>& b,
+                                                                   double max_difference = 0.02);
+
+/// Replays footage in the TUM layout as an RgbdSource. Reads associations.txt when present (either
+/// order: which column is depth is decided from rgb.txt / depth.txt, the folder names, or which file
+/// reads as 16-bit), else pairs rgb.txt with depth.txt by associate.py's rule (max difference 0.02 s).
+/// Intrinsics and the depth scale (`depth_scale`, or ORB-SLAM's `DepthMapFactor`; default 5000) come
+/// from camera.yaml when present, else from `fallback` (default: Kinect v1 as in the TUM benchmark).
 class TumReplaySource : public RgbdSource {
  public:
-  /// @throws std::runtime_error naming the file when the layout is incomplete or malformed.
+  /// @throws std::runtime_error naming the file when the layout is incomplete or malformed, and the
+  /// count and first names of listed files that are missing.
   explicit TumReplaySource(std::filesystem::path folder,
                            std::optional<CameraIntrinsics> fallback = std::nullopt);
   std::optional<RgbdFrame> next() override;
   CameraIntrinsics intrinsics() const override { return intrinsics_; }
   std::size_t size() const { return entries_.size(); }
   DepthFormat depth_format() const { return format_; }
+  /// 16-bit depth value of one metre in the depth PNGs.
+  double depth_scale() const { return depth_scale_; }
 
  private:
   struct Entry {
@@ -63,6 +98,7 @@ class TumReplaySource : public RgbdSource {
   std::filesystem::path folder_;
   CameraIntrinsics intrinsics_;
   DepthFormat format_ = DepthFormat::kMetres;
+  double depth_scale_ = kTumDepthScale;
   std::vector<Entry> entries_;
   std::size_t cursor_ = 0;
 };
