@@ -67,7 +67,7 @@ int characterise_command(const RigCommands& c, const ScenarioHooks& hooks) {
 // confusion matrix, the worst cases and a mosaic of the misses.
 int validate_command(const RigCommands& c, const ScenarioHooks& hooks) {
   if (c.task == "depth") {
-    std::cout << apps::format_depth_report(apps::measure_depth_steps(c.validate_folder, c.focal_px, c.baseline_m));
+    std::cout << apps::format_depth_report(apps::measure_depth_steps(c.validate_folder, c.focal_px, c.baseline_m, 8, perception::tum_depth_scale(c.validate_folder)));
     return 0;
   }
   ValidationParams params;

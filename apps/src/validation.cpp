@@ -1,5 +1,7 @@
 #include "twinrig/apps/validation.hpp"
 
+#include "twinrig/perception/tum_dataset.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -349,15 +351,14 @@ DepthStepReport measure_depth_steps(const fs::path& folder, double focal_px, dou
                                     double depth_scale, double bin_m, int min_gaps) {
   if (!(depth_scale > 0)) throw std::invalid_argument("measure_depth_steps: depth_scale must be > 0");
   std::vector<fs::path> files;
-  if (std::ifstream list(folder / "depth.txt"); list) {
-    std::string line;
-    for (int n = 1; std::getline(list, line); ++n) {
-      line = trim(line);
-      if (line.empty() || line[0] == '#') continue;
-      std::istringstream s(line);
-      std::string stamp, file;
-      if (!(s >> stamp >> file)) throw DatasetError((folder / "depth.txt").string() + ":" + std::to_string(n) + ": expected 'timestamp file'");
-      files.push_back(folder / file);
+  if (fs::exists(folder / "depth.txt")) {
+    std::ifstream list(folder / "depth.txt", std::ios::binary);
+    std::ostringstream text;
+    text << list.rdbuf();
+    try {
+      for (const auto& e : perception::parse_tum_list(text.str(), (folder / "depth.txt").string())) files.push_back(folder / e.file);
+    } catch (const std::runtime_error& e) {
+      throw DatasetError(e.what());
     }
   } else if (fs::is_directory(folder / "depth")) {
     for (const auto& e : fs::directory_iterator(folder / "depth"))

@@ -358,6 +358,10 @@ std::optional<bool> folder_says_depth(const std::string& file) {
 
 }  // namespace
 
+double tum_depth_scale(const fs::path& folder) {
+  return fs::exists(folder / "camera.yaml") ? read_camera_yaml(folder / "camera.yaml").depth_scale : kTumDepthScale;
+}
+
 TumReplaySource::TumReplaySource(fs::path folder, std::optional<CameraIntrinsics> fallback)
     : folder_(std::move(folder)) {
   if (!fs::is_directory(folder_)) throw std::runtime_error(folder_.string() + ": no such folder");

@@ -261,6 +261,10 @@ TEST(TumDataset, DepthScaleFromCameraYaml) {
   ASSERT_NE(camera.find("depth_scale: 5000\n"), std::string::npos) << "what the recorder writes";
   TumReplaySource at5000(dir);
   EXPECT_EQ(at5000.depth_scale(), 5000.0);
+  const fs::path bare = fresh_folder("scale_bare");
+  fs::create_directories(bare);
+  EXPECT_EQ(tum_depth_scale(bare), 5000.0) << "no camera.yaml: TUM's scale";
+  fs::remove_all(bare);
   const auto f5000 = at5000.next();
   ASSERT_TRUE(f5000);
   // The same PNGs said to be at 1000 per metre (e.g. a RealSense recording): five times the depth.
@@ -268,6 +272,7 @@ TEST(TumDataset, DepthScaleFromCameraYaml) {
     std::ofstream(dir / "camera.yaml") << std::regex_replace(camera, std::regex("depth_scale: 5000"), std::string(key) + ": 1000");
     TumReplaySource at1000(dir);
     EXPECT_EQ(at1000.depth_scale(), 1000.0) << key;
+    EXPECT_EQ(tum_depth_scale(dir), 1000.0) << key;
     const auto f1000 = at1000.next();
     ASSERT_TRUE(f1000);
     for (std::size_t i = 0; i < f5000->depth_m.data.size(); i += 97)

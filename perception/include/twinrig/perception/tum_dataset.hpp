@@ -72,6 +72,10 @@ std::vector<TumAssociation> parse_tum_associations(const std::string& text, cons
 std::vector<std::pair<std::size_t, std::size_t>> associate_by_time(const std::vector<double>& a, const std::vector<double>& b,
                                                                    double max_difference = 0.02);
 
+/// The 16-bit depth value of one metre in a TUM-layout folder: camera.yaml's depth_scale (or
+/// DepthMapFactor) when the file is there, else 5000. @throws std::runtime_error for a bad camera.yaml.
+double tum_depth_scale(const std::filesystem::path& folder);
+
 /// Replays footage in the TUM layout as an RgbdSource. Reads associations.txt when present (either
 /// order: which column is depth is decided from rgb.txt / depth.txt, the folder names, or which file
 /// reads as 16-bit), else pairs rgb.txt with depth.txt by associate.py's rule (max difference 0.02 s).
