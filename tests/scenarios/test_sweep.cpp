@@ -2,10 +2,12 @@
 // file, line and key, shards that partition the runs, resume, crashing / failing / hanging runs as
 // those runs' results, shards merged equal to a local run, and the report files' contents.
 #include <gtest/gtest.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <csignal>
 #include <map>
 #include <thread>
@@ -553,6 +555,23 @@ TEST(Sweep, ShippedSweepsExpandAndValidate) {
 
 // A sweep killed in the middle (Ctrl-C, a lost node): its run in flight dies with it, leaves no
 // outcome, and the next invocation redoes exactly that run.
+namespace {
+
+// Waits for `pid`, a child of this process (adopted as subreaper), to end and reaps it; false if it
+// is still running after `limit`.
+bool reap_within(pid_t pid, std::chrono::seconds limit, int& status) {
+  const auto until = std::chrono::steady_clock::now() + limit;
+  while (std::chrono::steady_clock::now() < until) {
+    const pid_t r = ::waitpid(pid, &status, WNOHANG);
+    if (r == pid) return true;
+    if (r < 0 && errno != EINTR) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return false;
+}
+
+}  // namespace
+
 TEST(Sweep, AnInterruptedRunIsRedoneAndTheFinishedOnesAreNot) {
   const fs::path dir = scratch("interrupt");
   const fs::path fake = dir / "fake_twinrig";
@@ -566,8 +585,8 @@ while [ $# -gt 0 ]; do
   shift
 done
 mkdir -p "$out"
-echo $$ > "$out/pid"
-if [ "$kp" = 300 ] && [ ! -f "$out/../../go" ]; then exec sleep 60; fi
+echo $$ > "$out/pid.partial" && mv "$out/pid.partial" "$out/pid"
+if [ "$kp" = 300 ] && [ ! -f "$out/../../go" ]; then exec sleep 600; fi
 echo '{"passed": true, "metrics": {"kp": '"$kp"'}, "criteria": []}' > "$out/report.json"
 )";
   fs::permissions(fake, fs::perms::owner_all);
@@ -578,6 +597,10 @@ echo '{"passed": true, "metrics": {"kp": '"$kp"'}, "criteria": []}' > "$out/repo
   o.executable = fake;
   o.quiet = true;
   const fs::path hung = o.out_dir / "runs" / sw.runs[1].id;
+  // This process adopts the sweep's orphans, so the run in flight becomes its child when the sweep
+  // dies and its end is seen by reaping it. A liveness probe (kill(pid, 0)) would also count a
+  // zombie waiting for init to reap it (seen here: init reaps orphans 1-2 s late, later under load).
+  ASSERT_EQ(::prctl(PR_SET_CHILD_SUBREAPER, 1), 0);
   const pid_t sweeper = ::fork();
   ASSERT_GE(sweeper, 0);
   if (sweeper == 0) {
@@ -587,19 +610,19 @@ echo '{"passed": true, "metrics": {"kp": '"$kp"'}, "criteria": []}' > "$out/repo
   // Wait until the first run is recorded and the second is running, then kill the sweep.
   const auto t0 = std::chrono::steady_clock::now();
   while (!(fs::exists(o.out_dir / "runs" / sw.runs[0].id / "outcome.json") && fs::exists(hung / "pid")) &&
-         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(15))
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(45))
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   ::kill(sweeper, SIGKILL);
   int status = 0;
   ::waitpid(sweeper, &status, 0);
   ASSERT_TRUE(fs::exists(hung / "pid")) << "the second run never started";
   const pid_t child = std::stoi(read_text(hung / "pid"));
-  bool gone = false;
-  for (int i = 0; i < 200 && !gone; ++i) {
-    gone = ::kill(child, 0) != 0;
-    if (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  EXPECT_TRUE(gone) << "the run in flight dies with the sweep";
+  // The run sleeps 600 s unless its death signal (PR_SET_PDEATHSIG) killed it with the sweep.
+  int child_status = 0;
+  const bool reaped = reap_within(child, std::chrono::seconds(60), child_status);
+  ::prctl(PR_SET_CHILD_SUBREAPER, 0);
+  ASSERT_TRUE(reaped) << "the run in flight dies with the sweep";
+  EXPECT_TRUE(WIFSIGNALED(child_status) && WTERMSIG(child_status) == SIGKILL) << "status " << child_status;
   EXPECT_FALSE(fs::exists(hung / "outcome.json"));
   EXPECT_EQ(scenarios::merge_sweep(o.out_dir).missing, 1u);
   // Resume: only the interrupted run, and this time it finishes.
