@@ -233,11 +233,21 @@ bool is_identifier(const std::string& s, std::string_view extra) {
   });
 }
 
+// Existence tests that answer false, not throw, for a path the system refuses (e.g. a name too long).
+bool path_exists(const std::filesystem::path& p) {
+  std::error_code ec;
+  return std::filesystem::exists(p, ec);
+}
+bool folder_exists(const std::filesystem::path& p) {
+  std::error_code ec;
+  return std::filesystem::is_directory(p, ec);
+}
+
 // The manipulator keys shared by every task that drives it.
 void read_manipulator_rig(Section& t, const std::filesystem::path& file, double timestep_s, ManipulatorRig& rig) {
   const std::string urdf = t.text("urdf", std::nullopt);
   rig.urdf = std::filesystem::path(urdf).is_absolute() ? std::filesystem::path(urdf) : file.parent_path() / urdf;
-  if (!std::filesystem::exists(rig.urdf)) t.fail_key("urdf", "URDF file '" + rig.urdf.string() + "' does not exist");
+  if (!path_exists(rig.urdf)) t.fail_key("urdf", "URDF file '" + rig.urdf.string() + "' does not exist");
   rig.control_rate_hz = t.number("control_rate", rig.control_rate_hz, 0.0, 100000.0, true);
   if (rig.control_rate_hz * timestep_s > 1.0 + 1e-9)
     t.fail_key("control_rate", "control rate exceeds the physics rate (1 / physics.timestep)");
@@ -425,12 +435,13 @@ void reject_duplicate_keys(const YAML::Node& node, const std::string& file) {
   std::map<std::string, int> seen;  // key -> line (1-based)
   for (const auto& kv : node) {
     const int line = kv.first.Mark().line + 1;
-    if (kv.first.IsScalar()) {
-      const auto [it, fresh] = seen.emplace(kv.first.Scalar(), line);
-      if (!fresh)
-        throw ScenarioError(file + ":" + std::to_string(line) + ": " + kv.first.Scalar() + ": the key is given twice (first on line " +
-                            std::to_string(it->second) + "); which one counts would be a guess");
-    }
+    if (!kv.first.IsScalar())
+      throw ScenarioError(file + ":" + std::to_string(line) + ": a key must be a name, got " +
+                          (kv.first.IsSequence() ? "a list" : kv.first.IsMap() ? "a mapping" : "nothing"));
+    const auto [it, fresh] = seen.emplace(kv.first.Scalar(), line);
+    if (!fresh)
+      throw ScenarioError(file + ":" + std::to_string(line) + ": " + kv.first.Scalar() + ": the key is given twice (first on line " +
+                          std::to_string(it->second) + "); which one counts would be a guess");
     reject_duplicate_keys(kv.second, file);
   }
 }
@@ -462,6 +473,7 @@ void apply_overrides(YAML::Node& root, const std::string& f, const ScenarioOverr
     } catch (const YAML::Exception& e) {
       throw ScenarioError(f + ": --set '" + setting + "': the value is not valid YAML: " + e.msg);
     }
+    reject_duplicate_keys(value, f + ": --set '" + setting + "': the value");
     // Walk (and create) the mappings along the dotted path.
     std::vector<std::string> keys;
     for (std::size_t start = 0;;) {
@@ -490,8 +502,8 @@ void apply_overrides(YAML::Node& root, const std::string& f, const ScenarioOverr
 
 Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverrides& overrides) {
   const std::string f = file.string() + (overrides.empty() ? "" : " (with overrides)");
-  if (!std::filesystem::exists(file)) throw ScenarioError(file.string() + ": no such scenario file");
-  if (std::filesystem::is_directory(file)) throw ScenarioError(file.string() + ": is a folder, not a scenario file");
+  if (!path_exists(file)) throw ScenarioError(file.string() + ": no such scenario file");
+  if (folder_exists(file)) throw ScenarioError(file.string() + ": is a folder, not a scenario file");
   YAML::Node root;
   try {
     root = YAML::LoadFile(file.string());
@@ -517,7 +529,7 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
   const std::string model = top.text("model", std::nullopt);
   sc.model = std::filesystem::path(model).is_absolute() ? std::filesystem::path(model)
                                                          : file.parent_path() / model;
-  if (!std::filesystem::exists(sc.model)) top.fail_key("model", "model file '" + sc.model.string() + "' does not exist");
+  if (!path_exists(sc.model)) top.fail_key("model", "model file '" + sc.model.string() + "' does not exist");
   // Compiled now (and kept for the run): a model MuJoCo refuses never starts a run.
   std::shared_ptr<const mjModel> compiled;
   try {
@@ -599,22 +611,22 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
       CardRecognitionTask& task = sc.card_recognition;
       const std::string faces = t.text("faces", std::nullopt);
       task.faces = std::filesystem::path(faces).is_absolute() ? std::filesystem::path(faces) : file.parent_path() / faces;
-      if (!std::filesystem::is_directory(task.faces)) t.fail_key("faces", "folder '" + task.faces.string() + "' does not exist");
+      if (!folder_exists(task.faces)) t.fail_key("faces", "folder '" + task.faces.string() + "' does not exist");
       if (const std::string printed = t.text("printed_faces", std::string()); !printed.empty()) {
         task.printed_faces = std::filesystem::path(printed).is_absolute() ? std::filesystem::path(printed) : file.parent_path() / printed;
-        if (!std::filesystem::is_directory(task.printed_faces))
+        if (!folder_exists(task.printed_faces))
           t.fail_key("printed_faces", "folder '" + task.printed_faces.string() + "' does not exist");
       }
       task.labels = t.strings("labels");
       if (task.labels.empty()) t.fail_key("labels", "expected a non-empty list of card labels (e.g. [KH, QD, JS])");
       if (!task.printed_faces.empty())
         for (const auto& l : task.labels)
-          if (!std::filesystem::exists(task.printed_faces / (l + ".png")))
+          if (!path_exists(task.printed_faces / (l + ".png")))
             t.fail_key("printed_faces", "folder '" + task.printed_faces.string() + "' has no " + l + ".png for label " + l);
       for (const auto& l : task.labels) {
         if (l.size() != 2 || std::string("KQJ").find(l[0]) == std::string::npos || std::string("HDSC").find(l[1]) == std::string::npos)
           t.fail_key("labels", "'" + l + "' is not a court-card label (rank K, Q or J then suit H, D, S or C)");
-        if (!std::filesystem::exists(task.faces / (l + ".png")))
+        if (!path_exists(task.faces / (l + ".png")))
           t.fail_key("labels", "no face " + (task.faces / (l + ".png")).string());
       }
       task.layouts = static_cast<int>(t.integer("layouts", task.layouts, 1, 10000));
@@ -884,7 +896,7 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOverride
         if (std::count(task.cards_on_table.begin(), task.cards_on_table.end(), c) > 1) t.fail_key("cards_on_table", "card '" + c + "' is listed twice");
       const std::string db = t.text("card_database", std::nullopt);
       task.card_database = std::filesystem::path(db).is_absolute() ? std::filesystem::path(db) : file.parent_path() / db;
-      if (!std::filesystem::is_directory(task.card_database))
+      if (!folder_exists(task.card_database))
         t.fail_key("card_database", "folder '" + task.card_database.string() + "' does not exist");
       task.webcam = t.text("webcam", task.webcam);
       const YAML::Node picks = t.raw("picks");

@@ -133,8 +133,9 @@ std::vector<std::string> probe_values(const SweepParameter& p) {
 
 Sweep load_sweep(const fs::path& file, bool validate) {
   const std::string f = file.string();
-  if (!fs::exists(file)) throw ScenarioError(f + ": no such sweep file");
-  if (fs::is_directory(file)) throw ScenarioError(f + ": is a folder, not a sweep file");
+  std::error_code ec;
+  if (!fs::exists(file, ec)) throw ScenarioError(f + ": no such sweep file");
+  if (fs::is_directory(file, ec)) throw ScenarioError(f + ": is a folder, not a sweep file");
   YAML::Node root;
   try {
     root = YAML::LoadFile(f);

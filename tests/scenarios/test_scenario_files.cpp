@@ -75,6 +75,8 @@ std::vector<BadCase> bad_cases() {
       {"model_not_mjcf", replace(v, model, "model: " + unknown_root.string()),
        ":3: model: " + unknown_root.string() + ": MuJoCo: XML Error: Unrecognized XML model type: 'scene'"},
       {"model_is_a_folder", replace(v, model, "model: " + fs::temp_directory_path().string()), ":3: model: " + fs::temp_directory_path().string() + ": not a file"},
+      {"model_path_too_long", replace(v, model, "model: " + std::string(5000, 'a')), ":3: model: model file"},
+      {"key_is_a_list", v + "? [a, b]\n: 1\n", ":16: a key must be a name, got a list"},
       {"camera_not_in_model", replace(v, "  name: xtion\n", "  name: kinect\n"),
        ":6: camera.name: the model " + kModel + " has no camera named 'kinect'"},
       {"table_geom_not_in_model", replace(v, "table_geom: table_top", "table_geom: desk"), ":13: task.table_geom: the model " + kModel + " has no geom named 'desk'"},

@@ -224,7 +224,8 @@ struct ScenarioOverrides {
 };
 
 /// Throws ScenarioError "file:line: key: the key is given twice (first on line N)" for any mapping of the
-/// YAML document (at any depth) that names a key twice: YAML parsers keep one silently.
+/// YAML document (at any depth) that names a key twice: YAML parsers keep one silently; and
+/// "file:line: a key must be a name, ..." for a key that is a list, a mapping or null.
 void reject_duplicate_keys(const YAML::Node& node, const std::string& file);
 
 /// Loads and validates a scenario. @throws ScenarioError "file:line: key: what was expected"; with
