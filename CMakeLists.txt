@@ -7,6 +7,7 @@ option(TWINRIG_WITH_SIM "Build sim/ and scenarios/ (needs MuJoCo 2.2.2 and OSMes
 option(TWINRIG_BUILD_TESTS "Build unit tests and benchmarks" ON)
 option(TWINRIG_BUILD_TOOLS "Build the generators in models/tools (card faces)" ON)
 option(TWINRIG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(TWINRIG_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang; the `fuzz` preset)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -32,6 +33,14 @@ endfunction()
 
 if(TWINRIG_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(TWINRIG_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "TWINRIG_FUZZ needs clang (libFuzzer): use the fuzz preset")
+  endif()
+  # Coverage for libFuzzer in all our code; the harnesses link the fuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -81,6 +90,9 @@ endif()
 if(TWINRIG_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+elseif(TWINRIG_FUZZ AND TWINRIG_WITH_SIM)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
 endif()
 
 # Exported package: find_package(twinrig) gives twinrig::perception, twinrig::control, twinrig::sim.

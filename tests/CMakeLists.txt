@@ -115,6 +115,9 @@ if(TWINRIG_WITH_SIM)
   twinrig_warnings(test_sweep)
   gtest_discover_tests(test_sweep DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
+  # The fuzz harnesses: their corpus replayed as tests; with TWINRIG_FUZZ the libFuzzer executables.
+  add_subdirectory(fuzz)
+
   # A real single-node Slurm cluster on localhost: a sweep as a job array, merged, equals a local run.
   add_test(NAME slurm_sweep COMMAND ${PROJECT_SOURCE_DIR}/tests/scenarios/slurm_test.sh $<TARGET_FILE:twinrig> ${PROJECT_SOURCE_DIR})
   set_tests_properties(slurm_sweep PROPERTIES LABELS slurm TIMEOUT 900 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)

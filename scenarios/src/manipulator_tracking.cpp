@@ -17,7 +17,7 @@ Eigen::Vector3d vec(const std::array<double, 3>& a) { return {a[0], a[1], a[2]};
 class ManipulatorTracking : public Task {
  public:
   ManipulatorTracking(const Scenario& sc, sim::MujocoWorld& world)
-      : sc_(sc), task_(sc.manipulator_tracking), world_(world),
+      : task_(sc.manipulator_tracking), world_(world),
         geometry_(control::load_parallel_manipulator(task_.rig.urdf)),
         device_(world, manipulator_device_config(sc.manipulator_tracking.rig, sc.seed)),
         path_(vec(task_.start), 0.0),
@@ -116,7 +116,6 @@ class ManipulatorTracking : public Task {
     outputs["plot_end_effector"] = "tracking_end_effector.png";
   }
 
-  const Scenario& sc_;
   const ManipulatorTrackingTask& task_;
   sim::MujocoWorld& world_;
   control::ParallelManipulatorGeometry geometry_;

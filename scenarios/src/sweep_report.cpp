@@ -96,11 +96,11 @@ Groups groups_of(const json& p) {
     };
     return g;
   }
-  const int bins = kUniformBins;
+  constexpr int bins = kUniformBins;
   const double top = kind == "int" ? hi + 1 : hi;
   for (int b = 0; b < bins; ++b)
     g.labels.push_back("[" + fmt(lo + (top - lo) * b / bins) + ", " + fmt(lo + (top - lo) * (b + 1) / bins) + (b + 1 == bins && kind == "uniform" ? "]" : ")"));
-  g.of = [lo, top, bins](const std::string& v) {
+  g.of = [lo, top](const std::string& v) {
     const double x = std::atof(v.c_str());
     return std::clamp(static_cast<int>(std::floor((x - lo) / (top - lo) * bins)), 0, bins - 1);
   };

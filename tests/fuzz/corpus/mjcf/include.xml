@@ -1,0 +1,3 @@
+<mujoco>
+<include file="camera_table.xml"/>
+</mujoco>

@@ -1,0 +1,4 @@
+<mujoco>
+<worldbody>
+<body name="a"><body name="a"/></body>
+</worldbody></mujoco>

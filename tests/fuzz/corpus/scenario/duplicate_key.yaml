@@ -1,0 +1,3 @@
+name: x
+seed: 1
+seed: 2
