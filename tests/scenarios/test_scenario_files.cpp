@@ -52,10 +52,21 @@ struct BadCase {
   std::string expected;  // must appear in the message (after "file:")
 };
 
+std::vector<fs::path>& written_models() {
+  static std::vector<fs::path> paths;
+  return paths;
+}
+
 fs::path write_model(const std::string& name, const std::string& text) {
   const fs::path p = fs::temp_directory_path() / ("twinrig_bad_model_" + name + "_" + std::to_string(::getpid()) + ".xml");
   std::ofstream(p) << text;
+  written_models().push_back(p);
   return p;
+}
+
+void remove_written_models() {
+  for (const auto& p : written_models()) fs::remove(p);
+  written_models().clear();
 }
 
 std::vector<BadCase> bad_cases() {
@@ -170,6 +181,7 @@ TEST(ScenarioFile, EachKindOfBadFileIsAClearError) {
     }
     fs::remove(p);
   }
+  remove_written_models();
 }
 
 TEST(ScenarioFile, DuplicateKeysInAnOverlayNameTheOverlayAndBothLines) {
@@ -196,6 +208,7 @@ TEST(ScenarioFile, CommandLineExitsNonZeroWithOneLine) {
     EXPECT_NE(err.find(c.expected), std::string::npos) << c.name << ": " << err;
     fs::remove(p);
   }
+  remove_written_models();
   EXPECT_FALSE(fs::exists(fs::temp_directory_path() / "twinrig_never")) << "a bad file must not start a run";
   std::string err;
   EXPECT_EQ(run_cli("run /nonexistent.yaml", err), 2);
