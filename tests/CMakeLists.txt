@@ -88,7 +88,7 @@ if(TWINRIG_WITH_SIM)
 
   add_executable(test_scenarios scenarios/test_scenario_files.cpp scenarios/test_runner.cpp
                  scenarios/test_manipulator_tracking.cpp scenarios/test_squeeze.cpp scenarios/test_gesture_counting.cpp
-                 scenarios/test_card_recognition.cpp scenarios/test_pick_and_place.cpp)
+                 scenarios/test_card_recognition.cpp scenarios/test_pick_and_place.cpp scenarios/test_model_checks.cpp)
   target_link_libraries(test_scenarios PRIVATE scenarios GTest::gtest_main)
   target_include_directories(test_scenarios PRIVATE ${PROJECT_SOURCE_DIR}/scenarios/src)
   target_compile_definitions(test_scenarios PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -136,6 +136,9 @@ if(TWINRIG_WITH_SIM)
   add_dependencies(test_sweep twinrig)
   twinrig_warnings(test_sweep)
   gtest_discover_tests(test_sweep DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+  # The fuzz harnesses: their corpus replayed as tests; with TWINRIG_FUZZ the libFuzzer executables.
+  add_subdirectory(fuzz)
 
   # A real single-node Slurm cluster on localhost: a sweep as a job array, merged, equals a local run.
   add_test(NAME slurm_sweep COMMAND ${PROJECT_SOURCE_DIR}/tests/scenarios/slurm_test.sh $<TARGET_FILE:twinrig> ${PROJECT_SOURCE_DIR})
