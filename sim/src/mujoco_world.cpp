@@ -1,10 +1,10 @@
 #include "twinrig/sim/mujoco_world.hpp"
 
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <map>
 #include <mutex>
-#include <regex>
 #include <sstream>
 
 namespace twinrig::sim {
@@ -52,10 +52,16 @@ std::string model_error_message(const std::filesystem::path& mjcf, const std::st
   std::string text;
   for (char c : mujoco) text += c == '\n' ? ' ' : c;
   while (!text.empty() && text.back() == ' ') text.pop_back();
-  static const std::regex kLine(R"((?:Line number=|line |line = )(\d+))");
+  // The last "Line number=N", "line N" or "line = N" (found by hand: GCC 12's std::regex trips
+  // -Wmaybe-uninitialized in the sanitizer build).
   long line = 0;
-  for (auto it = std::sregex_iterator(text.begin(), text.end(), kLine); it != std::sregex_iterator(); ++it)
-    line = std::stol((*it)[1].str());
+  std::size_t last_at = 0;
+  for (const std::string key : {"Line number=", "line = ", "line "})
+    for (std::size_t at = text.find(key); at != std::string::npos; at = text.find(key, at + 1)) {
+      std::size_t end = at + key.size(), digits = 0;
+      while (end + digits < text.size() && std::isdigit(static_cast<unsigned char>(text[end + digits]))) ++digits;
+      if (digits > 0 && digits < 10 && at >= last_at) line = std::stol(text.substr(end, digits)), last_at = at;
+    }
   std::ostringstream msg;
   msg << mjcf.string();
   if (line > 0) msg << ":" << line;

@@ -48,6 +48,18 @@ apps::HandEyeCalibrationParams calibration_params() {
   return p;
 }
 
+// The rig's program with the shipped model's manipulator and card faces, one pick.
+apps::CardPickAndPlaceParams program_params() {
+  apps::CardPickAndPlaceParams p;
+  p.urdf = kSource / "models/parallel_manipulator.urdf";
+  p.card_database = kSource / "models/textures/cards";
+  p.piston_area_m2 = 2e-4;
+  p.table_z_m = -0.35;
+  p.calibration = calibration_params();
+  p.places = {{-0.12, 0.15}};
+  return p;
+}
+
 struct StillManipulator : control::ManipulatorIO {
   control::ManipulatorReading read() override { return {}; }
   void write(const control::ManipulatorCommand&) override {}
@@ -120,13 +132,7 @@ TEST(CardPickAndPlace, CardsAreNumberedLeftToRightInTheImage) {
 }
 
 TEST(CardPickAndPlace, PointsOutsideTheWorkspaceNameTheirParameter) {
-  apps::CardPickAndPlaceParams p;
-  p.urdf = kSource / "models/parallel_manipulator.urdf";
-  p.card_database = kSource / "models/textures/cards";
-  p.piston_area_m2 = 2e-4;
-  p.table_z_m = -0.35;
-  p.calibration = calibration_params();
-  p.places = {{-0.12, 0.15}};
+  const apps::CardPickAndPlaceParams p = program_params();
   StillManipulator m;
   NoSuction s;
   NoWebcam w;
@@ -152,13 +158,7 @@ TEST(CardPickAndPlace, PointsOutsideTheWorkspaceNameTheirParameter) {
 }
 
 TEST(CardPickAndPlace, WithoutXtionFramesItStaysInCalibrationAndAsksNobody) {
-  apps::CardPickAndPlaceParams p;
-  p.urdf = kSource / "models/parallel_manipulator.urdf";
-  p.card_database = kSource / "models/textures/cards";
-  p.piston_area_m2 = 2e-4;
-  p.table_z_m = -0.35;
-  p.calibration = calibration_params();
-  p.places = {{-0.12, 0.15}};
+  const apps::CardPickAndPlaceParams p = program_params();
   StillManipulator m;
   NoSuction s;
   NoWebcam w;

@@ -364,9 +364,7 @@ esac
   o.executable = fake;
   o.timeout_s = 1.0;
   o.quiet = true;
-  const auto t0 = std::chrono::steady_clock::now();
   const auto t = scenarios::run_sweep(sw, o);
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 10.0) << "the hanging run is killed";
   EXPECT_EQ(t.executed, 7u);
   EXPECT_EQ(t.passed, 1u);
   EXPECT_EQ(t.not_passed, 6u);
@@ -378,6 +376,8 @@ esac
   EXPECT_NE(by["1"]["reason"].get<std::string>().find("killed by signal 11"), std::string::npos) << by["1"];
   EXPECT_EQ(by["2"]["status"], "timeout");
   EXPECT_EQ(by["2"]["reason"], "no result after 1 s: killed");
+  // Killed at its timeout, not waited for: the stand-in would sleep 30 s.
+  EXPECT_LT(by["2"]["wall_s"].get<double>(), 29.0) << by["2"];
   EXPECT_EQ(by["3"]["status"], "error");
   EXPECT_EQ(by["3"]["reason"], "exit status 2: scenario diverged");
   EXPECT_EQ(by["4"]["status"], "error");
