@@ -69,6 +69,8 @@ class Checker {
     if (m_.body_mocapid[b] < 0) fail("model", "body 'operator_hand' of " + sc_.model.string() + " must be a mocap body (" + why + ")");
     need("model", mjOBJ_MATERIAL, "operator_skin", why);
     for (const auto& j : sim::OperatorHand::joint_names()) need("model", mjOBJ_JOINT, j, why);
+    // The fingers' base bodies, whose spread sim::OperatorHand scales.
+    for (const char* f : {"index", "middle", "ring", "little"}) need("model", mjOBJ_BODY, std::string("operator_") + f + "_1", why);
   }
 
   // A card of the model (sim::place_cards, sim::card_face_truth): body, free joint and box geom.
@@ -134,6 +136,8 @@ void check_model_names(const Scenario& sc, const mjModel& m, const KeyLocation& 
     const GestureCountingTask& t = sc.gesture_counting;
     c.need("task.webcam.name", mjOBJ_CAMERA, t.camera, "");
     c.need("model", mjOBJ_MATERIAL, "gesture_backdrop", task);
+    if (t.randomise.wall_probability > 0)
+      c.need("task.randomise.wall_probability", mjOBJ_TEXTURE, "gesture_wall", "the painted-wall backdrop");
     c.operator_hand(task);
     int distractors = 0;
     for (;; ++distractors) {
