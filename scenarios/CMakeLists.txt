@@ -1,34 +1,39 @@
 # Scenario files, their parser, the runner, scorers and the `twinrig` command line.
 
+# One folder per concern: core (schema, scenario, runner, task interface), tasks/<task> (a twin scenario's
+# wiring, scorer and config schema), batch (sweeps, child processes, Slurm, bench), tuning, output
+# (report files, plots, HTML), cli (the command line, one file per subcommand).
 add_library(scenarios STATIC
-  src/bench_material.cpp
-  src/camera_accuracy.cpp
-  src/card_recognition.cpp
-  src/child_process.cpp
-  src/gesture_counting.cpp
-  src/manipulator_tracking.cpp
-  src/model_checks.cpp
-  src/pick_and_place.cpp
-  src/plot.cpp
-  src/report.cpp
-  src/runner.cpp
-  src/scenario.cpp
-  src/squeeze.cpp
-  src/sweep.cpp
-  src/sweep_report.cpp
-  src/sweep_run.cpp
-  src/sweep_slurm.cpp
-  src/task.cpp
-  src/tune.cpp
-  src/yaml_paths.cpp
+  src/batch/bench_material.cpp
+  src/batch/child_process.cpp
+  src/batch/sweep.cpp
+  src/batch/sweep_run.cpp
+  src/batch/sweep_slurm.cpp
+  src/core/model_checks.cpp
+  src/core/runner.cpp
+  src/core/scenario.cpp
+  src/core/task.cpp
+  src/core/yaml_paths.cpp
+  src/output/plot.cpp
+  src/output/report.cpp
+  src/output/sweep_report.cpp
+  src/tasks/camera_accuracy/camera_accuracy.cpp
+  src/tasks/card_recognition/card_recognition.cpp
+  src/tasks/gesture_counting/gesture_counting.cpp
+  src/tasks/manipulator_tracking/manipulator_tracking.cpp
+  src/tasks/pick_and_place/pick_and_place.cpp
+  src/tasks/squeeze/squeeze.cpp
+  src/tuning/tune.cpp
 )
 add_library(twinrig::scenarios ALIAS scenarios)
-target_include_directories(scenarios PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${PROJECT_BINARY_DIR}/generated)
+target_include_directories(scenarios PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${PROJECT_BINARY_DIR}/generated
+                                      PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(scenarios PUBLIC sim apps PRIVATE devices yaml-cpp nlohmann_json::nlohmann_json NLopt::nlopt ${OpenCV_LIBS})
 twinrig_warnings(scenarios)
 
-add_executable(twinrig src/main.cpp)
+add_executable(twinrig src/cli/main.cpp)
 target_link_libraries(twinrig PRIVATE scenarios twinrig_cli)
+target_include_directories(twinrig PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 set_target_properties(twinrig PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 twinrig_warnings(twinrig)
 install(TARGETS twinrig RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

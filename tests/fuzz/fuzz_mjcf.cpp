@@ -3,7 +3,7 @@
 #include <mujoco/mujoco.h>
 
 #include "fuzz_workspace.hpp"
-#include "model_checks.hpp"
+#include "core/model_checks.hpp"
 #include "twinrig/sim/mujoco_world.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -13,8 +13,8 @@
 #include <sstream>
 
 #include "load_error.hpp"
-#include "model_checks.hpp"
-#include "task.hpp"
+#include "core/model_checks.hpp"
+#include "core/task.hpp"
 #include "twinrig/scenarios/runner.hpp"
 #include "twinrig/sim/mujoco_world.hpp"
 #include "twinrig/sim/simulated_camera.hpp"

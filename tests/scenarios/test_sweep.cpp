@@ -18,7 +18,7 @@
 #include <set>
 #include <sstream>
 
-#include "bench_material.hpp"
+#include "batch/bench_material.hpp"
 #include "twinrig/scenarios/sweep.hpp"
 
 using namespace twinrig;

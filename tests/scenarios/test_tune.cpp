@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "tune.hpp"
+#include "tuning/tune.hpp"
 
 using namespace twinrig;
 namespace fs = std::filesystem;

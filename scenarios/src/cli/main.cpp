@@ -12,9 +12,9 @@
 #include "twinrig/scenarios/runner.hpp"
 #include "twinrig/scenarios/sweep.hpp"
 #include "twinrig/version.hpp"
-#include "bench_material.hpp"
+#include "batch/bench_material.hpp"
 #include "twinrig/apps/material_characterisation.hpp"
-#include "tune.hpp"
+#include "tuning/tune.hpp"
 
 namespace fs = std::filesystem;
 using namespace twinrig;

@@ -1,4 +1,4 @@
-#include "model_checks.hpp"
+#include "core/model_checks.hpp"
 
 #include <vector>
 

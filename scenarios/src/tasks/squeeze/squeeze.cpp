@@ -6,8 +6,8 @@
 #include <limits>
 
 #include "twinrig/apps/material_characterisation.hpp"
-#include "plot.hpp"
-#include "task.hpp"
+#include "output/plot.hpp"
+#include "core/task.hpp"
 #include "twinrig/control/squeeze_controller.hpp"
 #include "twinrig/sim/elasto_plastic.hpp"
 #include "twinrig/sim/simulated_hand.hpp"

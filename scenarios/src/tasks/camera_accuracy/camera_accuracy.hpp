@@ -7,7 +7,7 @@
 
 #include "twinrig/perception/rgbd_frame.hpp"
 #include "twinrig/scenarios/scenario.hpp"
-#include "task.hpp"
+#include "core/task.hpp"
 #include "twinrig/sim/rgbd_renderer.hpp"
 
 namespace twinrig::scenarios {

@@ -8,7 +8,7 @@
 #include <iostream>
 #include <vector>
 
-#include "task.hpp"
+#include "core/task.hpp"
 #include "twinrig/devices/fakenect.hpp"
 #include "twinrig/perception/image_io.hpp"
 #include "twinrig/perception/tum_dataset.hpp"

@@ -17,7 +17,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "task.hpp"
+#include "core/task.hpp"
 #include "twinrig/perception/atomic_file.hpp"
 #include "twinrig/perception/gesture.hpp"
 #include "twinrig/perception/image_io.hpp"

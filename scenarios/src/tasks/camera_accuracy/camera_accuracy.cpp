@@ -1,4 +1,4 @@
-#include "camera_accuracy.hpp"
+#include "tasks/camera_accuracy/camera_accuracy.hpp"
 
 #include <Eigen/Dense>
 #include <cmath>

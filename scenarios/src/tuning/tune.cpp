@@ -1,4 +1,4 @@
-#include "tune.hpp"
+#include "tuning/tune.hpp"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -30,8 +30,8 @@
 #include <sstream>
 #include <thread>
 
-#include "child_process.hpp"
-#include "yaml_paths.hpp"
+#include "batch/child_process.hpp"
+#include "core/yaml_paths.hpp"
 #include "twinrig/scenarios/runner.hpp"
 #include "twinrig/perception/atomic_file.hpp"
 #include "twinrig/scenarios/scenario.hpp"

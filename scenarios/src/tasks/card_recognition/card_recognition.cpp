@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "task.hpp"
+#include "core/task.hpp"
 #include "twinrig/perception/atomic_file.hpp"
 #include "twinrig/perception/card_recognition.hpp"
 #include "twinrig/perception/image_io.hpp"

@@ -1,6 +1,6 @@
-#include "task.hpp"
+#include "core/task.hpp"
 
-#include "camera_accuracy.hpp"
+#include "tasks/camera_accuracy/camera_accuracy.hpp"
 #include "twinrig/sim/simulated_manipulator.hpp"
 
 namespace twinrig::scenarios {

@@ -1,4 +1,4 @@
-#include "bench_material.hpp"
+#include "batch/bench_material.hpp"
 
 #include <algorithm>
 #include <chrono>

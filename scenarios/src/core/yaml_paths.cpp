@@ -1,4 +1,4 @@
-#include "yaml_paths.hpp"
+#include "core/yaml_paths.hpp"
 
 #include <stdexcept>
 

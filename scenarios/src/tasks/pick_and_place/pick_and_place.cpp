@@ -8,7 +8,7 @@
 #include <optional>
 #include <stdexcept>
 
-#include "task.hpp"
+#include "core/task.hpp"
 #include "twinrig/apps/card_pick_and_place.hpp"
 #include "twinrig/sim/card_layout.hpp"
 #include "twinrig/sim/rgbd_renderer.hpp"

@@ -15,7 +15,7 @@
 #include <sstream>
 #include <thread>
 
-#include "child_process.hpp"
+#include "batch/child_process.hpp"
 #include "twinrig/perception/atomic_file.hpp"
 #include "twinrig/scenarios/sweep.hpp"
 

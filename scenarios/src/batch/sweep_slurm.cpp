@@ -12,7 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "child_process.hpp"
+#include "batch/child_process.hpp"
 #include "twinrig/perception/atomic_file.hpp"
 #include "twinrig/scenarios/sweep.hpp"
 

@@ -4,8 +4,8 @@
 #include <Eigen/Geometry>
 #include <cmath>
 
-#include "plot.hpp"
-#include "task.hpp"
+#include "output/plot.hpp"
+#include "core/task.hpp"
 #include "twinrig/control/manipulator_controller.hpp"
 #include "twinrig/sim/simulated_manipulator.hpp"
 

@@ -9,9 +9,9 @@
 #include <set>
 #include <sstream>
 
-#include "model_checks.hpp"
+#include "core/model_checks.hpp"
 #include "twinrig/sim/mujoco_world.hpp"
-#include "yaml_paths.hpp"
+#include "core/yaml_paths.hpp"
 
 namespace twinrig::scenarios {
 namespace {

@@ -14,7 +14,7 @@
 #include <stdexcept>
 
 #include "twinrig/perception/random.hpp"
-#include "yaml_paths.hpp"
+#include "core/yaml_paths.hpp"
 
 namespace twinrig::scenarios {
 namespace fs = std::filesystem;

@@ -1,4 +1,4 @@
-#include "plot.hpp"
+#include "output/plot.hpp"
 
 #include <algorithm>
 #include <cmath>
