@@ -12,17 +12,24 @@ add_library(scenarios STATIC
   src/core/model_checks.cpp
   src/core/runner.cpp
   src/core/scenario.cpp
+  src/core/schema.cpp
   src/core/task.cpp
   src/core/yaml_paths.cpp
   src/output/plot.cpp
   src/output/report.cpp
   src/output/sweep_report.cpp
   src/tasks/camera_accuracy/camera_accuracy.cpp
+  src/tasks/camera_accuracy/camera_accuracy_schema.cpp
   src/tasks/card_recognition/card_recognition.cpp
+  src/tasks/card_recognition/card_recognition_schema.cpp
   src/tasks/gesture_counting/gesture_counting.cpp
+  src/tasks/gesture_counting/gesture_counting_schema.cpp
   src/tasks/manipulator_tracking/manipulator_tracking.cpp
+  src/tasks/manipulator_tracking/manipulator_tracking_schema.cpp
   src/tasks/pick_and_place/pick_and_place.cpp
+  src/tasks/pick_and_place/pick_and_place_schema.cpp
   src/tasks/squeeze/squeeze.cpp
+  src/tasks/squeeze/squeeze_schema.cpp
   src/tuning/tune.cpp
 )
 add_library(twinrig::scenarios ALIAS scenarios)
@@ -31,7 +38,16 @@ target_include_directories(scenarios PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include 
 target_link_libraries(scenarios PUBLIC sim apps PRIVATE devices yaml-cpp nlohmann_json::nlohmann_json NLopt::nlopt ${OpenCV_LIBS})
 twinrig_warnings(scenarios)
 
-add_executable(twinrig src/cli/main.cpp)
+add_executable(twinrig
+  src/cli/bench.cpp
+  src/cli/main.cpp
+  src/cli/merge.cpp
+  src/cli/render.cpp
+  src/cli/run.cpp
+  src/cli/scenario_hooks.cpp
+  src/cli/sweep.cpp
+  src/cli/tune.cpp
+)
 target_link_libraries(twinrig PRIVATE scenarios twinrig_cli)
 target_include_directories(twinrig PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 set_target_properties(twinrig PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

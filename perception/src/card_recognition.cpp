@@ -4,6 +4,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <optional>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -220,21 +221,27 @@ CardDatabase CardDatabase::load_folder(const std::filesystem::path& folder, cons
   return db;
 }
 
-std::vector<CardDetection> recognise_cards(const ColourImage& frame, const CardDatabase& db,
-                                           const CardRecognitionParams& p) {
-  if (frame.empty() || frame.channels != 3) throw std::invalid_argument("recognise_cards: need a non-empty RGB frame");
-  const SurfFeatures scene = detect_and_describe_surf(to_grey(frame, db.grey()), p.surf);
+namespace {
+
+// Frame features matched to the database by the ratio test, per card: the face point (src), the frame
+// point (dst), the frame feature's index, and whether the card was the feature's nearest (own).
+struct CardMatches {
+  std::vector<std::vector<Eigen::Vector2d>> srcs, dsts;
+  std::vector<std::vector<int>> frame_indices;
+  std::vector<int> matched_count, own_count;
+  std::vector<std::vector<std::uint8_t>> owns;
+  explicit CardMatches(std::size_t n) : srcs(n), dsts(n), frame_indices(n), matched_count(n, 0), own_count(n, 0), owns(n) {}
+};
+
+// Ratio-test matching over the whole database: a frame feature goes to the card of its nearest database
+// feature if the nearest rival is far enough; the same face point seen in another view, and its mirror
+// image on the point-symmetric face, are not rivals.
+CardMatches match_to_database(const SurfFeatures& scene, const CardDatabase& db, const CardRecognitionParams& p) {
   const auto& skp = scene.keypoints;
   const double ratio2 = p.max_ratio * p.max_ratio;
-
-  // Ratio-test matching over the whole database: a frame feature goes to the card of its nearest database
-  // feature if the nearest rival is far enough; the same face point seen in another view, and its mirror
-  // image on the point-symmetric face, are not rivals.
   const std::size_t ncards = db.cards().size();
-  std::vector<std::vector<Eigen::Vector2d>> srcs(ncards), dsts(ncards);
-  std::vector<std::vector<int>> frame_indices(ncards);
-  std::vector<int> matched_count(ncards, 0), own_count(ncards, 0);
-  std::vector<std::vector<std::uint8_t>> owns(ncards);  // per correspondence: its card was the nearest
+  CardMatches m(ncards);
+  auto& [srcs, dsts, frame_indices, matched_count, own_count, owns] = m;
   constexpr int kKeep = 16;
   for (std::size_t q = 0; q < skp.size(); ++q) {
     std::array<float, kKeep> d;
@@ -306,66 +313,73 @@ std::vector<CardDetection> recognise_cards(const ColourImage& frame, const CardD
     }
   }
 
-  std::vector<CardDetection> candidates;
-  for (std::size_t c = 0; c < ncards; ++c) {
-    const CardReference& ref = db.cards()[c];
-    const auto& src = srcs[c];
-    const auto& dst = dsts[c];
-    const auto& frame_index = frame_indices[c];
-    const int matched = matched_count[c];
-    if (matched < std::max(4, p.min_inliers) || own_count[c] < p.min_distinct_inliers) continue;
+  return m;
+}
 
-    HomographyRansacParams rp = p.ransac;
-    rp.seed = p.ransac.seed + c;
-    const HomographyFit fit = ransac_homography(src, dst, rp);
-    if (!fit.ok) continue;
-    std::vector<int> inlier_frames, own_inlier_frames;
-    for (std::size_t i = 0; i < fit.inliers.size(); ++i) {
-      if (!fit.inliers[i]) continue;
-      inlier_frames.push_back(frame_index[i]);
-      if (owns[c][i]) own_inlier_frames.push_back(frame_index[i]);
+// Guided re-matching: with the card located by `h`, every frame feature near the projection of a face
+// feature of the same Laplacian sign and with a close descriptor is a correspondence (the ratio test has
+// dropped many of them); the homography re-fitted on these spreads over the whole face.
+Eigen::Matrix3d guided_refit(Eigen::Matrix3d h, const SurfFeatures& scene, const CardReference& ref, int inliers,
+                             const HomographyRansacParams& rp, const CardRecognitionParams& p) {
+  const auto& skp = scene.keypoints;
+  const auto& rkp = ref.features.keypoints;
+  std::vector<Eigen::Vector2d> projected(rkp.size());
+  for (std::size_t t = 0; t < rkp.size(); ++t) projected[t] = apply_homography(h, {rkp[t].x, rkp[t].y});
+  std::vector<Eigen::Vector2d> gsrc, gdst;
+  const double r2 = p.guided_radius_px * p.guided_radius_px;
+  const float max_d2 = static_cast<float>(p.guided_max_distance * p.guided_max_distance);
+  for (std::size_t q = 0; q < skp.size(); ++q) {
+    const Eigen::Vector2d at(skp[q].x, skp[q].y);
+    float best = max_d2;
+    int bi = -1;
+    for (std::size_t t = 0; t < rkp.size(); ++t) {
+      if (rkp[t].laplacian != skp[q].laplacian || (projected[t] - at).squaredNorm() > r2) continue;
+      const float d2 = distance_squared(scene.descriptors[q], ref.features.descriptors[t]);
+      if (d2 < best) best = d2, bi = static_cast<int>(t);
     }
-    const auto count_unique = [](std::vector<int>& v) {
-      std::sort(v.begin(), v.end());
-      return static_cast<int>(std::unique(v.begin(), v.end()) - v.begin());
-    };
-    const int inliers = count_unique(inlier_frames);
-    // The inlier share is taken over the matches this card won outright: shared points voting for it from
-    // another card of its rank elsewhere in the frame are no evidence against it.
-    const int own_inliers = count_unique(own_inlier_frames);
-    if (inliers < p.min_inliers || own_inliers < p.min_distinct_inliers || own_inliers < p.min_inlier_ratio * own_count[c])
-      continue;
+    if (bi < 0) continue;
+    gsrc.emplace_back(rkp[static_cast<std::size_t>(bi)].x, rkp[static_cast<std::size_t>(bi)].y);
+    gdst.push_back(at);
+  }
+  if (static_cast<int>(gsrc.size()) > inliers) {
+    const HomographyFit refit = ransac_homography(gsrc, gdst, rp);
+    if (refit.ok && refit.inlier_count >= inliers) h = refit.h;
+  }
+  return h;
+}
 
-    // Guided re-matching: with the card located, every frame feature near the projection of a face feature
-    // of the same Laplacian sign and with a close descriptor is a correspondence (the ratio test has
-    // dropped many of them); the homography re-fitted on these spreads over the whole face.
-    Eigen::Matrix3d h = fit.h;
-    if (p.guided_radius_px > 0) {
-      const auto& rkp = ref.features.keypoints;
-      std::vector<Eigen::Vector2d> projected(rkp.size());
-      for (std::size_t t = 0; t < rkp.size(); ++t) projected[t] = apply_homography(h, {rkp[t].x, rkp[t].y});
-      std::vector<Eigen::Vector2d> gsrc, gdst;
-      const double r2 = p.guided_radius_px * p.guided_radius_px;
-      const float max_d2 = static_cast<float>(p.guided_max_distance * p.guided_max_distance);
-      for (std::size_t q = 0; q < skp.size(); ++q) {
-        const Eigen::Vector2d at(skp[q].x, skp[q].y);
-        float best = max_d2;
-        int bi = -1;
-        for (std::size_t t = 0; t < rkp.size(); ++t) {
-          if (rkp[t].laplacian != skp[q].laplacian || (projected[t] - at).squaredNorm() > r2) continue;
-          const float d2 = distance_squared(scene.descriptors[q], ref.features.descriptors[t]);
-          if (d2 < best) best = d2, bi = static_cast<int>(t);
-        }
-        if (bi < 0) continue;
-        gsrc.emplace_back(rkp[static_cast<std::size_t>(bi)].x, rkp[static_cast<std::size_t>(bi)].y);
-        gdst.push_back(at);
-      }
-      if (static_cast<int>(gsrc.size()) > inliers) {
-        const HomographyFit refit = ransac_homography(gsrc, gdst, rp);
-        if (refit.ok && refit.inlier_count >= inliers) h = refit.h;
-      }
-    }
+// Card `c` located in the frame from its matches (RANSAC, the inlier tests, guided re-fit, a plausible
+// quadrilateral), or nothing.
+std::optional<CardDetection> locate_card(std::size_t c, const CardMatches& m, const SurfFeatures& scene, const CardDatabase& db,
+                                         const ColourImage& frame, const CardRecognitionParams& p) {
+  const CardReference& ref = db.cards()[c];
+  const auto& src = m.srcs[c];
+  const auto& dst = m.dsts[c];
+  const auto& frame_index = m.frame_indices[c];
+  const int matched = m.matched_count[c];
+  if (matched < std::max(4, p.min_inliers) || m.own_count[c] < p.min_distinct_inliers) return std::nullopt;
 
+  HomographyRansacParams rp = p.ransac;
+  rp.seed = p.ransac.seed + c;
+  const HomographyFit fit = ransac_homography(src, dst, rp);
+  if (!fit.ok) return std::nullopt;
+  std::vector<int> inlier_frames, own_inlier_frames;
+  for (std::size_t i = 0; i < fit.inliers.size(); ++i) {
+    if (!fit.inliers[i]) continue;
+    inlier_frames.push_back(frame_index[i]);
+    if (m.owns[c][i]) own_inlier_frames.push_back(frame_index[i]);
+  }
+  const auto count_unique = [](std::vector<int>& v) {
+    std::sort(v.begin(), v.end());
+    return static_cast<int>(std::unique(v.begin(), v.end()) - v.begin());
+  };
+  const int inliers = count_unique(inlier_frames);
+  // The inlier share is taken over the matches this card won outright: shared points voting for it from
+  // another card of its rank elsewhere in the frame are no evidence against it.
+  const int own_inliers = count_unique(own_inlier_frames);
+  if (inliers < p.min_inliers || own_inliers < p.min_distinct_inliers || own_inliers < p.min_inlier_ratio * m.own_count[c])
+    return std::nullopt;
+  const Eigen::Matrix3d h = p.guided_radius_px > 0 ? guided_refit(fit.h, scene, ref, inliers, rp, p) : fit.h;
     // The homography in the face image's own pixels: loaded -> resized -> frame.
     Eigen::Matrix3d a = Eigen::Matrix3d::Identity();
     a(0, 0) = ref.scale_x;
@@ -385,14 +399,25 @@ std::vector<CardDetection> recognise_cards(const ColourImage& frame, const CardD
 
     // Plausible card: convex with the face's orientation, long enough sides, not too large, aspect kept.
     const auto& q = det.corners_px;
-    if (!convex_same_orientation(q)) continue;
+    if (!convex_same_orientation(q)) return std::nullopt;
     const double s0 = (q[1] - q[0]).norm(), s1 = (q[2] - q[1]).norm(), s2 = (q[3] - q[2]).norm(), s3 = (q[0] - q[3]).norm();
-    if (std::min({s0, s1, s2, s3}) < p.min_side_px) continue;
-    if (quad_area(q) > p.max_area_fraction * frame.width * frame.height) continue;
+    if (std::min({s0, s1, s2, s3}) < p.min_side_px) return std::nullopt;
+    if (quad_area(q) > p.max_area_fraction * frame.width * frame.height) return std::nullopt;
     const double aspect = (s1 + s3) / (s0 + s2), face_aspect = static_cast<double>(ref.height) / ref.width;
-    if (aspect > face_aspect * p.max_aspect_factor || aspect < face_aspect / p.max_aspect_factor) continue;
-    candidates.push_back(std::move(det));
-  }
+    if (aspect > face_aspect * p.max_aspect_factor || aspect < face_aspect / p.max_aspect_factor) return std::nullopt;
+    return det;
+}
+
+}  // namespace
+
+std::vector<CardDetection> recognise_cards(const ColourImage& frame, const CardDatabase& db,
+                                           const CardRecognitionParams& p) {
+  if (frame.empty() || frame.channels != 3) throw std::invalid_argument("recognise_cards: need a non-empty RGB frame");
+  const SurfFeatures scene = detect_and_describe_surf(to_grey(frame, db.grey()), p.surf);
+  const CardMatches matches = match_to_database(scene, db, p);
+  std::vector<CardDetection> candidates;
+  for (std::size_t c = 0; c < db.cards().size(); ++c)
+    if (auto det = locate_card(c, matches, scene, db, frame, p)) candidates.push_back(std::move(*det));
 
   // Most inliers first; a candidate centred inside an accepted card is the same card seen as another face.
   std::stable_sort(candidates.begin(), candidates.end(),

@@ -125,77 +125,41 @@ std::string_view to_string(SelectionStatus status) {
   return "unknown";
 }
 
-ObjectSelection select_object(const DepthImage& depth_m, const CameraIntrinsics& k, Eigen::Vector2d fixation_px,
-                              const ObjectSelectionParams& params) {
-  validate(depth_m, k, params);
-  const int w = depth_m.width;
-  const int h = depth_m.height;
-  ObjectSelection result;
+namespace {
 
-  // Hui et al., sec. III-A: the 2-D fixation point, rounded to the nearest pixel.
-  if (!std::isfinite(fixation_px.x()) || !std::isfinite(fixation_px.y()) ||
-      std::abs(fixation_px.x()) > 1e9 || std::abs(fixation_px.y()) > 1e9) {
-    return fail(std::move(result), SelectionStatus::kFixationOutsideImage, "fixation point is not a finite pixel");
-  }
-  const int fu = static_cast<int>(std::floor(fixation_px.x() + 0.5));
-  const int fv = static_cast<int>(std::floor(fixation_px.y() + 0.5));
-  if (fu < 0 || fu >= w || fv < 0 || fv >= h) {
-    std::ostringstream msg;
-    msg << "fixation pixel (" << fixation_px.x() << ", " << fixation_px.y() << ") is outside the " << w << "x" << h
-        << " image";
-    return fail(std::move(result), SelectionStatus::kFixationOutsideImage, msg.str());
-  }
-
-  // Nearest pixel with valid depth within the search radius (the fixation pixel itself if valid).
-  {
-    const int r = params.fixation_search_radius_px;
-    int best_d2 = std::numeric_limits<int>::max();
-    for (int v = std::max(0, fv - r); v <= std::min(h - 1, fv + r); ++v) {
-      for (int u = std::max(0, fu - r); u <= std::min(w - 1, fu + r); ++u) {
-        const int d2 = (u - fu) * (u - fu) + (v - fv) * (v - fv);
-        if (d2 > r * r || d2 >= best_d2 || !valid_depth(depth_m.at(u, v), params)) continue;
-        best_d2 = d2;
-        result.fixation_pixel = {u, v};
-      }
-    }
-    if (best_d2 == std::numeric_limits<int>::max()) {
-      std::ostringstream msg;
-      msg << "no valid depth within " << r << " px of fixation pixel (" << fu << ", " << fv << ")";
-      return fail(std::move(result), SelectionStatus::kNoDepthNearFixation, msg.str());
-    }
-  }
-  // Hui et al., sec. III-A: 2-D to 3-D mapping with the depth camera's intrinsics (eq. 15).
-  const int pu = result.fixation_pixel.x();
-  const int pv = result.fixation_pixel.y();
-  result.fixation_point = k.back_project(pu, pv, depth_m.at(pu, pv));
-
-  // Back-project every valid pixel on the stride grid; each point keeps its pixel (linear index).
-  auto cloud = std::make_shared<Cloud>();
+// The stride grid's valid pixels back-projected; each point keeps its pixel (linear index).
+struct PixelCloud {
+  std::shared_ptr<Cloud> cloud = std::make_shared<Cloud>();
   std::vector<int> pixel_of_point;
-  {
-    const int s = params.pixel_stride;
-    const std::size_t expected = static_cast<std::size_t>((w + s - 1) / s) * ((h + s - 1) / s);
-    cloud->reserve(expected);
-    pixel_of_point.reserve(expected);
-    for (int v = 0; v < h; v += s) {
-      for (int u = 0; u < w; u += s) {
-        const float z = depth_m.at(u, v);
-        if (!valid_depth(z, params)) continue;
-        const Eigen::Vector3d p = k.back_project(u, v, z);
-        cloud->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())));
-        pixel_of_point.push_back(v * w + u);
-      }
-    }
-    cloud->width = static_cast<std::uint32_t>(cloud->size());
-    cloud->height = 1;
-    cloud->is_dense = true;
-  }
-  result.cloud_size = static_cast<int>(cloud->size());
-  result.labels = Image<std::uint8_t>(w, h, 1, kLabelNoPoint);
-  for (const int pix : pixel_of_point) result.labels.data[static_cast<std::size_t>(pix)] = kLabelKept;
+};
 
-  // Hui et al., sec. III-B: remove the dominant planes (table, mounting plate, ...) by RANSAC, the
-  // largest first, each only if it is large enough and is not a face of the object itself.
+PixelCloud back_project_grid(const DepthImage& depth_m, const CameraIntrinsics& k, const ObjectSelectionParams& params) {
+  const int w = depth_m.width, h = depth_m.height, s = params.pixel_stride;
+  PixelCloud pc;
+  const std::size_t expected = static_cast<std::size_t>((w + s - 1) / s) * ((h + s - 1) / s);
+  pc.cloud->reserve(expected);
+  pc.pixel_of_point.reserve(expected);
+  for (int v = 0; v < h; v += s) {
+    for (int u = 0; u < w; u += s) {
+      const float z = depth_m.at(u, v);
+      if (!valid_depth(z, params)) continue;
+      const Eigen::Vector3d p = k.back_project(u, v, z);
+      pc.cloud->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())));
+      pc.pixel_of_point.push_back(v * w + u);
+    }
+  }
+  pc.cloud->width = static_cast<std::uint32_t>(pc.cloud->size());
+  pc.cloud->height = 1;
+  pc.cloud->is_dense = true;
+  return pc;
+}
+
+// Hui et al., sec. III-B: remove the dominant planes (table, mounting plate, ...) by RANSAC, the
+// largest first, each only if it is large enough and is not a face of the object itself. Labels the
+// planes' pixels and records the planes and why removal stopped in `result`.
+void remove_planes(PixelCloud& pc, const ObjectSelectionParams& params, ObjectSelection& result) {
+  auto& cloud = pc.cloud;
+  auto& pixel_of_point = pc.pixel_of_point;
   const std::size_t min_inliers = std::max<std::size_t>(
       static_cast<std::size_t>(params.min_plane_inliers),
       static_cast<std::size_t>(std::ceil(params.min_plane_fraction * static_cast<double>(result.cloud_size))));
@@ -250,6 +214,63 @@ ObjectSelection select_object(const DepthImage& depth_m, const CameraIntrinsics&
     cloud = std::move(next);
     pixel_of_point = std::move(next_pixels);
   }
+
+}
+
+}  // namespace
+
+ObjectSelection select_object(const DepthImage& depth_m, const CameraIntrinsics& k, Eigen::Vector2d fixation_px,
+                              const ObjectSelectionParams& params) {
+  validate(depth_m, k, params);
+  const int w = depth_m.width;
+  const int h = depth_m.height;
+  ObjectSelection result;
+
+  // Hui et al., sec. III-A: the 2-D fixation point, rounded to the nearest pixel.
+  if (!std::isfinite(fixation_px.x()) || !std::isfinite(fixation_px.y()) ||
+      std::abs(fixation_px.x()) > 1e9 || std::abs(fixation_px.y()) > 1e9) {
+    return fail(std::move(result), SelectionStatus::kFixationOutsideImage, "fixation point is not a finite pixel");
+  }
+  const int fu = static_cast<int>(std::floor(fixation_px.x() + 0.5));
+  const int fv = static_cast<int>(std::floor(fixation_px.y() + 0.5));
+  if (fu < 0 || fu >= w || fv < 0 || fv >= h) {
+    std::ostringstream msg;
+    msg << "fixation pixel (" << fixation_px.x() << ", " << fixation_px.y() << ") is outside the " << w << "x" << h
+        << " image";
+    return fail(std::move(result), SelectionStatus::kFixationOutsideImage, msg.str());
+  }
+
+  // Nearest pixel with valid depth within the search radius (the fixation pixel itself if valid).
+  {
+    const int r = params.fixation_search_radius_px;
+    int best_d2 = std::numeric_limits<int>::max();
+    for (int v = std::max(0, fv - r); v <= std::min(h - 1, fv + r); ++v) {
+      for (int u = std::max(0, fu - r); u <= std::min(w - 1, fu + r); ++u) {
+        const int d2 = (u - fu) * (u - fu) + (v - fv) * (v - fv);
+        if (d2 > r * r || d2 >= best_d2 || !valid_depth(depth_m.at(u, v), params)) continue;
+        best_d2 = d2;
+        result.fixation_pixel = {u, v};
+      }
+    }
+    if (best_d2 == std::numeric_limits<int>::max()) {
+      std::ostringstream msg;
+      msg << "no valid depth within " << r << " px of fixation pixel (" << fu << ", " << fv << ")";
+      return fail(std::move(result), SelectionStatus::kNoDepthNearFixation, msg.str());
+    }
+  }
+  // Hui et al., sec. III-A: 2-D to 3-D mapping with the depth camera's intrinsics (eq. 15).
+  const int pu = result.fixation_pixel.x();
+  const int pv = result.fixation_pixel.y();
+  result.fixation_point = k.back_project(pu, pv, depth_m.at(pu, pv));
+
+  // Back-project every valid pixel on the stride grid.
+  PixelCloud pc = back_project_grid(depth_m, k, params);
+  const auto& cloud = pc.cloud;
+  const auto& pixel_of_point = pc.pixel_of_point;
+  result.cloud_size = static_cast<int>(cloud->size());
+  result.labels = Image<std::uint8_t>(w, h, 1, kLabelNoPoint);
+  for (const int pix : pixel_of_point) result.labels.data[static_cast<std::size_t>(pix)] = kLabelKept;
+  remove_planes(pc, params, result);
 
   // Hui et al., sec. III-B: the k nearest points to the 3-D fixation point, via a k-d tree.
   const int kn = params.k_neighbours;

@@ -122,7 +122,28 @@ std::vector<std::string> probe_values(const SweepParameter& p) {
 
 }  // namespace
 
-Sweep load_sweep(const fs::path& file, bool validate) {
+namespace {
+
+// The sweep file being read: its name for messages, its YAML, the keys fixed and swept so far.
+struct SweepFile {
+  std::string f;
+  fs::path folder;
+  YAML::Node root;
+  std::set<std::string> fixed_keys, swept;
+  fs::path resolve(const std::string& p) const { return fs::path(p).is_absolute() ? fs::path(p) : folder / p; }
+
+  // A grid or random key: a key path not swept twice, not fixed, not the seed or the name.
+  void check_key(const YAML::Node& at, const std::string& section, const std::string& key) {
+    if (!is_key_path(key)) fail(f, at, section, "'" + key + "' is not a key path (letters, digits and '_' joined by '.')");
+    if (key == "seed") fail(f, at, section + ".seed", "the run seed is swept with 'seeds:' (a count or a list)");
+    if (key == "name") fail(f, at, section + ".name", "the scenario name cannot be swept");
+    if (swept.count(key)) fail(f, at, section + "." + key, "is swept twice (grid and random)");
+    if (fixed_keys.count(key)) fail(f, at, section + "." + key, "is also fixed in 'set:'");
+    swept.insert(key);
+  }
+};
+
+YAML::Node read_sweep_yaml(const fs::path& file) {
   const std::string f = file.string();
   std::error_code ec;
   if (!fs::exists(file, ec)) throw ScenarioError(f + ": no such sweep file");
@@ -141,13 +162,13 @@ Sweep load_sweep(const fs::path& file, bool validate) {
     if (!kKeys.count(kv.first.as<std::string>()))
       fail(f, kv.first, "", "unknown key '" + kv.first.as<std::string>() +
                                 "' (expected name, scenario, seed, set, grid, random, draws, seeds, timeout)");
+  return root;
+}
 
-  Sweep sw;
-  sw.file = file;
-  const fs::path folder = file.parent_path();
-  const auto resolve = [&](const std::string& p) { return fs::path(p).is_absolute() ? fs::path(p) : folder / p; };
-
-  // name, seed, timeout
+// name, seed, timeout, set.
+void read_header(SweepFile& in, const fs::path& file, Sweep& sw) {
+  const std::string& f = in.f;
+  const YAML::Node& root = in.root;
   sw.name = file.stem().string();
   if (const YAML::Node n = root["name"]) {
     if (!n.IsScalar() || n.Scalar().empty()) fail(f, n, "name", "expected a non-empty string, got " + describe(n));
@@ -177,25 +198,18 @@ Sweep load_sweep(const fs::path& file, bool validate) {
       sw.fixed.push_back(key + "=" + yaml_text(kv.second));
     }
   }
-  std::set<std::string> fixed_keys;
-  for (const auto& s : sw.fixed) fixed_keys.insert(s.substr(0, s.find('=')));
+  for (const auto& s : sw.fixed) in.fixed_keys.insert(s.substr(0, s.find('=')));
+}
 
-  // grid and random keys
-  std::set<std::string> swept;
-  const auto check_key = [&](const YAML::Node& at, const std::string& section, const std::string& key) {
-    if (!is_key_path(key)) fail(f, at, section, "'" + key + "' is not a key path (letters, digits and '_' joined by '.')");
-    if (key == "seed") fail(f, at, section + ".seed", "the run seed is swept with 'seeds:' (a count or a list)");
-    if (key == "name") fail(f, at, section + ".name", "the scenario name cannot be swept");
-    if (swept.count(key)) fail(f, at, section + "." + key, "is swept twice (grid and random)");
-    if (fixed_keys.count(key)) fail(f, at, section + "." + key, "is also fixed in 'set:'");
-    swept.insert(key);
-  };
+void read_grid(SweepFile& in, Sweep& sw) {
+  const std::string& f = in.f;
+  const YAML::Node& root = in.root;
   if (const YAML::Node g = root["grid"]) {
     if (!g.IsMap()) fail(f, g, "grid", "expected a mapping of scenario keys to lists of values, got " + describe(g));
     if (g.size() == 0) fail(f, g, "grid", "empty grid: give at least one key with a list of values (or leave grid out)");
     for (const auto& kv : g) {
       const std::string key = kv.first.as<std::string>();
-      check_key(kv.first, "grid", key);
+      in.check_key(kv.first, "grid", key);
       SweepParameter p;
       p.key = key;
       p.kind = SweepParameter::Kind::kGrid;
@@ -212,6 +226,12 @@ Sweep load_sweep(const fs::path& file, bool validate) {
       sw.parameters.push_back(p);
     }
   }
+}
+
+// random keys and draws.
+void read_random(SweepFile& in, Sweep& sw) {
+  const std::string& f = in.f;
+  const YAML::Node& root = in.root;
   const YAML::Node draws = root["draws"];
   if (const YAML::Node r = root["random"]) {
     if (!r.IsMap()) fail(f, r, "random", "expected a mapping of scenario keys to {uniform: [lo, hi]}, {int: [lo, hi]} or {choice: [...]}");
@@ -219,7 +239,7 @@ Sweep load_sweep(const fs::path& file, bool validate) {
     for (const auto& kv : r) {
       const std::string key = kv.first.as<std::string>();
       const std::string where = "random." + key;
-      check_key(kv.first, "random", key);
+      in.check_key(kv.first, "random", key);
       if (key == "scenario") fail(f, kv.first, where, "the base scenario is swept in grid:, not drawn");
       const YAML::Node spec = kv.second;
       if (!spec.IsMap() || spec.size() != 1)
@@ -265,6 +285,11 @@ Sweep load_sweep(const fs::path& file, bool validate) {
     sw.draws = static_cast<std::size_t>(v);
   }
 
+}
+
+void read_seeds(const SweepFile& in, Sweep& sw) {
+  const std::string& f = in.f;
+  const YAML::Node& root = in.root;
   // seeds: a count (seed, seed + 1, ...) or a list; none: the scenario's own seed
   if (const YAML::Node n = root["seeds"]) {
     long long v;
@@ -286,6 +311,12 @@ Sweep load_sweep(const fs::path& file, bool validate) {
     }
   }
 
+}
+
+// The base scenarios (as written -> loaded with the fixed settings) and their names in order.
+std::map<std::string, Scenario> load_bases(const SweepFile& in, const Sweep& sw, std::vector<std::string>& base_names) {
+  const std::string& f = in.f;
+  const YAML::Node& root = in.root;
   // The base scenarios: the file's `scenario`, or each value of grid.scenario.
   const SweepParameter* scenario_param = nullptr;
   for (const auto& p : sw.parameters)
@@ -296,36 +327,42 @@ Sweep load_sweep(const fs::path& file, bool validate) {
   if (base_node && (!base_node.IsScalar() || base_node.Scalar().empty()))
     fail(f, base_node, "scenario", "expected a scenario file name, got " + describe(base_node));
   std::map<std::string, Scenario> bases;  // as written -> loaded with the fixed settings
-  const std::vector<std::string> base_names = scenario_param ? scenario_param->values : std::vector<std::string>{base_node.Scalar()};
+  base_names = scenario_param ? scenario_param->values : std::vector<std::string>{base_node.Scalar()};
   for (const auto& b : base_names) {
     const YAML::Node at = scenario_param ? root["grid"]["scenario"] : base_node;
     const std::string key = scenario_param ? "grid.scenario" : "scenario";
     try {
-      bases.emplace(b, load_scenario(resolve(b), {{}, sw.fixed}));
+      bases.emplace(b, load_scenario(in.resolve(b), {{}, sw.fixed}));
     } catch (const ScenarioError& e) {
       fail(f, at, sw.fixed.empty() ? key : key + " with set", e.what());
     }
   }
+  return bases;
+}
 
+void validate_swept_values(const SweepFile& in, const Sweep& sw, const std::map<std::string, Scenario>& bases) {
+  const std::string& f = in.f;
   // Each swept value on its own, with the fixed settings, on every base scenario.
-  if (validate) {
-    for (const auto& p : sw.parameters) {
-      if (p.key == "scenario") continue;
-      const std::string section = p.kind == SweepParameter::Kind::kGrid ? "grid." : "random.";
-      for (const auto& v : probe_values(p))
-        for (const auto& [name, base] : bases) {
-          std::vector<std::string> settings = sw.fixed;
-          settings.push_back(p.key + "=" + v);
-          try {
-            load_scenario(resolve(name), {{}, settings});
-          } catch (const ScenarioError& e) {
-            throw ScenarioError(f + ":" + std::to_string(p.line) + ": " + section + p.key + ": value '" + v + "': " + e.what());
-          }
+  for (const auto& p : sw.parameters) {
+    if (p.key == "scenario") continue;
+    const std::string section = p.kind == SweepParameter::Kind::kGrid ? "grid." : "random.";
+    for (const auto& v : probe_values(p))
+      for (const auto& [name, base] : bases) {
+        std::vector<std::string> settings = sw.fixed;
+        settings.push_back(p.key + "=" + v);
+        try {
+          load_scenario(in.resolve(name), {{}, settings});
+        } catch (const ScenarioError& e) {
+          throw ScenarioError(f + ":" + std::to_string(p.line) + ": " + section + p.key + ": value '" + v + "': " + e.what());
         }
-    }
+      }
   }
+}
 
-  // Expansion: seed-major (an interrupted or partial sweep has covered every point evenly), then grid
+// The runs: seed-major, then grid points, then random draws; each with its id.
+void expand_runs(const SweepFile& in, Sweep& sw, const std::map<std::string, Scenario>& bases, const std::vector<std::string>& base_names) {
+  const std::string& f = in.f;
+  // Seed-major (an interrupted or partial sweep has covered every point evenly), then grid
   // points (first key outermost), then random draws.
   std::size_t grid_points = 1;
   for (const auto& p : sw.parameters)
@@ -363,7 +400,7 @@ Sweep load_sweep(const fs::path& file, bool validate) {
         else
           run.settings.push_back(p.key + "=" + v);
       }
-      run.scenario = resolve(base_name);
+      run.scenario = in.resolve(base_name);
       run.seed = sw.seeds.empty() ? bases.at(base_name).seed : sw.seeds[s];
       // The id: a hash of everything that makes the run what it is.
       std::string identity = "scenario=" + base_name + "\n";
@@ -376,19 +413,36 @@ Sweep load_sweep(const fs::path& file, bool validate) {
       if (!ids.insert(run.id).second) throw ScenarioError(f + ": two runs have the id " + run.id + " (duplicate runs?)");
       sw.runs.push_back(std::move(run));
     }
+}
 
-  // Every run, fully resolved, before any starts.
-  if (validate) {
-    for (const SweepRun& run : sw.runs) {
-      try {
-        load_scenario(run.scenario, run.overrides());
-      } catch (const ScenarioError& e) {
-        std::string what;
-        for (const auto& [k, v] : run.parameters) what += (what.empty() ? "" : ", ") + k + "=" + v;
-        throw ScenarioError(f + ": run " + run.id + " (" + what + (what.empty() ? "" : ", ") + "seed " + std::to_string(run.seed) + "): " + e.what());
-      }
+void validate_runs(const std::string& f, const Sweep& sw) {
+  for (const SweepRun& run : sw.runs) {
+    try {
+      load_scenario(run.scenario, run.overrides());
+    } catch (const ScenarioError& e) {
+      std::string what;
+      for (const auto& [k, v] : run.parameters) what += (what.empty() ? "" : ", ") + k + "=" + v;
+      throw ScenarioError(f + ": run " + run.id + " (" + what + (what.empty() ? "" : ", ") + "seed " + std::to_string(run.seed) + "): " + e.what());
     }
   }
+}
+
+}  // namespace
+
+Sweep load_sweep(const fs::path& file, bool validate) {
+  SweepFile in{file.string(), file.parent_path(), read_sweep_yaml(file), {}, {}};
+  Sweep sw;
+  sw.file = file;
+  read_header(in, file, sw);
+  read_grid(in, sw);
+  read_random(in, sw);
+  read_seeds(in, sw);
+  std::vector<std::string> base_names;
+  const std::map<std::string, Scenario> bases = load_bases(in, sw, base_names);
+  // Each swept value on its own, then every run fully resolved, before any starts.
+  if (validate) validate_swept_values(in, sw, bases);
+  expand_runs(in, sw, bases, base_names);
+  if (validate) validate_runs(in.f, sw);
   return sw;
 }
 

@@ -1,24 +1,38 @@
 #include "core/task.hpp"
 
-#include "tasks/camera_accuracy/camera_accuracy.hpp"
+#include <stdexcept>
+
+#include "core/task_type.hpp"
 #include "twinrig/sim/simulated_manipulator.hpp"
 
 namespace twinrig::scenarios {
 
-std::unique_ptr<Task> make_manipulator_tracking(const Scenario& sc, sim::MujocoWorld& world);
-std::unique_ptr<Task> make_squeeze(const Scenario& sc, sim::MujocoWorld& world);
-std::unique_ptr<Task> make_gesture_counting(const Scenario& sc, sim::MujocoWorld& world);
-std::unique_ptr<Task> make_card_recognition(const Scenario& sc, sim::MujocoWorld& world);
-std::unique_ptr<Task> make_pick_and_place(const Scenario& sc, sim::MujocoWorld& world);
+const std::vector<const TaskType*>& task_types() {
+  static const std::vector<const TaskType*> types{&camera_accuracy_task, &card_recognition_task, &gesture_counting_task,
+                                                  &manipulator_tracking_task, &pick_and_place_task, &squeeze_task};
+  return types;
+}
+
+const TaskType& find_task_type(std::string_view name) {
+  for (const TaskType* t : task_types())
+    if (t->name == name) return *t;
+  throw std::invalid_argument("unknown task type '" + std::string(name) + "'");
+}
+
+std::vector<std::string> Scenario::metric_names() const {
+  for (const TaskType* t : task_types())
+    if (t->name == task_type) return t->metric_names(*this);
+  return {};
+}
 
 std::unique_ptr<Task> make_task(const Scenario& sc, sim::MujocoWorld& world) {
-  if (sc.task_type == "camera_accuracy") return std::make_unique<CameraAccuracyScorer>(sc, world);
-  if (sc.task_type == "manipulator_tracking") return make_manipulator_tracking(sc, world);
-  if (sc.task_type == "squeeze") return make_squeeze(sc, world);
-  if (sc.task_type == "gesture_counting") return make_gesture_counting(sc, world);
-  if (sc.task_type == "card_recognition") return make_card_recognition(sc, world);
-  if (sc.task_type == "pick_and_place") return make_pick_and_place(sc, world);
-  throw ScenarioError(sc.file.string() + ": task.type: unknown task '" + sc.task_type + "'");
+  const TaskType* type = nullptr;
+  try {
+    type = &find_task_type(sc.task_type);
+  } catch (const std::invalid_argument&) {
+    throw ScenarioError(sc.file.string() + ": task.type: unknown task '" + sc.task_type + "'");
+  }
+  return type->make(sc, world);
 }
 
 sim::SimulatedManipulatorConfig manipulator_device_config(const ManipulatorRig& rig, std::uint64_t seed) {

@@ -1,0 +1,122 @@
+#include "core/schema.hpp"
+
+#include <algorithm>
+#include <cctype>
+
+namespace twinrig::scenarios {
+
+bool is_identifier(const std::string& s, std::string_view extra) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [&](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || extra.find(c) != std::string_view::npos;
+  });
+}
+
+bool path_exists(const std::filesystem::path& p) {
+  std::error_code ec;
+  return std::filesystem::exists(p, ec);
+}
+bool folder_exists(const std::filesystem::path& p) {
+  std::error_code ec;
+  return std::filesystem::is_directory(p, ec);
+}
+
+void read_manipulator_rig(Section& t, const std::filesystem::path& file, double timestep_s, ManipulatorRig& rig) {
+  const std::string urdf = t.text("urdf", std::nullopt);
+  rig.urdf = resolve_against(file, urdf);
+  if (!path_exists(rig.urdf)) t.fail_key("urdf", "URDF file '" + rig.urdf.string() + "' does not exist");
+  rig.control_rate_hz = t.number("control_rate", rig.control_rate_hz, 0.0, 100000.0, true);
+  if (rig.control_rate_hz * timestep_s > 1.0 + 1e-9)
+    t.fail_key("control_rate", "control rate exceeds the physics rate (1 / physics.timestep)");
+  rig.pressure_noise_pa = t.number("pressure_noise", rig.pressure_noise_pa, 0.0, 1e5);
+  Section g = t.section("gains");
+  control::PneumaticServoGains& k = rig.gains;
+  k.kp = g.number("kp", k.kp, 0.0, 1e6);
+  k.ki = g.number("ki", k.ki, 0.0, 1e8);
+  k.kv = g.number("kv", k.kv, 0.0, 1e5);
+  k.kvff = g.number("kvff", k.kvff, 0.0, 1e5);
+  k.kaff = g.number("kaff", k.kaff, 0.0, 1e4);
+  k.kf = g.number("kf", k.kf, 0.0, 10.0);
+  k.dead_zone_comp = g.number("dead_zone_comp", k.dead_zone_comp, 0.0, 5.0);
+  k.integral_limit = g.number("integral_limit", k.integral_limit, 0.0, 1.0);
+  k.velocity_filter_hz = g.number("velocity_filter_hz", k.velocity_filter_hz, 0.0, 1e4, true);
+  k.pressure_highpass_hz = g.number("pressure_highpass_hz", k.pressure_highpass_hz, 0.0, 1e3, true);
+  g.finish();
+  Section p = t.section("pneumatics");
+  sim::PneumaticCylinderParams& c = rig.cylinder;
+  c.supply_pressure = p.number("supply_pressure", c.supply_pressure, 1.5e5, 1.2e6);
+  c.coulomb_friction = p.number("coulomb_friction", c.coulomb_friction, 0.0, 500.0);
+  c.static_friction = p.number("static_friction", c.static_friction, 0.0, 500.0);
+  if (c.static_friction < c.coulomb_friction) p.fail_key("static_friction", "must not be below coulomb_friction");
+  c.spool_time_constant = p.number("spool_time_constant", c.spool_time_constant, 0.0, 1.0, true);
+  c.dead_volume_1 = c.dead_volume_2 = p.number("dead_volume", c.dead_volume_1, 0.0, 1e-3, true);
+  p.finish();
+}
+
+sim::StructuredLightConfig read_sensor(Section& s, sim::StructuredLightConfig c) {
+  c.baseline_m = s.number("baseline", c.baseline_m, -1.0, 1.0);
+  c.quantise_disparity = s.boolean("quantise_disparity", c.quantise_disparity);
+  c.disparity_step_px = s.number("disparity_step", c.disparity_step_px, 0.0, 10.0, true);
+  c.ir_focal_px = s.number("ir_focal", c.ir_focal_px, 0.0, 5000.0);
+  c.axial_noise = s.boolean("axial_noise", c.axial_noise);
+  c.lateral_noise = s.boolean("lateral_noise", c.lateral_noise);
+  c.grazing_holes = s.boolean("grazing_holes", c.grazing_holes);
+  c.max_incidence_deg = s.number("max_incidence_deg", c.max_incidence_deg, 0.0, 90.0, true);
+  c.shadows = s.boolean("shadows", c.shadows);
+  c.range_limits = s.boolean("range_limits", c.range_limits);
+  c.min_range_m = s.number("min_range", c.min_range_m, 0.0, 100.0);
+  c.max_range_m = s.number("max_range", c.max_range_m, 0.0, 100.0, true);
+  if (c.min_range_m >= c.max_range_m) s.fail_key("max_range", "must be greater than min_range");
+  return c;
+}
+
+sim::PhotometricConfig read_photometric(Section& p) {
+  sim::PhotometricConfig c;
+  if (p.has("preset")) c = sim::photometric_preset(p.choice("preset", std::nullopt, sim::photometric_preset_names()));
+  c.enabled = p.boolean("enabled", true);
+  c.blur = p.boolean("blur", c.blur);
+  c.blur_sigma_px = p.number("blur_sigma", c.blur_sigma_px, 0.0, 20.0);
+  c.vignetting = p.boolean("vignetting", c.vignetting);
+  c.vignetting_strength = p.number("vignetting_strength", c.vignetting_strength, 0.0, 1.0);
+  c.exposure = p.number("exposure", c.exposure, 0.0, 100.0, true);
+  c.analog_gain = p.number("analog_gain", c.analog_gain, 1.0, 64.0);
+  c.auto_exposure = p.boolean("auto_exposure", c.auto_exposure);
+  c.ae_target = p.number("ae_target", c.ae_target, 0.0, 0.99, true);
+  c.ae_speed = p.number("ae_speed", c.ae_speed, 0.0, 1.0, true);
+  c.exposure_min = p.number("exposure_min", c.exposure_min, 0.0, 100.0, true);
+  c.exposure_max = p.number("exposure_max", c.exposure_max, 0.0, 100.0, true);
+  if (c.exposure_max < c.exposure_min) p.fail_key("exposure_max", "must not be below exposure_min");
+  c.noise = p.boolean("noise", c.noise);
+  c.full_well_e = p.number("full_well", c.full_well_e, 1.0, 1e7);
+  c.read_noise_e = p.number("read_noise", c.read_noise_e, 0.0, 1e4);
+  c.quantise_raw = p.boolean("quantise_raw", c.quantise_raw);
+  c.adc_bits = static_cast<int>(p.integer("adc_bits", c.adc_bits, 8, 16));
+  c.white_balance = p.boolean("white_balance", c.white_balance);
+  const std::array<double, 3> wb = p.point("white_balance_gains", c.white_balance_gains, 8.0);
+  for (std::size_t i = 0; i < 3; ++i)
+    if (!(wb[i] > 0)) p.fail_key("white_balance_gains", "element " + std::to_string(i) + " must be > 0");
+  c.white_balance_gains = wb;
+  c.bayer = p.boolean("bayer", c.bayer);
+  static const char* kPatterns[] = {"rggb", "bggr", "grbg", "gbrg"};
+  const std::string pattern = p.choice("pattern", kPatterns[static_cast<int>(c.pattern)], {"rggb", "bggr", "grbg", "gbrg"});
+  for (int i = 0; i < 4; ++i)
+    if (pattern == kPatterns[i]) c.pattern = static_cast<sim::BayerPattern>(i);
+  c.demosaic = p.choice("demosaic", c.demosaic == sim::DemosaicMethod::kBilinear ? "bilinear" : "edge_aware",
+                        {"bilinear", "edge_aware"}) == "bilinear"
+                   ? sim::DemosaicMethod::kBilinear
+                   : sim::DemosaicMethod::kEdgeAware;
+  c.tone_curve = p.boolean("tone_curve", c.tone_curve);
+  c.tone_contrast = p.number("tone_contrast", c.tone_contrast, -1.0, 1.0);
+  c.tone_knee = p.number("tone_knee", c.tone_knee, 0.0, 1.0, true);
+  c.tone_knee_slope = p.number("tone_knee_slope", c.tone_knee_slope, 0.0, 1.0, true);
+  c.jpeg = p.boolean("jpeg", c.jpeg);
+  c.jpeg_quality = static_cast<int>(p.integer("jpeg_quality", c.jpeg_quality, 1, 100));
+  p.finish();
+  return c;
+}
+
+std::filesystem::path resolve_against(const std::filesystem::path& file, const std::string& text) {
+  const std::filesystem::path p(text);
+  return p.is_absolute() ? p : file.parent_path() / p;
+}
+
+}  // namespace twinrig::scenarios
