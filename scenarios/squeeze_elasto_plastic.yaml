@@ -5,7 +5,8 @@ seed: 1
 model: ../models/squeeze_rig.xml
 duration: 12.0
 physics: {timestep: 0.001}
-camera: {name: kinect, fx: 525, fy: 525, cx: 319.5, cy: 239.5, rate: 30, shadows: true}
+camera: {name: kinect, fx: 525, fy: 525, cx: 319.5, cy: 239.5, rate: 30, shadows: true,
+         photometric: {preset: kinect_v1}}   # the Kinect's colour sensor (docs/camera_model.md)
 sensor: {min_range: 0.4, ir_focal: 591}   # Kinect near mode; disparity in the IR camera (docs/camera_model.md)
 task:
   type: squeeze

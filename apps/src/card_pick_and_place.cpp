@@ -169,20 +169,31 @@ void CardPickAndPlace::next_pick() {
   phase_ = Phase::kApproach;
 }
 
-// Asks the operator, counts the fingers on the webcam's frame (0 without a frame), saves the view.
+// Asks the operator and counts the fingers on the webcam's frame (0 without a frame); a count that names
+// no numbered card is asked again, up to gesture_attempts showings. Saves every view: gesture_<pick>.png,
+// then gesture_<pick>_<showing>.png for the showings asked again.
 int CardPickAndPlace::read_gesture(std::size_t index) {
   std::vector<std::string> labels;
   for (const auto& c : cards_) labels.push_back(c.label);
-  person_.ask_for_card(labels);
-  const std::optional<perception::ColourImage> view = webcam_.capture();
+  const int numbered = static_cast<int>(std::min<std::size_t>(cards_.size(), 5));
+  int fingers = 0;
+  for (int showing = 1; showing <= std::max(1, params_.gesture_attempts); ++showing) {
+    if (showing == 1)
+      person_.ask_for_card(labels);
+    else
+      person_.ask_again();
+    const std::optional<perception::ColourImage> view = webcam_.capture();
+    if (!view) break;
+    const perception::GestureResult g = perception::count_fingers(*view, params_.gestures);
+    fingers = g.fingers;
+    cv::Mat img = to_bgr(*view);
+    cv::putText(img, "counted " + std::to_string(g.fingers), {12, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.8, {0, 0, 255}, 2, cv::LINE_AA);
+    if (g.hand_found) cv::circle(img, pixel(g.palm_centre_px), static_cast<int>(g.palm_radius_px), {0, 255, 0}, 2, cv::LINE_AA);
+    save_image("gesture_" + std::to_string(index + 1) + (showing == 1 ? "" : "_" + std::to_string(showing)), from_bgr(img));
+    if (fingers >= 1 && fingers <= numbered) break;
+  }
   person_.end_request();
-  if (!view) return 0;
-  const perception::GestureResult g = perception::count_fingers(*view, params_.gestures);
-  cv::Mat img = to_bgr(*view);
-  cv::putText(img, "counted " + std::to_string(g.fingers), {12, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.8, {0, 0, 255}, 2, cv::LINE_AA);
-  if (g.hand_found) cv::circle(img, pixel(g.palm_centre_px), static_cast<int>(g.palm_radius_px), {0, 255, 0}, 2, cv::LINE_AA);
-  save_image("gesture_" + std::to_string(index + 1), from_bgr(img));
-  return g.fingers;
+  return fingers;
 }
 
 // The pick's state machine, at the control rate.

@@ -50,9 +50,9 @@ PhotometricConfig photometric_preset(std::string_view name) {
     c.blur_sigma_px = 0.8;
     c.vignetting_strength = 0.4;
     c.auto_exposure = true;
-    c.full_well_e = 25000.0;
-    c.read_noise_e = 32.0;
-    c.tone_contrast = 0.4;
+    c.full_well_e = 50000.0;
+    c.read_noise_e = 150.0;
+    c.tone_contrast = 0.7;
     c.adc_bits = 10;
     c.pattern = BayerPattern::kRggb;
     c.demosaic = DemosaicMethod::kBilinear;

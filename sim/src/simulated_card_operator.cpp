@@ -1,6 +1,7 @@
 #include "twinrig/sim/simulated_card_operator.hpp"
 
 #include <algorithm>
+#include <stdexcept>
 
 namespace twinrig::sim {
 namespace {
@@ -12,12 +13,17 @@ constexpr std::array<std::array<double, 3>, 5> kSkinTones{{{0.93, 0.76, 0.65}, {
 }  // namespace
 
 SimulatedWebcam::SimulatedWebcam(MujocoWorld& world, const std::string& camera, const perception::CameraIntrinsics& k,
-                                 const RenderSettings& settings)
-    : renderer_(world, camera, k, settings) {}
+                                 const RenderSettings& settings, const PhotometricConfig& photometric, std::uint64_t seed)
+    : renderer_(world, camera, k, settings), photometric_(photometric, seed) {}
 
 std::optional<perception::ColourImage> SimulatedWebcam::capture() {
+  // Frames the auto exposure watches before the one taken (gesture_counting's figure).
+  constexpr int kSettleFrames = 10;
   renderer_.render(frame_);
-  return frame_.colour;
+  perception::ColourImage image = frame_.colour;
+  photometric_.settle_exposure(image, kSettleFrames);
+  photometric_.apply(image, captures_++, renderer_.intrinsics().fx);
+  return image;
 }
 
 SimulatedCardOperator::SimulatedCardOperator(MujocoWorld& world, std::string webcam, std::vector<std::string> wanted,
@@ -36,12 +42,22 @@ void SimulatedCardOperator::ask_for_card(const std::vector<std::string>& numbere
   if (!r.wanted.empty() && it != numbered_labels.end() && it - numbered_labels.begin() < 5)
     r.fingers_shown = static_cast<int>(it - numbered_labels.begin()) + 1;
   requests_.push_back(r);
+  raise_hand(requests_.back());
+}
+
+void SimulatedCardOperator::ask_again() {
+  if (requests_.empty()) throw std::logic_error("SimulatedCardOperator::ask_again before any ask_for_card");
+  raise_hand(requests_.back());
+}
+
+// A new pose drawn from the seed; the skin tone is drawn at the request's first showing and kept.
+void SimulatedCardOperator::raise_hand(Request& r) {
   // In this order: distance, right, up, roll (a call's arguments have no order of evaluation).
   const double distance = 0.55 + 0.05 * rng_.uniform(-1.0, 1.0), right = 0.04 * rng_.uniform(-1.0, 1.0);
   const double up = -0.04 + 0.02 * rng_.uniform(-1.0, 1.0), roll = 0.3 * rng_.uniform(-1.0, 1.0);
   const OperatorHandPose pose = hand_facing_camera(world_, webcam_, distance, right, up, roll);
-  const auto& skin = kSkinTones[rng_.below(kSkinTones.size())];
-  hand_.show(r.fingers_shown, pose, skin);
+  if (r.times_shown++ == 0) r.skin = rng_.below(kSkinTones.size());
+  hand_.show(r.fingers_shown, pose, kSkinTones[r.skin]);
 }
 
 void SimulatedCardOperator::end_request() { hand_.hide(); }

@@ -75,6 +75,7 @@ struct NoWebcam : perception::ColourCamera {
 struct SilentOperator : control::CardOperatorIO {
   void lay_out_cards() override {}
   void ask_for_card(const std::vector<std::string>&) override {}
+  void ask_again() override {}
   void end_request() override {}
 };
 

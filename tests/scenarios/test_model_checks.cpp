@@ -118,7 +118,7 @@ TEST(ModelChecks, NamesGivenByScenarioKeysAreReportedAtThoseKeys) {
   const fs::path squeeze = kSource / "scenarios/squeeze_elastic.yaml";
   EXPECT_NE(load_error(gesture, {"task.webcam.name=nocam"}).find(": task.webcam.name: the model "), std::string::npos);
   EXPECT_NE(load_error(gesture, {"task.webcam.name=nocam"}).find("has no camera named 'nocam'"), std::string::npos);
-  EXPECT_NE(load_error(pick, {"task.webcam=nocam"}).find(": task.webcam: the model "), std::string::npos);
+  EXPECT_NE(load_error(pick, {"task.webcam.name=nocam"}).find(": task.webcam.name: the model "), std::string::npos);
   EXPECT_NE(load_error(cards, {"camera.name=kinect"}).find(": camera.name: the model "), std::string::npos);
   EXPECT_NE(load_error(squeeze, {"camera.name=xtion2"}).find("camera.name: the model "), std::string::npos);
   EXPECT_NE(load_error(squeeze, {"camera.name=xtion2"}).find("has no camera named 'xtion2'"), std::string::npos);

@@ -37,6 +37,23 @@ TEST(PickAndPlaceScenario, CalibratesRecognisesCountsPicksAndPlaces) {
   EXPECT_LT(m.at("placement.error_mm.max"), 3.0);
   EXPECT_TRUE(fs::exists(out / "cards_labelled.png"));
   EXPECT_TRUE(fs::exists(out / "gesture_1.png"));
+  // Seed 1's second wish (three fingers) reads 5 at its first showing through the webcam model: a count
+  // that names no numbered card, so the program asks again and reads 3 (gesture_2_2.png).
+  EXPECT_EQ(m.at("gesture.asked_again"), 1);
+  EXPECT_TRUE(fs::exists(out / "gesture_2_2.png"));
+  fs::remove_all(out);
+}
+
+TEST(PickAndPlaceScenario, WithoutAskingAgainTheMisreadWishIsLost) {
+  const fs::path out = fs::temp_directory_path() / ("twinrig_pick_and_place_once_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  const auto sc = scenarios::load_scenario(kScenario, {{}, {"task.gesture_attempts=1"}});
+  const auto r = scenarios::run_scenario(sc, {out, false, false, std::nullopt});
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  EXPECT_FALSE(r.passed());
+  EXPECT_EQ(r.metrics.at("gesture.asked_again"), 0);
+  EXPECT_EQ(r.metrics.at("gesture.correct"), 1);
+  EXPECT_EQ(r.metrics.at("picks.held"), 1);
   fs::remove_all(out);
 }
 
@@ -46,4 +63,6 @@ TEST(PickAndPlaceScenario, BadTaskKeysNameTheKey) {
   EXPECT_NE(error_of({"task.card_database=nowhere"}).find("task.card_database"), std::string::npos);
   EXPECT_NE(error_of({"task.cards_on_table=[KH, KH]"}).find("listed twice"), std::string::npos);
   EXPECT_NE(error_of({"task.settle=-1"}).find("task.settle"), std::string::npos);
+  EXPECT_NE(error_of({"task.gesture_attempts=0"}).find("task.gesture_attempts"), std::string::npos);
+  EXPECT_NE(error_of({"task.webcam=webcam"}).find("task.webcam"), std::string::npos);
 }

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -361,6 +362,46 @@ void keep_background_only(ColourImage& img, const ColourImage& background) {
     }
 }
 
+// The mean colours of the flat 8 x 8 blocks of `images`: every channel's plane-fit slope within 0.5
+// levels/px (NoiseCurve's flatness test) and no channel at 0 (blanked by keep_background_only).
+std::vector<std::array<std::uint8_t, 3>> flat_block_colours(const std::vector<ColourImage>& images) {
+  std::vector<std::array<std::uint8_t, 3>> out;
+  for (const ColourImage& img : images)
+    for (int by = 0; by + 8 <= img.height; by += 8)
+      for (int bx = 0; bx + 8 <= img.width; bx += 8) {
+        std::array<std::uint8_t, 3> colour{};
+        bool flat = true;
+        for (int k = 0; k < 3 && flat; ++k) {
+          double sum = 0, sx = 0, sy = 0;
+          int lowest = 255;
+          for (int y = 0; y < 8; ++y)
+            for (int x = 0; x < 8; ++x) {
+              const int v = img.at(bx + x, by + y, k);
+              sum += v, sx += (x - 3.5) * v, sy += (y - 3.5) * v;
+              lowest = std::min(lowest, v);
+            }
+          flat = lowest > 0 && std::abs(sx / 336.0) <= 0.5 && std::abs(sy / 336.0) <= 0.5;
+          colour[static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(std::lround(sum / 64));
+        }
+        if (flat) out.push_back(colour);
+      }
+  return out;
+}
+
+// A test chart of 40 x 40 px flat patches whose colours are drawn from `colours`.
+ColourImage chart_of(const std::vector<std::array<std::uint8_t, 3>>& colours, std::uint64_t seed) {
+  ColourImage img(640, 480, 3);
+  SplitMix rng{seed};
+  for (int py = 0; py < img.height; py += 40)
+    for (int px = 0; px < img.width; px += 40) {
+      const auto& c = colours[static_cast<std::size_t>(rng.uniform() * static_cast<double>(colours.size())) % colours.size()];
+      for (int y = py; y < py + 40; ++y)
+        for (int x = px; x < px + 40; ++x)
+          for (int k = 0; k < 3; ++k) img.at(x, y, k) = c[static_cast<std::size_t>(k)];
+    }
+  return img;
+}
+
 // `background`: when not empty, only the blocks where a frame shows it are measured.
 CurveComparison compare_with_real(const std::filesystem::path& folder, const std::string& ext, const std::string& preset,
                                   const std::filesystem::path& background = {}) {
@@ -371,16 +412,20 @@ CurveComparison compare_with_real(const std::filesystem::path& folder, const std
     if (e.path().extension() == ext) files.push_back(e.path());
   std::sort(files.begin(), files.end());
   const ColourImage bg = background.empty() ? ColourImage{} : load_rgb(background);
+  std::vector<ColourImage> images;
   for (const auto& f : files) {
-    ColourImage img = load_rgb(f);
-    if (!bg.empty()) keep_background_only(img, bg);
-    real.add(img);
+    images.push_back(load_rgb(f));
+    if (!bg.empty()) keep_background_only(images.back(), bg);
+    real.add(images.back());
   }
+  // The twin's charts take their colours from the real set's flat blocks, so that both curves mix
+  // channels and levels alike within a bin.
+  const auto colours = flat_block_colours(images);
   PhotometricConfig c = sim::photometric_preset(preset);
   c.auto_exposure = false;
   sim::PhotometricCamera cam(c, 1);
-  for (int f = 0; f < 30; ++f) {
-    ColourImage img = chart(100 + f);
+  for (int f = 0; f < 60; ++f) {
+    ColourImage img = chart_of(colours, 100 + f);
     cam.apply(img, f, 525);
     twin.add(img);
   }
@@ -456,12 +501,12 @@ TEST(PhotometricReal, NoiseCurvesMatchRealFrames) {
   std::vector<std::pair<std::string, CurveComparison>> sets;
   sets.emplace_back("Kinect v1 (TUM fr1, 30 frames) vs kinect_v1", compare_with_real(kinect, ".png", "kinect_v1"));
   sets.emplace_back("webcam (EPSRC-NUMBERS set 1, wall, 151 JPEGs) vs webcam", compare_with_real(webcam, ".jpg", "webcam", webcam / "background.jpg"));
-  // The aim was 10 % in every bin. The presets reach it on the overall level (mean ratio) but not bin
-  // by bin: the real Kinect curve has steps (80-96 low, 112-160 high, a drop at 160) that a smooth sensor
-  // and tone model does not follow, and the webcam's wall falls faster with level than the model. The
-  // bounds below are what the tuned presets achieve, so that a change that worsens the match fails
-  // (docs/camera_model.md, "Check against real frames").
-  const double worst_bound[] = {0.25, 0.20};
+  // The aim is 10 % in every bin. The webcam preset reaches it; the Kinect preset reaches it on the
+  // overall level but not bin by bin: the real Kinect curve has steps (80-96 low, 112-160 high, a drop at
+  // 160) that persist in the lower quantiles and that a smooth sensor and tone model does not follow. Its
+  // bound is what the preset achieves, so that a change for the worse fails (docs/camera_model.md,
+  // "Check against real frames").
+  const double worst_bound[] = {0.25, 0.10};
   for (std::size_t s = 0; s < sets.size(); ++s) {
     const auto& [name, cmp] = sets[s];
     EXPECT_GE(cmp.compared, 3) << name;

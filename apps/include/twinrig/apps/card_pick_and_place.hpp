@@ -62,6 +62,9 @@ struct CardPickAndPlaceParams {
   std::filesystem::path card_database;        ///< folder of card face PNGs <label>.png
   perception::CardDatabaseParams database_params;
   perception::GestureParams gestures;
+  /// Times the operator is asked to show a wish when the count names no numbered card (0, or more
+  /// than the cards numbered): the first showing included.
+  int gesture_attempts = 3;
 };
 
 /// The calibration routine: plans the visits of the calibration poses on the manipulator's path, takes

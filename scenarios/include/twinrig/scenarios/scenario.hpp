@@ -91,7 +91,8 @@ struct PickAndPlaceTask {
   /// Cards laid on the table at random from the seed (labels of model bodies card_<label>); the rest
   /// stay where the model parks them.
   std::vector<std::string> cards_on_table;
-  std::string webcam = "webcam";              ///< MJCF camera the operator's hand is shown to
+  std::string webcam = "webcam";              ///< MJCF camera the operator's hand is shown to (task.webcam.name)
+  sim::PhotometricConfig webcam_photometric;  ///< its photometric model (task.webcam.photometric); off by default
 };
 
 /// The squeeze task: the material paper's squeeze-release cycles of the Barrett hand on a deformable

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "core/task.hpp"
+#include "twinrig/perception/random.hpp"
 #include "twinrig/apps/card_pick_and_place.hpp"
 #include "twinrig/sim/card_layout.hpp"
 #include "twinrig/sim/rgbd_renderer.hpp"
@@ -43,6 +44,9 @@ sim::SuctionCupConfig suction_config(const sim::MujocoWorld& world) {
   for (const auto& label : sim::model_card_labels(world)) c.parts.push_back("card_" + label);
   return c;
 }
+
+// The webcam's noise stream, apart from the Xtion's (both derive from the scenario seed).
+constexpr std::uint64_t kWebcamStream = 0x776562636d;  // "webcm"
 
 // The gesture webcam renders the booth's soft shadows, as gesture_counting does (models/gesture_booth.xml).
 sim::RenderSettings webcam_settings() {
@@ -149,7 +153,8 @@ class PickAndPlaceScorer {
     const double nan = std::nan("");
     const auto& picks = program.picks();
     const auto& requests = person.requests();
-    double shown = 0, counted_right = 0, chosen_right = 0;
+    double shown = 0, counted_right = 0, chosen_right = 0, asked_again = 0;
+    for (const auto& r : requests) asked_again += std::max(0, r.times_shown - 1);
     for (std::size_t i = 0; i < picks.size() && i < requests.size(); ++i) {
       if (requests[i].fingers_shown < 1) continue;  // a fist: the wanted card was not offered
       ++shown;
@@ -158,6 +163,7 @@ class PickAndPlaceScorer {
     }
     metrics["gesture.shown"] = shown;
     metrics["gesture.correct"] = counted_right;
+    metrics["gesture.asked_again"] = asked_again;
     metrics["selection.correct"] = chosen_right;
     metrics["picks.attempted"] = static_cast<double>(picks.size());
     for (std::size_t i = 0; i < task_.wanted.size(); ++i) {
@@ -210,7 +216,7 @@ class PickAndPlace : public Task {
       : sc_(sc), world_(world), params_(program_params(sc.pick_and_place, world)),
         manipulator_(world, manipulator_device_config(sc.pick_and_place.rig, sc.seed)), suction_(world, suction_config(world)),
         webcam_(world, sc.pick_and_place.webcam, perception::CameraIntrinsics{640, 480, 554.0, 554.0, 319.5, 239.5, 0.0, 0.0},
-                webcam_settings()),
+                webcam_settings(), sc.pick_and_place.webcam_photometric, perception::splitmix64(sc.seed ^ kWebcamStream)),
         person_(world, sc.pick_and_place.webcam, sc.pick_and_place.wanted,
                 sim::random_card_layout(sc.pick_and_place.cards_on_table, sim::CardLayoutParams{}, sc.seed), sc.seed),
         program_(make_program()), scorer_(sc, world, suction_, params_.table_z_m) {

@@ -56,6 +56,7 @@ void read(Section& t, SchemaContext& ctx) {
   p.search_speed_m_s = t.number("search_speed", p.search_speed_m_s, 0.0, 1.0, true);
   p.vacuum_wait_s = t.number("vacuum_wait", p.vacuum_wait_s, 0.0, 10.0, true);
   p.release_wait_s = t.number("release_wait", p.release_wait_s, 0.0, 10.0, true);
+  p.gesture_attempts = static_cast<int>(t.integer("gesture_attempts", p.gesture_attempts, 1, 10));
   task.cards_on_table = t.strings("cards_on_table");
   if (task.cards_on_table.empty() || task.cards_on_table.size() > 5)
     t.fail_key("cards_on_table", "expected 1 to 5 card labels (the operator counts at most five fingers)");
@@ -64,7 +65,13 @@ void read(Section& t, SchemaContext& ctx) {
       t.fail_key("cards_on_table", "card '" + card + "' is listed twice");
   p.card_database = resolve_against(ctx.file, t.text("card_database", std::nullopt));
   if (!folder_exists(p.card_database)) t.fail_key("card_database", "folder '" + p.card_database.string() + "' does not exist");
-  task.webcam = t.text("webcam", task.webcam);
+  Section cam = t.section("webcam");
+  task.webcam = cam.text("name", task.webcam);
+  if (cam.has("photometric")) {
+    Section ph = cam.section("photometric");
+    task.webcam_photometric = read_photometric(ph);
+  }
+  cam.finish();
   read_picks(t, ctx.file, task);
 }
 
@@ -73,7 +80,7 @@ std::vector<std::string> metric_names(const Scenario& sc) {
   for (const char* m : {"hand_eye.poses_used", "hand_eye.rms_residual_mm", "hand_eye.max_residual_mm", "hand_eye.rotation_error_deg",
                         "hand_eye.translation_error_mm", "hand_eye.mapping_error_mm.max", "hand_eye.rms_residual_rigid_mm",
                         "cards.on_table", "cards.recognised", "cards.wrong_label", "cards.missed", "cards.centre_error_px.max",
-                        "gesture.correct", "gesture.shown", "selection.correct", "localisation.error_mm.max", "localisation.error_mm.mean",
+                        "gesture.correct", "gesture.shown", "gesture.asked_again", "selection.correct", "localisation.error_mm.max", "localisation.error_mm.mean",
                         "picks.attempted", "picks.held", "placement.error_mm.max", "placement.error_mm.mean", "placement.placed"})
     names.push_back(m);
   for (std::size_t i = 1; i <= sc.pick_and_place.wanted.size(); ++i)
@@ -90,7 +97,7 @@ void check_model(const Scenario& sc, const ModelChecker& c) {
   for (const auto& l : t.cards_on_table) c.card("task.cards_on_table", l, "card " + l);
   // The suction cup can pick every card of the model: each needs its weld.
   for (const std::string& body : c.model_cards()) c.need("model", mjOBJ_EQUALITY, "suction_" + body, "the suction cup's weld to " + body);
-  c.need("task.webcam", mjOBJ_CAMERA, t.webcam, "the operator's hand is shown to it");
+  c.need("task.webcam.name", mjOBJ_CAMERA, t.webcam, "the operator's hand is shown to it");
   c.operator_hand(task);
 }
 

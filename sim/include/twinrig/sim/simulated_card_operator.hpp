@@ -11,6 +11,7 @@
 #include "twinrig/perception/random.hpp"
 #include "twinrig/sim/card_layout.hpp"
 #include "twinrig/sim/operator_hand.hpp"
+#include "twinrig/sim/photometric_camera.hpp"
 #include "twinrig/sim/rgbd_renderer.hpp"
 
 namespace twinrig::sim {
@@ -18,15 +19,19 @@ namespace twinrig::sim {
 /// A colour webcam: the named MJCF camera rendered with ideal colour at every capture.
 class SimulatedWebcam : public perception::ColourCamera {
  public:
-  /// @throws ModelError if the camera is missing.
+  /// `photometric`: the webcam's colour model (off by default), seeded by `seed`; before each capture
+  /// its auto exposure watches the scene for a few frames, as while the operator holds the gesture.
+  /// @throws ModelError if the camera is missing; std::invalid_argument for a bad photometric config.
   SimulatedWebcam(MujocoWorld& world, const std::string& camera, const perception::CameraIntrinsics& k,
-                  const RenderSettings& settings = {});
+                  const RenderSettings& settings = {}, const PhotometricConfig& photometric = {}, std::uint64_t seed = 0);
   std::optional<perception::ColourImage> capture() override;
   perception::CameraIntrinsics intrinsics() const override { return renderer_.intrinsics(); }
 
  private:
   RgbdRenderer renderer_;
   IdealFrame frame_;
+  PhotometricCamera photometric_;
+  std::int64_t captures_ = 0;
 };
 
 /// The operator: lays the cards out where the seed put them and, asked for a card, raises the hand of
@@ -41,12 +46,16 @@ class SimulatedCardOperator : public control::CardOperatorIO {
 
   void lay_out_cards() override;
   void ask_for_card(const std::vector<std::string>& numbered_labels) override;
+  /// The same count again, from a new pose of the same hand.
+  void ask_again() override;
   void end_request() override;
 
   /// What the operator did at each request (for the scorer).
   struct Request {
     std::string wanted;      ///< "" once the operator has no more wishes
     int fingers_shown = 0;
+    int times_shown = 0;     ///< 1 + the times the program asked again
+    std::size_t skin = 0;    ///< index of the skin tone (kept when asked again)
   };
   const std::vector<Request>& requests() const { return requests_; }
 
@@ -58,6 +67,8 @@ class SimulatedCardOperator : public control::CardOperatorIO {
   OperatorHand hand_;
   perception::SplitMix64 rng_;
   std::vector<Request> requests_;
+
+  void raise_hand(Request& r);
 };
 
 }  // namespace twinrig::sim

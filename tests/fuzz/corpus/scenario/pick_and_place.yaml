@@ -55,7 +55,9 @@ task:
       - [0.09,  0.07, -0.33]
   card_database: ../models/textures/cards   # the card faces, <label>.png
   cards_on_table: [KH, KD, JS]              # laid out at random from the seed in the card area
-  webcam: webcam                            # the operator's hand is shown to this camera
+  webcam:                                   # the operator's hand is shown to this camera
+    name: webcam
+    photometric: {preset: webcam}           # exposure loop, Bayer, noise, tone curve, MJPEG (docs/camera_model.md)
   picks:                   # the paper's cards: the king of diamonds and the jack of spades
     - {card: KD, place: [-0.12, 0.15]}    # the paper's (100, 200) mm lies in our card area: cards would stack
     - {card: JS, place: [-0.15, -0.10]}   # the paper's second place target
