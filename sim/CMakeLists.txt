@@ -3,12 +3,14 @@
 add_library(sim
   src/card_layout.cpp
   src/elasto_plastic.cpp
+  src/gesture_booth.cpp
   src/mujoco_world.cpp
   src/operator_hand.cpp
   src/photometric_camera.cpp
   src/pneumatic_cylinder.cpp
   src/rgbd_renderer.cpp
   src/simulated_camera.cpp
+  src/sliced_object.cpp
   src/simulated_card_operator.cpp
   src/simulated_hand.cpp
   src/simulated_manipulator.cpp

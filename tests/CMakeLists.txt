@@ -78,6 +78,7 @@ if(TWINRIG_WITH_SIM)
     sim/test_simulated_hand.cpp
     sim/test_elasto_plastic.cpp
     sim/test_operator_hand.cpp
+    sim/test_scene_edits.cpp
     sim/test_card_layout.cpp
     sim/test_photometric_camera.cpp
   )

@@ -1,6 +1,7 @@
 #include "twinrig/sim/simulated_manipulator.hpp"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 
 #include "twinrig/sim/structured_light.hpp"
@@ -95,6 +96,22 @@ void SimulatedManipulator::before_step() {
     const double drop = (p.static_friction - p.coulomb_friction) * (1.0 - std::exp(-(v / p.stribeck_velocity) * (v / p.stribeck_velocity)));
     d->ctrl[actuator_[i]] = cylinders_[i].pneumatic_force() + std::copysign(drop, v);
   }
+}
+
+ManipulatorHold::ManipulatorHold(MujocoWorld& world) : world_(world) {
+  const char* axes[] = {"a", "b", "c"};
+  for (std::size_t i = 0; i < 3; ++i) {
+    const int j = world.id(mjOBJ_JOINT, std::string("rail_") + axes[i]);
+    qpos_[i] = world.model()->jnt_qposadr[j];
+    dof_[i] = world.model()->jnt_dofadr[j];
+    actuator_[i] = world.id(mjOBJ_ACTUATOR, std::string("cylinder_") + axes[i]);
+  }
+}
+
+void ManipulatorHold::before_step() {
+  mjData* d = world_.mutable_data();
+  for (std::size_t i = 0; i < 3; ++i)
+    d->ctrl[actuator_[i]] = std::clamp(-2e4 * d->qpos[qpos_[i]] - 400.0 * d->qvel[dof_[i]], -1000.0, 1000.0);
 }
 
 }  // namespace twinrig::sim

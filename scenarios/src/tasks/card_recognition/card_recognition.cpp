@@ -11,6 +11,7 @@
 #include "twinrig/perception/card_recognition.hpp"
 #include "twinrig/perception/image_io.hpp"
 #include "twinrig/sim/card_layout.hpp"
+#include "twinrig/sim/simulated_manipulator.hpp"
 #include "twinrig/perception/random.hpp"
 
 namespace twinrig::scenarios {
@@ -23,26 +24,17 @@ constexpr double kCentreErrorShownPx = 3.0;
 class CardRecognition : public Task {
  public:
   CardRecognition(const Scenario& sc, sim::MujocoWorld& world)
-      : sc_(sc), task_(sc.card_recognition), world_(world), rng_(sc.seed ^ 0x5EEDCA4DULL) {
+      : sc_(sc), task_(sc.card_recognition), world_(world), rng_(sc.seed ^ 0x5EEDCA4DULL), arm_(world) {
     task_.recognition.ransac.seed = sc.seed;  // here, not in the loader: `run --seed` changes sc.seed after it
     if (!task_.printed_faces.empty()) sim::set_card_faces(world, task_.printed_faces);
     db_ = perception::CardDatabase::load_folder(task_.faces, task_.labels, task_.database);
     for (const auto& l : task_.labels) world.id(mjOBJ_BODY, "card_" + l);  // every label must be a card of the model
-    for (const char* axis : {"a", "b", "c"}) {
-      const int j = world.id(mjOBJ_JOINT, std::string("rail_") + axis);
-      rail_qpos_.push_back(world.model()->jnt_qposadr[j]);
-      rail_dof_.push_back(world.model()->jnt_dofadr[j]);
-      actuators_.push_back(world.id(mjOBJ_ACTUATOR, std::string("cylinder_") + axis));
-    }
     period_ = 1.0 / sc.camera.rate_hz;
     sim::place_cards(world_, {});  // the model's own layout is not scored: every card starts parked
   }
 
   void before_step(long long step) override {
-    // The manipulator holds its home pose (rail travel 0) by a stiff position loop on the cylinders.
-    mjData* d = world_.mutable_data();
-    for (std::size_t i = 0; i < 3; ++i)
-      d->ctrl[actuators_[i]] = std::clamp(-2e4 * d->qpos[rail_qpos_[i]] - 400.0 * d->qvel[rail_dof_[i]], -1000.0, 1000.0);
+    arm_.before_step();  // the manipulator stays at home, out of the camera's view of the cards
     // Layout n is put down half a frame period before frame n (n = 1 .. layouts) and settles meanwhile.
     const double t = static_cast<double>(step) * world_.timestep();
     if (next_ <= task_.layouts && t + 1e-9 >= (next_ - 0.5) * period_) {
@@ -181,7 +173,7 @@ class CardRecognition : public Task {
   sim::MujocoWorld& world_;
   perception::SplitMix64 rng_;
   perception::CardDatabase db_;
-  std::vector<int> rail_qpos_, rail_dof_, actuators_;
+  sim::ManipulatorHold arm_;
   double period_ = 0.2;
   int next_ = 1, layout_index_ = 0, scored_index_ = 0, layouts_scored_ = 0, failure_images_ = 0;
   std::vector<sim::CardPose> layout_;

@@ -21,6 +21,7 @@
 #include "twinrig/perception/atomic_file.hpp"
 #include "twinrig/perception/gesture.hpp"
 #include "twinrig/perception/image_io.hpp"
+#include "twinrig/sim/gesture_booth.hpp"
 #include "twinrig/sim/operator_hand.hpp"
 #include "twinrig/sim/photometric_camera.hpp"
 #include "twinrig/sim/rgbd_renderer.hpp"
@@ -58,39 +59,16 @@ class GestureCounting : public Task {
  public:
   GestureCounting(const Scenario& sc, sim::MujocoWorld& world)
       : task_(sc.gesture_counting), world_(world), hand_(world),
-        renderer_(world, task_.camera, task_.intrinsics, render_settings(task_)), photometric_(task_.photometric, sc.seed), rng_(sc.seed),
+        renderer_(world, task_.camera, task_.intrinsics, render_settings(task_)), booth_(world, task_.camera, task_.intrinsics),
+        photometric_(task_.photometric, sc.seed), rng_(sc.seed),
         style_rng_(sc.seed ^ 0x7e1d5a3bu),
         sleeve_rng_(sc.seed ^ 0x5133e7e5u) {
-    const mjModel* m = world.model();
-    backdrop_material_ = world.id(mjOBJ_MATERIAL, "gesture_backdrop");
-    backdrop_texture_ = m->mat_texid[backdrop_material_];
-    backdrop_repeat_[0] = m->mat_texrepeat[2 * backdrop_material_], backdrop_repeat_[1] = m->mat_texrepeat[2 * backdrop_material_ + 1];
-    wall_texture_ = mj_name2id(m, mjOBJ_TEXTURE, "gesture_wall");
-    if (task_.randomise.wall_probability > 0 && wall_texture_ < 0)
+    if (task_.randomise.wall_probability > 0 && !booth_.has_wall_texture())
       throw ScenarioError(sc.file.string() + ": task.randomise.wall_probability: the model has no texture 'gesture_wall'");
-    for (int i = 0;; ++i) {
-      const std::string name = "gesture_distractor_" + std::to_string(i);
-      const int g = mj_name2id(m, mjOBJ_GEOM, name.c_str());
-      if (g < 0) break;
-      distractors_.push_back(g);
-      distractor_materials_.push_back(m->geom_matid[g]);
-      if (m->geom_matid[g] < 0) throw sim::ModelError(world.file().string() + ": geom '" + name + "' needs its own material");
-    }
-    if (static_cast<int>(distractors_.size()) < task_.randomise.distractors_max)
+    if (booth_.distractors() < task_.randomise.distractors_max)
       throw ScenarioError(sc.file.string() + ": task.randomise.distractors_max: " + std::to_string(task_.randomise.distractors_max) +
-                          " distractors asked for but the model has " + std::to_string(distractors_.size()) +
+                          " distractors asked for but the model has " + std::to_string(booth_.distractors()) +
                           " (geoms gesture_distractor_<i>)");
-    // The hand's geoms, for keeping distractors clear of it in the image.
-    for (int g = 0; g < m->ngeom; ++g) {
-      const char* body = mj_id2name(m, mjOBJ_BODY, m->geom_bodyid[g]);
-      if (body && std::string(body).rfind("operator_", 0) == 0) hand_geoms_.push_back(g);
-    }
-    // Depth of each distractor before the camera: they move on the backdrop at that depth.
-    world.forward();
-    camera_frame();
-    for (int g : distractors_) distractor_depth_.push_back(to_camera(Eigen::Vector3d(world.data()->geom_xpos + 3 * g)).z());
-    base_light_.assign(m->light_diffuse, m->light_diffuse + 3 * m->nlight);
-    for (int k = 0; k < 3; ++k) base_head_ambient_[k] = m->vis.headlight.ambient[k], base_head_diffuse_[k] = m->vis.headlight.diffuse[k];
     // k in shuffled blocks of 0..5 (balanced), skin tones likewise.
     for (int i = 0; i < task_.renders; i += 6) {
       std::array<int, 6> block{0, 1, 2, 3, 4, 5};
@@ -205,18 +183,9 @@ class GestureCounting : public Task {
  private:
   double uniform(double lo, double hi) { return rng_.uniform(lo, hi); }
 
-  void camera_frame() {
-    double r[9], p[3];
-    renderer_.camera_pose(r, p);
-    r_wc_ = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(r);
-    p_wc_ = Eigen::Vector3d(p[0], p[1], p[2]);
-  }
-  Eigen::Vector3d to_camera(const Eigen::Vector3d& x) const { return r_wc_.transpose() * (x - p_wc_); }
-
   // Sets up render i: the hand's pose and skin, the backdrop, the lights and the distractors.
   void pose(int i) {
     const GestureRandomisation& g = task_.randomise;
-    mjModel* m = world_.mutable_model();
     Render r;
     r.truth = truths_[i];
     r.tone = tones_[i];
@@ -246,97 +215,26 @@ class GestureCounting : public Task {
 
     // Backdrop colour and texture; lights.
     const auto& bg = task_.backgrounds[rng_.below(task_.backgrounds.size())];
-    for (int k = 0; k < 3; ++k)
-      m->mat_rgba[4 * backdrop_material_ + k] =
-          static_cast<float>(std::clamp(bg[k] + uniform(-g.background_jitter, g.background_jitter), 0.0, 1.0));
-    m->mat_texid[backdrop_material_] = uniform(0, 1) < g.texture_probability ? backdrop_texture_ : -1;
-    m->mat_texrepeat[2 * backdrop_material_] = backdrop_repeat_[0], m->mat_texrepeat[2 * backdrop_material_ + 1] = backdrop_repeat_[1];
+    std::array<double, 3> backdrop{};
+    for (std::size_t c = 0; c < 3; ++c) backdrop[c] = std::clamp(bg[c] + uniform(-g.background_jitter, g.background_jitter), 0.0, 1.0);
+    const bool checker = uniform(0, 1) < g.texture_probability;
+    booth_.set_backdrop(backdrop, checker ? sim::BackdropTexture::kChecker : sim::BackdropTexture::kPlain);
     // A painted wall (its own stream): one of the wall colours over the wall texture, stretched once across.
     r.wall = style_rng_.uniform(0.0, 1.0) < g.wall_probability && !task_.wall_colours.empty();
     if (r.wall) {
       const auto& wc = task_.wall_colours[style_rng_.below(task_.wall_colours.size())];
-      for (int k = 0; k < 3; ++k)
-        m->mat_rgba[4 * backdrop_material_ + k] = static_cast<float>(std::clamp(
-            wc[k] + style_rng_.uniform(-g.background_jitter, g.background_jitter), 0.0, 1.0));
-      m->mat_texid[backdrop_material_] = wall_texture_;
-      m->mat_texrepeat[2 * backdrop_material_] = 1.0f, m->mat_texrepeat[2 * backdrop_material_ + 1] = 1.0f;
+      for (std::size_t c = 0; c < 3; ++c)
+        backdrop[c] = std::clamp(wc[c] + style_rng_.uniform(-g.background_jitter, g.background_jitter), 0.0, 1.0);
+      booth_.set_backdrop(backdrop, sim::BackdropTexture::kWall);
     }
-    const double light = uniform(1.0 - g.light, 1.0);
-    for (std::size_t k = 0; k < base_light_.size(); ++k) m->light_diffuse[k] = static_cast<float>(light * base_light_[k]);
-    for (int k = 0; k < 3; ++k) {
-      m->vis.headlight.ambient[k] = static_cast<float>(light * base_head_ambient_[k]);
-      m->vis.headlight.diffuse[k] = static_cast<float>(light * base_head_diffuse_[k]);
-    }
+    booth_.set_light(uniform(1.0 - g.light, 1.0));
 
     // Distractors: skin-coloured discs on the backdrop, clear of the hand in the image.
     r.distractors = static_cast<int>(rng_.below(static_cast<std::uint64_t>(g.distractors_max) + 1));
-    place_distractors(r.distractors);
-    mj_kinematics(m, world_.mutable_data());
+    booth_.place_distractors(r.distractors, g.distractor_radius_min_m, g.distractor_radius_max_m, task_.skin_tones,
+                             kDistractorMarginPx, rng_);
     results_pending_ = r;
     posed_ = i;
-  }
-
-  // The hand's footprint in the image as projected capsules (segment + radius, px).
-  struct Segment {
-    Eigen::Vector2d a, b;
-    double radius;
-  };
-  std::vector<Segment> hand_footprint() const {
-    const mjModel* m = world_.model();
-    const mjData* d = world_.data();
-    const perception::CameraIntrinsics& k = task_.intrinsics;
-    std::vector<Segment> out;
-    for (int g : hand_geoms_) {
-      const Eigen::Vector3d c(d->geom_xpos + 3 * g);
-      const Eigen::Vector3d axis(d->geom_xmat[9 * g + 2], d->geom_xmat[9 * g + 5], d->geom_xmat[9 * g + 8]);
-      const double* s = m->geom_size + 3 * g;
-      Eigen::Vector3d a = c, b = c;
-      double radius = s[0];
-      if (m->geom_type[g] == mjGEOM_CAPSULE) a = c - s[1] * axis, b = c + s[1] * axis;
-      else radius = Eigen::Vector3d(s[0], s[1], s[2]).norm();
-      const Eigen::Vector3d ca = to_camera(a), cb = to_camera(b);
-      if (ca.z() <= 0.01 || cb.z() <= 0.01) continue;
-      out.push_back({k.project(ca), k.project(cb), k.fx * radius / std::min(ca.z(), cb.z())});
-    }
-    return out;
-  }
-
-  void place_distractors(int count) {
-    const GestureRandomisation& g = task_.randomise;
-    mjModel* m = world_.mutable_model();
-    const perception::CameraIntrinsics& k = task_.intrinsics;
-    const std::vector<Segment> hand = hand_footprint();
-    for (std::size_t j = 0; j < distractors_.size(); ++j) {
-      const int geom = distractors_[j];
-      Eigen::Vector3d world_pos(0, 0, -50.0);  // parked out of view unless placed
-      if (static_cast<int>(j) < count) {
-        const double z = distractor_depth_[j];
-        const double radius = uniform(g.distractor_radius_min_m, g.distractor_radius_max_m);
-        const double r_px = k.fx * radius / z;
-        for (int attempt = 0; attempt < 200; ++attempt) {
-          const Eigen::Vector2d p(uniform(r_px + 2, k.width - r_px - 2), uniform(r_px + 2, k.height - r_px - 2));
-          bool clear = true;
-          for (const Segment& s : hand) {
-            const Eigen::Vector2d ab = s.b - s.a;
-            const double t = ab.squaredNorm() > 0 ? std::clamp((p - s.a).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
-            if ((p - (s.a + t * ab)).norm() < r_px + s.radius + kDistractorMarginPx) clear = false;
-          }
-          if (!clear) continue;
-          world_pos = r_wc_ * k.back_project(p.x(), p.y(), z) + p_wc_;
-          m->geom_size[3 * geom] = radius;
-          const auto& tone = task_.skin_tones[rng_.below(task_.skin_tones.size())];
-          const int mat = distractor_materials_[j];
-          for (int c = 0; c < 3; ++c) m->mat_rgba[4 * mat + c] = static_cast<float>(std::clamp(tone[c] * uniform(0.9, 1.1), 0.0, 1.0));
-          break;
-        }
-      }
-      // geom_pos is in the frame of the geom's body (the booth).
-      const mjData* d = world_.data();
-      const int body = m->geom_bodyid[geom];
-      const Eigen::Matrix3d r_body = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->xmat + 9 * body);
-      const Eigen::Vector3d local = r_body.transpose() * (world_pos - Eigen::Vector3d(d->xpos + 3 * body));
-      for (int c = 0; c < 3; ++c) m->geom_pos[3 * geom + c] = local[c];
-    }
   }
 
   // Renders the posed scene, applies the webcam model and noise, counts the fingers and records the result.
@@ -419,18 +317,11 @@ class GestureCounting : public Task {
   sim::MujocoWorld& world_;
   sim::OperatorHand hand_;
   sim::RgbdRenderer renderer_;
+  sim::GestureBooth booth_;             // the backdrop, lights and distractors (model edits)
   sim::PhotometricCamera photometric_;  // the webcam's colour model (off unless task.webcam.photometric)
   perception::SplitMix64 rng_;
   perception::SplitMix64 style_rng_;    // the hand's spread, thumb swing and side: likewise
   perception::SplitMix64 sleeve_rng_;   // the sleeve's colour: a stream of its own, so the other draws stay as they were
-  Eigen::Matrix3d r_wc_ = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d p_wc_ = Eigen::Vector3d::Zero();
-  int backdrop_material_ = -1, backdrop_texture_ = -1, wall_texture_ = -1;
-  float backdrop_repeat_[2] = {1.0f, 1.0f};
-  std::vector<int> distractors_, distractor_materials_, hand_geoms_;
-  std::vector<double> distractor_depth_;
-  std::vector<float> base_light_;
-  float base_head_ambient_[3]{}, base_head_diffuse_[3]{};
   std::vector<int> truths_, tones_;
   std::vector<double> noise_table_;
   Render results_pending_;

@@ -11,6 +11,7 @@
 #include "twinrig/control/squeeze_controller.hpp"
 #include "twinrig/sim/elasto_plastic.hpp"
 #include "twinrig/sim/simulated_hand.hpp"
+#include "twinrig/sim/sliced_object.hpp"
 #include "twinrig/perception/random.hpp"
 
 namespace twinrig::scenarios {
@@ -19,34 +20,14 @@ namespace {
 class Squeeze : public Task {
  public:
   Squeeze(const Scenario& sc, sim::MujocoWorld& world)
-      : task_(sc.squeeze), world_(world), hand_(world), controller_(sc.squeeze.controller), seed_(sc.seed),
+      : task_(sc.squeeze), world_(world), hand_(world), object_(world), controller_(sc.squeeze.controller), seed_(sc.seed),
         rate_hz_(sc.camera.rate_hz) {
-    mjModel* m = world.mutable_model();
-    // The object's slices: slice_0 .. slice_<n-1>, joined by gap_1 .. gap_<n-1>.
-    for (int i = 0;; ++i) {
-      const int b = mj_name2id(m, mjOBJ_BODY, ("slice_" + std::to_string(i)).c_str());
-      if (b < 0) break;
-      slices_.push_back(b);
-      if (i > 0) joints_.push_back("gap_" + std::to_string(i));
-    }
-    if (slices_.size() < 2) throw sim::ModelError(world.file().string() + ": the object needs bodies slice_0, slice_1, ...");
-    slice_half_ = m->geom_size[3 * world.id(mjOBJ_GEOM, "slice_0") + 1];
-    if (task_.rigid) {
-      // A rigid object: the slices are locked together by stiff joint limits (solved implicitly).
-      for (const auto& j : joints_) {
-        const int id = world.id(mjOBJ_JOINT, j);
-        m->jnt_limited[id] = 1;
-        m->jnt_range[2 * id] = -1e-5, m->jnt_range[2 * id + 1] = 1e-5;
-        m->jnt_solref[mjNREF * id] = 2 * m->opt.timestep;  // as stiff as the step allows
-        m->jnt_solimp[mjNIMP * id] = 0.99, m->jnt_solimp[mjNIMP * id + 1] = 0.999;
-      }
-    } else {
-      springs_ = std::make_unique<sim::ElastoPlasticJoints>(world, joints_, task_.material);
-    }
+    if (task_.rigid)
+      object_.lock();  // a rigid object: the slices locked together
+    else
+      springs_ = std::make_unique<sim::ElastoPlasticJoints>(world, object_.joints(), task_.material);
     randomise(sc.seed);
-    const int mat = mj_name2id(m, mjOBJ_MATERIAL, "object");
-    if (mat >= 0)
-      for (int k = 0; k < 3; ++k) m->mat_rgba[4 * mat + k] = static_cast<float>(task_.colour[k]);
+    object_.set_colour(task_.colour);
     world.forward();
     rest_length_ = length();
   }
@@ -80,8 +61,8 @@ class Squeeze : public Task {
     const mjModel* m = world_.model();
     for (int k = 0; k < d->ncon; ++k) {
       const int b1 = m->geom_bodyid[d->contact[k].geom1], b2 = m->geom_bodyid[d->contact[k].geom2];
-      const bool object1 = std::find(slices_.begin(), slices_.end(), b1) != slices_.end();
-      const bool object2 = std::find(slices_.begin(), slices_.end(), b2) != slices_.end();
+      const bool object1 = std::find(object_.slices().begin(), object_.slices().end(), b1) != object_.slices().end();
+      const bool object2 = std::find(object_.slices().begin(), object_.slices().end(), b2) != object_.slices().end();
       if (object1 != object2) max_penetration_ = std::max(max_penetration_, -d->contact[k].dist);
     }
     hand_.write(controller_.step(hand_.read()));
@@ -146,15 +127,7 @@ class Squeeze : public Task {
   struct Cycle {
     double start_length, min_length, end_length;
   };
-  // Object length along its own y axis: from slice_0's outer face to the last slice's outer face.
-  double length() const {
-    const mjData* d = world_.data();
-    const int a = slices_.front(), b = slices_.back();
-    const double* r = d->xmat + 9 * a;  // slice_0's frame; its y axis is the squeeze axis
-    double proj = 0;
-    for (int k = 0; k < 3; ++k) proj += (d->xpos[3 * b + k] - d->xpos[3 * a + k]) * r[3 * k + 1];
-    return proj + 2 * slice_half_;
-  }
+  double length() const { return object_.length(); }
 
   void annotate(std::map<std::string, std::string>& labels, std::map<std::string, double>& timing) override {
     labels.insert(labels_.begin(), labels_.end());
@@ -168,38 +141,14 @@ class Squeeze : public Task {
     const double dx = r.along_m * rng.uniform(-1.0, 1.0), dy = r.across_m * rng.uniform(-1.0, 1.0);
     const double yaw = r.yaw_deg * M_PI / 180.0 * rng.uniform(-1.0, 1.0);
     const double light = 1.0 + r.light * rng.uniform(-1.0, 1.0);
-    mjModel* m = world_.mutable_model();
-    mjData* d = world_.mutable_data();
-    const int j = world_.id(mjOBJ_JOINT, "object_free");
-    double* q = d->qpos + m->jnt_qposadr[j];
-    // The object turns about its centre (slice_0 is one end of the row along y).
-    const double cx = q[0], cy = q[1] + (static_cast<double>(slices_.size()) - 1) / 2 * slice_pitch();
-    const double ex = q[0] - cx, ey = q[1] - cy;
-    q[0] = cx + dx + std::cos(yaw) * ex - std::sin(yaw) * ey;
-    q[1] = cy + dy + std::sin(yaw) * ex + std::cos(yaw) * ey;
-    const double qz[4] = {std::cos(yaw / 2), 0, 0, std::sin(yaw / 2)};
-    double out[4];
-    mju_mulQuat(out, qz, q + 3);
-    for (int k = 0; k < 4; ++k) q[3 + k] = out[k];
-    for (int i = 0; i < m->nlight; ++i)
-      for (int k = 0; k < 3; ++k) m->light_diffuse[3 * i + k] = static_cast<float>(m->light_diffuse[3 * i + k] * light);
-    for (int k = 0; k < 3; ++k) {
-      m->vis.headlight.ambient[k] = static_cast<float>(m->vis.headlight.ambient[k] * light);
-      m->vis.headlight.diffuse[k] = static_cast<float>(m->vis.headlight.diffuse[k] * light);
-    }
+    object_.displace(dx, dy, yaw);
+    sim::scale_lights(world_, light);
   }
-  // Distance between neighbouring slices' centres at rest (m).
-  double slice_pitch() const { return world_.model()->body_pos[3 * slices_[1] + 1]; }
 
   // The paper's user clicks near the object's centre: the true centre of its top face projected into
   // the image, moved by a uniform random offset in a disc of `fixation_jitter` pixels (seeded).
   Eigen::Vector2d user_click(const perception::RgbdFrame& frame, const sim::SimulatedRgbdCamera& camera) const {
-    const mjData* d = world_.data();
-    Eigen::Vector3d top = Eigen::Vector3d::Zero();
-    for (int b : slices_) top += Eigen::Vector3d(d->xpos + 3 * b);
-    top /= static_cast<double>(slices_.size());
-    const int g = world_.id(mjOBJ_GEOM, "slice_0");
-    top += Eigen::Vector3d(d->geom_xmat[9 * g + 2], d->geom_xmat[9 * g + 5], d->geom_xmat[9 * g + 8]) * world_.model()->geom_size[3 * g + 2];
+    const Eigen::Vector3d top = object_.top_centre();
     double rc[9], pc[3];
     camera.renderer().camera_pose(rc, pc);
     const Eigen::Matrix3d r_wc = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rc);
@@ -242,11 +191,10 @@ class Squeeze : public Task {
   const SqueezeTask& task_;
   sim::MujocoWorld& world_;
   sim::SimulatedHand hand_;
+  sim::SlicedObject object_;  // the slices: model edits and the true length
   control::SqueezeController controller_;
   std::unique_ptr<sim::ElastoPlasticJoints> springs_;
-  std::vector<int> slices_;
-  std::vector<std::string> joints_;
-  double slice_half_ = 0, rest_length_ = 0, max_penetration_ = 0;
+  double rest_length_ = 0, max_penetration_ = 0;
   std::vector<Cycle> cycles_;
   std::vector<double> log_t_, log_l_;
   std::uint64_t seed_;

@@ -58,4 +58,18 @@ class SimulatedManipulator : public control::ManipulatorIO {
   std::uint64_t sample_ = 0;
 };
 
+/// The manipulator held still at its home pose (rail travel 0) by a stiff position loop on the cylinders'
+/// actuators, with no pneumatics or controller: a scene in which the arm only has to stay out of the way.
+class ManipulatorHold {
+ public:
+  /// @throws ModelError for missing rail joints rail_a/b/c or actuators cylinder_a/b/c.
+  explicit ManipulatorHold(MujocoWorld& world);
+  /// Writes the actuators' forces for the next physics step.
+  void before_step();
+
+ private:
+  MujocoWorld& world_;
+  std::array<int, 3> qpos_{}, dof_{}, actuator_{};
+};
+
 }  // namespace twinrig::sim
