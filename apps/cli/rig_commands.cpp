@@ -5,6 +5,8 @@
 #include <stdexcept>
 
 #include "twinrig/devices/kinect_source.hpp"
+#include "twinrig/devices/webcam.hpp"
+#include "twinrig/perception/image_io.hpp"
 #include "twinrig/devices/xtion_source.hpp"
 #include "twinrig/perception/tum_dataset.hpp"
 
@@ -115,6 +117,64 @@ int characterise_command(const RigCommands& c, const ScenarioHooks& hooks) {
   return result.voted ? 0 : 1;
 }
 
+// `twinrig cards`: the card program's perception on the rig's cameras, without the manipulator (there is
+// no driver for its DAQ here): the survey frame's cards recognised and numbered left to right
+// (cards_labelled.png, as the program draws them) and, with a webcam, one finger count choosing a card
+// (gesture_1.png). Parameters from a pick_and_place scenario's task, or the program's defaults.
+int cards_command(const RigCommands& c, const ScenarioHooks& hooks) {
+  apps::CardPickAndPlaceParams params;
+  if (!c.cards_scenario.file.empty()) {
+    if (!hooks.pick_and_place_params) throw std::runtime_error("cards --scenario: this build has no simulator scenarios");
+    params = hooks.pick_and_place_params(c.cards_scenario);
+  }
+  if (!c.cards_database.empty()) params.card_database = c.cards_database;
+  if (params.card_database.empty()) throw std::runtime_error("cards: --database DIR (the card faces, <label>.png) is required");
+  if (!c.cards_grey.empty())
+    params.database_params.grey = c.cards_grey == "luma" ? perception::CardGrey::kLuma : perception::CardGrey::kDarkestChannel;
+  const int given = !c.cards_footage.empty() + c.cards_xtion + c.cards_kinect;
+  if (given != 1) throw std::runtime_error("cards: give exactly one source: a footage folder, --xtion or --kinect");
+  if (c.webcam_index && !c.webcam_file.empty()) throw std::runtime_error("cards: give --webcam N or --webcam-file F, not both");
+  const perception::CardDatabase db = perception::CardDatabase::load_folder(params.card_database, {}, params.database_params);
+
+  std::unique_ptr<perception::RgbdSource> source;
+  std::string name = c.cards_footage.string();
+  if (!c.cards_footage.empty()) {
+    source = std::make_unique<perception::TumReplaySource>(c.cards_footage);
+  } else if (c.cards_xtion) {
+    source = std::make_unique<devices::XtionSource>(devices::XtionConfig{});
+    name = "xtion";
+  } else {
+    source = std::make_unique<devices::KinectSource>(devices::KinectConfig{});
+    name = "kinect";
+  }
+  std::optional<perception::RgbdFrame> frame;
+  for (int i = 0; i <= c.cards_frame; ++i)
+    if (!(frame = source->next()))
+      throw std::runtime_error(name + ": no frame " + std::to_string(c.cards_frame) + " (the source ended after " + std::to_string(i) + ")");
+  const fs::path out = c.cards_out.empty() ? fs::path("renders") / "cards" : c.cards_out;
+  const std::vector<perception::CardDetection> cards = apps::number_cards(perception::recognise_cards(frame->colour, db));
+  perception::write_colour_png(out / "cards_labelled.png", apps::draw_card_labels(frame->colour, cards));
+  std::cout << name << " frame " << c.cards_frame << ": " << cards.size() << (cards.size() == 1 ? " card" : " cards");
+  for (std::size_t i = 0; i < cards.size(); ++i) std::cout << (i ? " " : ": ") << i + 1 << ":" << cards[i].label;
+  std::cout << " -> " << (out / "cards_labelled.png").string() << "\n";
+  if (!c.webcam_index && c.webcam_file.empty()) return 0;
+
+  devices::WebcamConfig wc;
+  if (c.webcam_index) wc.device_index = *c.webcam_index;
+  wc.video_file = c.webcam_file;
+  devices::Webcam webcam(wc);
+  const std::optional<perception::ColourImage> view = webcam.capture();
+  if (!view) throw std::runtime_error(webcam.name() + ": no frame");
+  const perception::GestureResult g = perception::count_fingers(*view, params.gestures);
+  perception::write_colour_png(out / "gesture_1.png", apps::draw_gesture(*view, g));
+  const int numbered = static_cast<int>(std::min<std::size_t>(cards.size(), 5));
+  std::cout << webcam.name() << ": counted " << g.fingers << " -> "
+            << (g.fingers >= 1 && g.fingers <= numbered ? "card " + cards[static_cast<std::size_t>(g.fingers - 1)].label
+                                                        : std::string("no numbered card (the program asks again)"))
+            << ", " << (out / "gesture_1.png").string() << "\n";
+  return g.fingers >= 1 && g.fingers <= numbered ? 0 : 1;
+}
+
 // `twinrig validate`: the unmodified perception over a labelled real folder; per-class rates, the
 // confusion matrix, the worst cases and a mosaic of the misses.
 int validate_command(const RigCommands& c, const ScenarioHooks& hooks) {
@@ -168,6 +228,23 @@ void add_rig_commands(CLI::App& app, RigCommands& c, bool with_scenarios) {
   if (with_scenarios)
     c.characterise->add_option("--scenario", c.characterise_scenario.file, "take the parameters from this squeeze scenario's task.characterise");
 
+  c.cards = app.add_subcommand("cards", "The card program's perception on the rig's cameras: the cards recognised and numbered, "
+                                        "and with a webcam the finger count choosing one (no manipulator)");
+  auto* k = c.cards;
+  k->add_option("footage", c.cards_footage, "footage folder (TUM RGB-D layout); or --xtion / --kinect")->check(CLI::ExistingDirectory);
+  k->add_flag("--xtion", c.cards_xtion, "the survey frame from an Xtion (OpenNI2)");
+  k->add_flag("--kinect", c.cards_kinect, "the survey frame from a Kinect v1 (libfreenect)");
+  k->add_option("--frame", c.cards_frame, "index of the survey frame in the source (default 0)")->check(CLI::NonNegativeNumber);
+  k->add_option("--database", c.cards_database, "folder of card faces <label>.png (default: the scenario's card_database)")
+      ->check(CLI::ExistingDirectory);
+  k->add_option("--webcam", c.webcam_index, "count the operator's fingers on /dev/video<N>")->check(CLI::NonNegativeNumber);
+  k->add_option("--webcam-file", c.webcam_file, "count the fingers on the first frame of this video or image")->check(CLI::ExistingFile);
+  k->add_option("--grey", c.cards_grey, "grey image for SURF: luma or darkest_channel (default: the scenario's, else luma)")
+      ->check(CLI::IsMember({"luma", "darkest_channel"}));
+  k->add_option("--out", c.cards_out, "output folder (default renders/cards)");
+  if (with_scenarios)
+    k->add_option("--scenario", c.cards_scenario.file, "take the parameters from this pick_and_place scenario's task")->check(CLI::ExistingFile);
+
   c.validate = app.add_subcommand("validate", "Run the unmodified perception over a labelled real folder (labels.csv): per-class rates, confusion, misses");
   auto* v = c.validate;
   v->add_option("folder", c.validate_folder, "dataset folder with labels.csv (depth: TUM layout)")->required()->check(CLI::ExistingDirectory);
@@ -193,6 +270,7 @@ void add_rig_commands(CLI::App& app, RigCommands& c, bool with_scenarios) {
 std::optional<int> run_rig_command(const RigCommands& c, const ScenarioHooks& hooks) {
   if (*c.replay) return replay_command(c.replay_folder);
   if (*c.characterise) return characterise_command(c, hooks);
+  if (*c.cards) return cards_command(c, hooks);
   if (*c.validate) return validate_command(c, hooks);
   return std::nullopt;
 }

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "twinrig/apps/card_pick_and_place.hpp"
 #include "twinrig/apps/material_characterisation.hpp"
 #include "twinrig/apps/validation.hpp"
 
@@ -34,6 +35,8 @@ struct ValidationParams {
 struct ScenarioHooks {
   /// The material program's parameters from a squeeze scenario's task.characterise.
   std::function<apps::MaterialCharacterisationParams(const ScenarioRef&)> characterise_params;
+  /// The card program's parameters of a pick_and_place scenario's task.
+  std::function<apps::CardPickAndPlaceParams(const ScenarioRef&)> pick_and_place_params;
   /// The perception parameters of a gesture_counting or card_recognition scenario for `task`.
   std::function<ValidationParams(const ScenarioRef&, const std::string& task)> validation_params;
   /// Runs the twin scenario into `out` and returns its per-class outcome for `task`.
@@ -55,6 +58,17 @@ struct RigCommands {
   std::vector<std::string> trials;
   ScenarioRef characterise_scenario;
 
+  CLI::App* cards = nullptr;
+  std::filesystem::path cards_footage;        // footage (TUM layout), or --xtion / --kinect
+  bool cards_xtion = false, cards_kinect = false;
+  int cards_frame = 0;                        // which frame of the source is the survey frame
+  std::filesystem::path cards_database;
+  std::optional<int> webcam_index;            // --webcam N: /dev/videoN
+  std::filesystem::path webcam_file;          // --webcam-file F: a video or image
+  std::string cards_grey;
+  std::filesystem::path cards_out;
+  ScenarioRef cards_scenario;
+
   CLI::App* validate = nullptr;
   std::filesystem::path validate_folder;
   std::string task;
@@ -67,7 +81,7 @@ struct RigCommands {
   ScenarioRef validate_scenario;
 };
 
-/// Adds replay, characterise and validate to `app`; `with_scenarios` adds the options that need a twin
+/// Adds replay, characterise, cards and validate to `app`; `with_scenarios` adds the options that need a twin
 /// scenario (--scenario, --set, --overlay, --twin).
 void add_rig_commands(CLI::App& app, RigCommands& c, bool with_scenarios);
 

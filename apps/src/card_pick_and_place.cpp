@@ -169,6 +169,13 @@ void CardPickAndPlace::next_pick() {
   phase_ = Phase::kApproach;
 }
 
+perception::ColourImage draw_gesture(const perception::ColourImage& view, const perception::GestureResult& g) {
+  cv::Mat img = to_bgr(view);
+  cv::putText(img, "counted " + std::to_string(g.fingers), {12, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.8, {0, 0, 255}, 2, cv::LINE_AA);
+  if (g.hand_found) cv::circle(img, pixel(g.palm_centre_px), static_cast<int>(g.palm_radius_px), {0, 255, 0}, 2, cv::LINE_AA);
+  return from_bgr(img);
+}
+
 // Asks the operator and counts the fingers on the webcam's frame (0 without a frame); a count that names
 // no numbered card is asked again, up to gesture_attempts showings. Saves every view: gesture_<pick>.png,
 // then gesture_<pick>_<showing>.png for the showings asked again.
@@ -186,10 +193,7 @@ int CardPickAndPlace::read_gesture(std::size_t index) {
     if (!view) break;
     const perception::GestureResult g = perception::count_fingers(*view, params_.gestures);
     fingers = g.fingers;
-    cv::Mat img = to_bgr(*view);
-    cv::putText(img, "counted " + std::to_string(g.fingers), {12, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.8, {0, 0, 255}, 2, cv::LINE_AA);
-    if (g.hand_found) cv::circle(img, pixel(g.palm_centre_px), static_cast<int>(g.palm_radius_px), {0, 255, 0}, 2, cv::LINE_AA);
-    save_image("gesture_" + std::to_string(index + 1) + (showing == 1 ? "" : "_" + std::to_string(showing)), from_bgr(img));
+    save_image("gesture_" + std::to_string(index + 1) + (showing == 1 ? "" : "_" + std::to_string(showing)), draw_gesture(*view, g));
     if (fingers >= 1 && fingers <= numbered) break;
   }
   person_.end_request();

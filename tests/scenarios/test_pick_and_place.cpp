@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <sys/wait.h>
 
 #include "load_error.hpp"
 #include "twinrig/scenarios/runner.hpp"
@@ -54,6 +57,48 @@ TEST(PickAndPlaceScenario, WithoutAskingAgainTheMisreadWishIsLost) {
   EXPECT_EQ(r.metrics.at("gesture.asked_again"), 0);
   EXPECT_EQ(r.metrics.at("gesture.correct"), 1);
   EXPECT_EQ(r.metrics.at("picks.held"), 1);
+  fs::remove_all(out);
+}
+
+namespace {
+// Output and exit status of a shell command.
+std::pair<std::string, int> shell(const std::string& cmd) {
+  std::string out;
+  FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
+  char buf[512];
+  while (p && std::fgets(buf, sizeof buf, p)) out += buf;
+  const int status = p ? ::pclose(p) : -1;
+  return {out, WIFEXITED(status) ? WEXITSTATUS(status) : -1};
+}
+}  // namespace
+
+// `twinrig cards` on a recorded twin run's Xtion footage and one of its webcam views: the program's
+// survey and finger count without the manipulator, as on a real rig's cameras.
+TEST(PickAndPlaceScenario, CardsCommandReadsTheRecordedSurveyAndAGesture) {
+  const fs::path out = fs::temp_directory_path() / ("twinrig_cards_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  const std::string bin = TWINRIG_BINARY;
+  ASSERT_EQ(shell(bin + " run " + kScenario.string() + " --record --out " + (out / "run").string()).second, 0);
+  // The survey frame comes after the calibration: the first frame showing the three cards, numbered as the
+  // program numbered them.
+  bool surveyed = false;
+  for (int frame = 100; frame < 240 && !surveyed; frame += 10) {
+    const auto [text, status] = shell(bin + " cards " + (out / "run").string() + " --scenario " + kScenario.string() + " --frame " +
+                                      std::to_string(frame) + " --out " + (out / "cards").string());
+    ASSERT_EQ(status, 0) << text;
+    surveyed = text.find("3 cards: 1:KD 2:KH 3:JS") != std::string::npos;
+  }
+  EXPECT_TRUE(surveyed);
+  EXPECT_TRUE(fs::exists(out / "cards" / "cards_labelled.png"));
+  // A gesture image: the count and the card it names (exit 0), or "no numbered card" (exit 1).
+  const auto [text, status] = shell(bin + " cards " + (out / "run").string() + " --scenario " + kScenario.string() +
+                                    " --frame 140 --webcam-file " + (out / "run" / "gesture_2_2.png").string() + " --out " + (out / "cards").string());
+  EXPECT_NE(text.find("counted "), std::string::npos) << text;
+  EXPECT_TRUE(status == 0 || status == 1) << text;
+  EXPECT_TRUE(fs::exists(out / "cards" / "gesture_1.png"));
+  // Bad input: one line, exit 2.
+  EXPECT_EQ(shell(bin + " cards " + (out / "run").string() + " --frame 100000 --database " + TWINRIG_SOURCE_DIR + "/models/textures/cards").second, 2);
+  EXPECT_EQ(shell(bin + " cards " + (out / "run").string()).second, 2);  // no database
   fs::remove_all(out);
 }
 

@@ -60,6 +60,11 @@ ScenarioHooks scenario_hooks() {
       throw std::runtime_error(ref.file.string() + ": task: expected a squeeze scenario with a 'characterise' section");
     return sc.squeeze.characterise;
   };
+  h.pick_and_place_params = [load](const ScenarioRef& ref) -> apps::CardPickAndPlaceParams {
+    const scenarios::Scenario sc = load(ref);
+    if (sc.task_type != "pick_and_place") throw std::runtime_error(ref.file.string() + ": task: expected a pick_and_place scenario");
+    return sc.pick_and_place.program;
+  };
   h.validation_params = [load, expect_task](const ScenarioRef& ref, const std::string& task) {
     const scenarios::Scenario sc = load(ref);
     expect_task(sc, task);

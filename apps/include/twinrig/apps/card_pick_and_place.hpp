@@ -96,6 +96,9 @@ std::vector<perception::CardDetection> number_cards(std::vector<perception::Card
 /// `colour` with each card's outline and "<number> <label>" drawn on it.
 perception::ColourImage draw_card_labels(const perception::ColourImage& colour, const std::vector<perception::CardDetection>& numbered);
 
+/// The webcam's view with the finger count ("counted N") and the palm circle drawn on it (gesture_<i>.png).
+perception::ColourImage draw_gesture(const perception::ColourImage& view, const perception::GestureResult& g);
+
 /// One pick as the program saw it.
 struct PickRecord {
   int fingers_counted = 0;                     ///< the operator's answer as counted on the webcam
