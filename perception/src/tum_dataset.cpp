@@ -16,6 +16,7 @@
 
 #include "twinrig/perception/atomic_file.hpp"
 #include "twinrig/perception/image_io.hpp"
+#include "twinrig/perception/opencv_image.hpp"
 #include "twinrig/perception/raw_depth.hpp"
 
 namespace twinrig::perception {
@@ -132,9 +133,7 @@ void TumRecorder::write(const RgbdFrame& frame) {
       std::copy_n(&frame.colour.at(0, v), 3 * k.width, &side.at(0, v));
       std::copy_n(&right.at(0, v), 3 * k.width, &side.at(k.width, v));
     }
-    cv::Mat rgb(k.height, 2 * k.width, CV_8UC3, side.data.data()), bgr;
-    cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-    s.video.write(bgr);
+    s.video.write(to_bgr(side));
   }
   ++s.frames;
   if (s.rate <= 0 || s.frames % std::max(1, static_cast<int>(std::lround(s.rate))) == 0) s.write_indexes();
@@ -449,7 +448,7 @@ std::optional<RgbdFrame> TumReplaySource::next() {
   f.timestamp = e.t_rgb;
   f.intrinsics = k;
   f.colour = ColourImage(k.width, k.height, 3);
-  cv::Mat rgb(k.height, k.width, CV_8UC3, f.colour.data.data());
+  cv::Mat rgb = mat_view(f.colour);
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
   f.depth_format = format_;
   if (format_ == DepthFormat::kRaw11) {

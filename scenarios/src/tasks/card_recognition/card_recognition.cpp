@@ -10,6 +10,7 @@
 #include "twinrig/perception/atomic_file.hpp"
 #include "twinrig/perception/card_recognition.hpp"
 #include "twinrig/perception/image_io.hpp"
+#include "twinrig/perception/opencv_image.hpp"
 #include "twinrig/sim/card_layout.hpp"
 #include "twinrig/sim/simulated_manipulator.hpp"
 #include "twinrig/perception/random.hpp"
@@ -152,8 +153,7 @@ class CardRecognition : public Task {
  private:
   void write_overlay(const perception::ColourImage& img, const std::vector<perception::CardDetection>& dets,
                      const std::string& name) {
-    cv::Mat m(img.height, img.width, CV_8UC3);
-    std::copy(img.data.begin(), img.data.end(), m.data);
+    cv::Mat m = perception::mat_view(img).clone();
     for (const auto& d : dets) {
       std::vector<cv::Point> poly;
       for (const auto& c : d.corners_px) poly.emplace_back(static_cast<int>(std::lround(c.x())), static_cast<int>(std::lround(c.y())));

@@ -21,6 +21,7 @@
 #include "twinrig/perception/atomic_file.hpp"
 #include "twinrig/perception/gesture.hpp"
 #include "twinrig/perception/image_io.hpp"
+#include "twinrig/perception/opencv_image.hpp"
 #include "twinrig/sim/gesture_booth.hpp"
 #include "twinrig/sim/operator_hand.hpp"
 #include "twinrig/sim/photometric_camera.hpp"
@@ -164,7 +165,7 @@ class GestureCounting : public Task {
       const int cols = std::min<int>(task_.mosaic_columns, static_cast<int>(tiles_.size()));
       const int rows = (static_cast<int>(tiles_.size()) + cols - 1) / cols;
       perception::ColourImage mosaic(cols * kTileWidth, rows * kTileHeight, 3, 255);
-      cv::Mat view(mosaic.height, mosaic.width, CV_8UC3, mosaic.data.data());
+      cv::Mat view = perception::mat_view(mosaic);
       for (std::size_t t = 0; t < tiles_.size(); ++t)
         tiles_[t].copyTo(view(cv::Rect(static_cast<int>(t % cols) * kTileWidth, static_cast<int>(t / cols) * kTileHeight,
                                        kTileWidth, kTileHeight)));
@@ -280,11 +281,10 @@ class GestureCounting : public Task {
   // One mosaic tile: the render with the hand mask's outline (green), the counted fingers of F_R
   // (magenta), the rest of F_R (grey), the palm circle (yellow) and "true -> counted".
   static cv::Mat tile(const perception::ColourImage& rgb, const perception::GestureResult& res, const Render& r) {
-    cv::Mat img(rgb.height, rgb.width, CV_8UC3);
-    std::copy(rgb.data.begin(), rgb.data.end(), img.data);
+    cv::Mat img = perception::mat_view(rgb).clone();
     if (res.hand_found) {
-      const cv::Mat hand(rgb.height, rgb.width, CV_8UC1, const_cast<std::uint8_t*>(res.hand_mask.data.data()));
-      const cv::Mat fingers(rgb.height, rgb.width, CV_8UC1, const_cast<std::uint8_t*>(res.finger_mask.data.data()));
+      const cv::Mat hand = perception::mat_view(res.hand_mask);
+      const cv::Mat fingers = perception::mat_view(res.finger_mask);
       cv::Mat labels;
       cv::connectedComponents(fingers, labels, 8, CV_32S);
       for (int v = 0; v < img.rows; ++v)
