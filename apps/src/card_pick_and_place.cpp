@@ -154,7 +154,7 @@ void CardPickAndPlace::next_pick() {
   const auto& place = params_.places[picks_.size()];
   a.target = {place[0], place[1]};
   a.fingers_counted = read_gesture(picks_.size());
-  if (a.fingers_counted >= 1 && a.fingers_counted <= static_cast<int>(cards_.size())) {
+  if (pickable(a.fingers_counted)) {
     const auto& d = cards_[a.fingers_counted - 1];
     a.card = d.label;
     if (const auto p_cam = perception::point_from_depth(*survey_frame_, d.centre_px, 4))
@@ -176,13 +176,19 @@ perception::ColourImage draw_gesture(const perception::ColourImage& view, const 
   return from_bgr(img);
 }
 
+// A count names a card to pick: one of the first five numbered, not already placed.
+bool CardPickAndPlace::pickable(int count) const {
+  if (count < 1 || count > static_cast<int>(std::min<std::size_t>(cards_.size(), 5))) return false;
+  const std::string& label = cards_[static_cast<std::size_t>(count - 1)].label;
+  return std::none_of(picks_.begin(), picks_.end(), [&](const PickRecord& p) { return p.card == label && p.released; });
+}
+
 // Asks the operator and counts the fingers on the webcam's frame (0 without a frame); a count that names
-// no numbered card is asked again, up to gesture_attempts showings. Saves every view: gesture_<pick>.png,
+// no card to pick (none numbered so, or one already placed) is asked again, up to gesture_attempts showings. Saves every view: gesture_<pick>.png,
 // then gesture_<pick>_<showing>.png for the showings asked again.
 int CardPickAndPlace::read_gesture(std::size_t index) {
   std::vector<std::string> labels;
   for (const auto& c : cards_) labels.push_back(c.label);
-  const int numbered = static_cast<int>(std::min<std::size_t>(cards_.size(), 5));
   int fingers = 0;
   for (int showing = 1; showing <= std::max(1, params_.gesture_attempts); ++showing) {
     if (showing == 1)
@@ -194,7 +200,7 @@ int CardPickAndPlace::read_gesture(std::size_t index) {
     const perception::GestureResult g = perception::count_fingers(*view, params_.gestures);
     fingers = g.fingers;
     save_image("gesture_" + std::to_string(index + 1) + (showing == 1 ? "" : "_" + std::to_string(showing)), draw_gesture(*view, g));
-    if (fingers >= 1 && fingers <= numbered) break;
+    if (pickable(fingers)) break;
   }
   person_.end_request();
   return fingers;

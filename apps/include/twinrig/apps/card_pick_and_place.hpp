@@ -62,8 +62,8 @@ struct CardPickAndPlaceParams {
   std::filesystem::path card_database;        ///< folder of card face PNGs <label>.png
   perception::CardDatabaseParams database_params;
   perception::GestureParams gestures;
-  /// Times the operator is asked to show a wish when the count names no numbered card (0, or more
-  /// than the cards numbered): the first showing included.
+  /// Times the operator is asked to show a wish when the count names no card to pick (0, more than the
+  /// cards numbered, or a card already placed): the first showing included.
   int gesture_attempts = 3;
 };
 
@@ -149,6 +149,7 @@ class CardPickAndPlace {
   int read_gesture(std::size_t index);
   void advance();
   void save_image(const std::string& name, const perception::ColourImage& rgb);
+  bool pickable(int count) const;
 
   const CardPickAndPlaceParams& params_;
   control::ManipulatorIO& manipulator_;

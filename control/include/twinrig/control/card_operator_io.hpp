@@ -16,8 +16,8 @@ class CardOperatorIO {
   /// asks for the next wanted card; returns once the operator holds up that many fingers to the webcam
   /// (a fist when the wanted card is not among them).
   virtual void ask_for_card(const std::vector<std::string>& numbered_labels) = 0;
-  /// The count named no numbered card: asks the operator to show the same wish once more; returns once
-  /// the hand is up again.
+  /// The count named no card to pick (none numbered so, or one already placed): asks the operator to show
+  /// the same wish once more; returns once the hand is up again.
   virtual void ask_again() = 0;
   /// The count has been read: the operator lowers the hand.
   virtual void end_request() = 0;
