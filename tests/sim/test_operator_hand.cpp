@@ -12,6 +12,7 @@
 #include "twinrig/perception/image_io.hpp"
 #include "twinrig/sim/operator_hand.hpp"
 #include "twinrig/sim/rgbd_renderer.hpp"
+#include "test_models.hpp"
 
 using namespace twinrig;
 
@@ -19,13 +20,7 @@ namespace {
 
 const std::filesystem::path kModels = std::filesystem::path(TWINRIG_SOURCE_DIR) / "models";
 
-perception::CameraIntrinsics webcam() {
-  perception::CameraIntrinsics k;
-  k.width = 640, k.height = 480;
-  k.fx = k.fy = 554.0;
-  k.cx = 319.5, k.cy = 239.5;
-  return k;
-}
+perception::CameraIntrinsics webcam() { return test::gesture_webcam(); }
 
 // The hand's and the booth's textures beside a scene written into `dir` (operator_hand.xml and gesture_booth.xml
 // name textures/*.png).

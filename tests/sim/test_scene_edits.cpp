@@ -7,6 +7,7 @@
 #include "twinrig/sim/gesture_booth.hpp"
 #include "twinrig/sim/operator_hand.hpp"
 #include "twinrig/sim/rgbd_renderer.hpp"
+#include "test_models.hpp"
 #include "twinrig/sim/sliced_object.hpp"
 
 using namespace twinrig;
@@ -15,13 +16,7 @@ namespace {
 
 const std::filesystem::path kModels = std::filesystem::path(TWINRIG_SOURCE_DIR) / "models";
 
-perception::CameraIntrinsics webcam() {
-  perception::CameraIntrinsics k;
-  k.width = 640, k.height = 480;
-  k.fx = k.fy = 554.0;
-  k.cx = 319.5, k.cy = 239.5;
-  return k;
-}
+perception::CameraIntrinsics webcam() { return test::gesture_webcam(); }
 
 // Mean of each channel over the image's border rows (the backdrop there).
 std::array<double, 3> border_mean(const perception::ColourImage& img) {
