@@ -3,7 +3,8 @@
      frame: z up, origin at the end-effector home point. The legs close the loops with connect equality
      constraints; the platform translates only (three slide joints stand for the parallelogram legs).
      The cylinders act through the motor actuators cylinder_<i> (force in N along each guide), set by the
-     pneumatic model in sim/. Joint rail_<i> = 0 at the home pose; slider travel = rail_<i> + home travel. -->
+     pneumatic model in sim/. Joint rail_<i> = 0 at the home pose; slider travel = rail_<i> + home travel.
+     No cards: card_table.xml adds them (the tracking test runs without their contacts). -->
 <mujoco model="parallel_manipulator">
   <compiler angle="radian"/>
   <option timestep="0.001" gravity="0 0 -9.81"/>
@@ -14,31 +15,6 @@
     <material name="leg" rgba="0.15 0.15 0.15 1"/>
     <material name="platform" rgba="0.85 0.55 0.15 1"/>
     <material name="table" rgba="0.55 0.45 0.35 1"/>
-    <mesh name="card_slab" vertex="-0.0315 0.044 0.0003 0.0315 0.044 0.0003 0.0315 -0.044 0.0003 -0.0315 -0.044 0.0003 -0.0315 0.044 -0.0003 0.0315 0.044 -0.0003 0.0315 -0.044 -0.0003 -0.0315 -0.044 -0.0003" normal="0 0 1 0 0 1 0 0 1 0 0 1 0 0 -1 0 0 -1 0 0 -1 0 0 -1" texcoord="0 0 1 0 1 1 0 1 0 0 1 0 1 1 0 1" face="0 3 2 0 2 1 4 5 6 4 6 7 0 1 5 0 5 4 1 2 6 1 6 5 2 3 7 2 7 6 3 0 4 3 4 7"/>
-    <texture name="card_KH" type="2d" file="textures/cards/KH.png"/>
-    <texture name="card_QH" type="2d" file="textures/cards/QH.png"/>
-    <texture name="card_JH" type="2d" file="textures/cards/JH.png"/>
-    <texture name="card_KD" type="2d" file="textures/cards/KD.png"/>
-    <texture name="card_QD" type="2d" file="textures/cards/QD.png"/>
-    <texture name="card_JD" type="2d" file="textures/cards/JD.png"/>
-    <texture name="card_KS" type="2d" file="textures/cards/KS.png"/>
-    <texture name="card_QS" type="2d" file="textures/cards/QS.png"/>
-    <texture name="card_JS" type="2d" file="textures/cards/JS.png"/>
-    <texture name="card_KC" type="2d" file="textures/cards/KC.png"/>
-    <texture name="card_QC" type="2d" file="textures/cards/QC.png"/>
-    <texture name="card_JC" type="2d" file="textures/cards/JC.png"/>
-    <material name="card_KH" texture="card_KH" specular="0.1" shininess="0.1"/>
-    <material name="card_QH" texture="card_QH" specular="0.1" shininess="0.1"/>
-    <material name="card_JH" texture="card_JH" specular="0.1" shininess="0.1"/>
-    <material name="card_KD" texture="card_KD" specular="0.1" shininess="0.1"/>
-    <material name="card_QD" texture="card_QD" specular="0.1" shininess="0.1"/>
-    <material name="card_JD" texture="card_JD" specular="0.1" shininess="0.1"/>
-    <material name="card_KS" texture="card_KS" specular="0.1" shininess="0.1"/>
-    <material name="card_QS" texture="card_QS" specular="0.1" shininess="0.1"/>
-    <material name="card_JS" texture="card_JS" specular="0.1" shininess="0.1"/>
-    <material name="card_KC" texture="card_KC" specular="0.1" shininess="0.1"/>
-    <material name="card_QC" texture="card_QC" specular="0.1" shininess="0.1"/>
-    <material name="card_JC" texture="card_JC" specular="0.1" shininess="0.1"/>
     <material name="marker" rgba="0.85 0.05 0.05 1" specular="0.2"/>
   </asset>
   <worldbody>
@@ -48,7 +24,6 @@
     <geom name="guide_a" type="capsule" fromto="0 0.5 0.6 0 0.25 0.166987298" size="0.018" material="guide"/>
     <geom name="guide_b" type="capsule" fromto="-0.433012702 -0.25 0.6 -0.216506351 -0.125 0.166987298" size="0.018" material="guide"/>
     <geom name="guide_c" type="capsule" fromto="0.433012702 -0.25 0.6 0.216506351 -0.125 0.166987298" size="0.018" material="guide"/>
-    <geom name="card_shelf" type="box" pos="0 0 -0.61" size="0.3 0.25 0.01" material="table"/>
     <geom name="camera_post" type="cylinder" fromto="0.12 0.07 0.165 0.12 0.07 0.75" size="0.01" rgba="0.3 0.3 0.3 1" contype="0" conaffinity="0"/>
     <geom name="xtion_body" type="box" pos="0.12 0.07 0.151" size="0.09 0.02 0.015" rgba="0.1 0.1 0.1 1" contype="0" conaffinity="0"/>
     <camera name="xtion" pos="0.12 0.07 0.135" xyaxes="0 1 0 -0.997969083 0 0.0637001542" fovy="45"/>
@@ -79,78 +54,6 @@
         <geom name="leg_c" type="capsule" fromto="0 0 0 0 0 -0.65" size="0.008" mass="0.08" material="leg" contype="0" conaffinity="0"/>
       </body>
     </body>
-    <body name="card_KH" pos="0.04 0 -0.3347" quat="0.984807753 0 0 0.173648178">
-      <freejoint name="card_KH_free"/>
-      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
-      <geom name="card_KH" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
-      <geom name="card_KH_face" type="mesh" mesh="card_slab" material="card_KH" contype="0" conaffinity="0"/>
-    </body>
-    <body name="card_QH" pos="-0.05 -0.13 -0.5997" quat="1 0 0 0">
-      <freejoint name="card_QH_free"/>
-      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
-      <geom name="card_QH" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
-      <geom name="card_QH_face" type="mesh" mesh="card_slab" material="card_QH" contype="0" conaffinity="0"/>
-    </body>
-    <body name="card_JH" pos="0.05 -0.13 -0.5997" quat="1 0 0 0">
-      <freejoint name="card_JH_free"/>
-      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
-      <geom name="card_JH" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
-      <geom name="card_JH_face" type="mesh" mesh="card_slab" material="card_JH" contype="0" conaffinity="0"/>
-    </body>
-    <body name="card_KD" pos="0.12 0.02 -0.3347" quat="0.996194698 0 0 -0.0871557427">
-      <freejoint name="card_KD_free"/>
-      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
-      <geom name="card_KD" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
-      <geom name="card_KD_face" type="mesh" mesh="card_slab" material="card_KD" contype="0" conaffinity="0"/>
-    </body>
-    <body name="card_QD" pos="-0.15 0 -0.5997" quat="1 0 0 0">
-      <freejoint name="card_QD_free"/>
-      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
-      <geom name="card_QD" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
-      <geom name="card_QD_face" type="mesh" mesh="card_slab" material="card_QD" contype="0" conaffinity="0"/>
-    </body>
-    <body name="card_JD" pos="-0.05 0 -0.5997" quat="1 0 0 0">
-      <freejoint name="card_JD_free"/>
-      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
-      <geom name="card_JD" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
-      <geom name="card_JD_face" type="mesh" mesh="card_slab" material="card_JD" contype="0" conaffinity="0"/>
-    </body>
-    <body name="card_KS" pos="0.05 0 -0.5997" quat="1 0 0 0">
-      <freejoint name="card_KS_free"/>
-      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
-      <geom name="card_KS" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
-      <geom name="card_KS_face" type="mesh" mesh="card_slab" material="card_KS" contype="0" conaffinity="0"/>
-    </body>
-    <body name="card_QS" pos="0.15 0 -0.5997" quat="1 0 0 0">
-      <freejoint name="card_QS_free"/>
-      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
-      <geom name="card_QS" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
-      <geom name="card_QS_face" type="mesh" mesh="card_slab" material="card_QS" contype="0" conaffinity="0"/>
-    </body>
-    <body name="card_JS" pos="0.07 0.12 -0.3347" quat="0.79335334 0 0 0.608761429">
-      <freejoint name="card_JS_free"/>
-      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
-      <geom name="card_JS" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
-      <geom name="card_JS_face" type="mesh" mesh="card_slab" material="card_JS" contype="0" conaffinity="0"/>
-    </body>
-    <body name="card_KC" pos="-0.05 0.13 -0.5997" quat="1 0 0 0">
-      <freejoint name="card_KC_free"/>
-      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
-      <geom name="card_KC" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
-      <geom name="card_KC_face" type="mesh" mesh="card_slab" material="card_KC" contype="0" conaffinity="0"/>
-    </body>
-    <body name="card_QC" pos="0.05 0.13 -0.5997" quat="1 0 0 0">
-      <freejoint name="card_QC_free"/>
-      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
-      <geom name="card_QC" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
-      <geom name="card_QC_face" type="mesh" mesh="card_slab" material="card_QC" contype="0" conaffinity="0"/>
-    </body>
-    <body name="card_JC" pos="0.15 0.13 -0.5997" quat="1 0 0 0">
-      <freejoint name="card_JC_free"/>
-      <inertial pos="0 0 0" mass="0.0018" diaginertia="1.161654e-06 5.95404e-07 1.75695e-06"/>
-      <geom name="card_JC" type="box" size="0.0315 0.044 0.0003" friction="0.5 0.005 0.0001" group="3" rgba="1 1 1 1"/>
-      <geom name="card_JC_face" type="mesh" mesh="card_slab" material="card_JC" contype="0" conaffinity="0"/>
-    </body>
     <body name="platform" pos="0 0 0">
       <joint name="platform_x" type="slide" axis="1 0 0" damping="0"/>
       <joint name="platform_y" type="slide" axis="0 1 0" damping="0"/>
@@ -166,19 +69,6 @@
     <connect name="loop_a" body1="leg_a" body2="platform" anchor="0 0 -0.65" solref="0.002 1" solimp="0.99 0.999 0.001"/>
     <connect name="loop_b" body1="leg_b" body2="platform" anchor="0 0 -0.65" solref="0.002 1" solimp="0.99 0.999 0.001"/>
     <connect name="loop_c" body1="leg_c" body2="platform" anchor="0 0 -0.65" solref="0.002 1" solimp="0.99 0.999 0.001"/>
-    <!-- The suction cup holding a card: switched on by sim/ when the cup has sealed on the card's face. -->
-    <weld name="suction_card_KH" body1="platform" body2="card_KH" active="false"/>
-    <weld name="suction_card_QH" body1="platform" body2="card_QH" active="false"/>
-    <weld name="suction_card_JH" body1="platform" body2="card_JH" active="false"/>
-    <weld name="suction_card_KD" body1="platform" body2="card_KD" active="false"/>
-    <weld name="suction_card_QD" body1="platform" body2="card_QD" active="false"/>
-    <weld name="suction_card_JD" body1="platform" body2="card_JD" active="false"/>
-    <weld name="suction_card_KS" body1="platform" body2="card_KS" active="false"/>
-    <weld name="suction_card_QS" body1="platform" body2="card_QS" active="false"/>
-    <weld name="suction_card_JS" body1="platform" body2="card_JS" active="false"/>
-    <weld name="suction_card_KC" body1="platform" body2="card_KC" active="false"/>
-    <weld name="suction_card_QC" body1="platform" body2="card_QC" active="false"/>
-    <weld name="suction_card_JC" body1="platform" body2="card_JC" active="false"/>
   </equality>
   <actuator>
     <motor name="cylinder_a" joint="rail_a" gear="1" ctrllimited="true" ctrlrange="-1000 1000"/>

@@ -32,7 +32,7 @@ TEST(CardLayout, RandomLayoutsAreNonOverlappingInsideTheAreaAndReproducible) {
 }
 
 TEST(CardLayout, PlacedCardsRestOnTheTableAndTheOthersAreParked) {
-  sim::MujocoWorld world(std::string(TWINRIG_SOURCE_DIR) + "/models/parallel_manipulator.xml");
+  sim::MujocoWorld world(std::string(TWINRIG_SOURCE_DIR) + "/models/card_table.xml");
   EXPECT_EQ(sim::model_card_labels(world).size(), 12u);
   const std::vector<sim::CardPose> layout = {{"QD", 0.05, 0.02, 0.4}, {"JC", 0.12, 0.11, -1.2}};
   sim::place_cards(world, layout);

@@ -1,5 +1,5 @@
 #pragma once
-// Poker cards on the manipulator rig's table (models/parallel_manipulator.xml, docs/cards.md): random
+// Poker cards on the manipulator rig's table (models/card_table.xml, docs/cards.md): random
 // non-overlapping layouts drawn from a seed, moving the card bodies there through their free joints,
 // parking the others on the shelf under the table, and the cards' true geometry for scoring.
 // Frame: the model's world frame = the manipulator frame (m, z up).

@@ -5,7 +5,7 @@
 # Format: docs/scenario_format.md; the cards, the card area and the camera: docs/cards.md.
 name: card_recognition
 seed: 1
-model: ../models/parallel_manipulator.xml
+model: ../models/card_table.xml
 duration: 4.0            # s: 20 layouts at 5 frames per second
 
 physics:
