@@ -1,9 +1,10 @@
-# twinrig::sim — MuJoCo world, OSMesa RGB-D renderer, sensor models and the simulated devices that
+# twinrig::sim — MuJoCo world, OSMesa / EGL RGB-D renderer, sensor models and the simulated devices that
 # implement the perception/ and control/ device interfaces.
 add_library(sim
   src/card_layout.cpp
   src/elasto_plastic.cpp
   src/gesture_booth.cpp
+  src/gl_context.cpp
   src/mujoco_world.cpp
   src/operator_hand.cpp
   src/photometric_camera.cpp
@@ -21,6 +22,8 @@ add_library(twinrig::sim ALIAS sim)
 set_target_properties(sim PROPERTIES OUTPUT_NAME twinrig_sim EXPORT_NAME sim POSITION_INDEPENDENT_CODE ON)
 target_include_directories(sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(sim PUBLIC perception control mujoco::mujoco PRIVATE PkgConfig::OSMesa Threads::Threads ${OpenCV_LIBS})
+# OSMesa and EGL are opened at run time (src/gl_context.cpp): only their headers at build time.
+target_link_libraries(sim PUBLIC perception control mujoco::mujoco PRIVATE Threads::Threads ${CMAKE_DL_LIBS} ${OpenCV_LIBS})
+target_include_directories(sim SYSTEM PRIVATE $<TARGET_PROPERTY:PkgConfig::OSMesa,INTERFACE_INCLUDE_DIRECTORIES>)
 target_include_directories(sim SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 twinrig_warnings(sim)

@@ -1,17 +1,16 @@
 #include "twinrig/sim/rgbd_renderer.hpp"
 
-#include <GL/osmesa.h>
-
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <vector>
 
+#include "gl_context.hpp"
+
 namespace twinrig::sim {
 
 struct RgbdRenderer::Gl {
-  OSMesaContext context = nullptr;
-  std::vector<unsigned char> window;  // OSMesa's default framebuffer; MuJoCo renders off-screen
+  std::unique_ptr<GlContext> context;
   mjvScene scene;
   mjrContext con;
   mjvOption option;
@@ -23,15 +22,16 @@ struct RgbdRenderer::Gl {
   bool scene_made = false, con_made = false;
 
   ~Gl() {
-    if (context) OSMesaMakeCurrent(context, window.data(), GL_UNSIGNED_BYTE, 1, 1);
-    if (con_made) mjr_freeContext(&con);
+    if (context && con_made) {
+      try {
+        context->make_current();
+        mjr_freeContext(&con);
+      } catch (const std::exception&) {  // the driver refused: the context goes with its objects
+      }
+    }
     if (scene_made) mjv_freeScene(&scene);
-    if (context) OSMesaDestroyContext(context);
   }
-  void make_current() {
-    if (!OSMesaMakeCurrent(context, window.data(), GL_UNSIGNED_BYTE, 1, 1))
-      throw std::runtime_error("OSMesa: cannot make the context current");
-  }
+  void make_current() { context->make_current(); }
 };
 
 RgbdRenderer::RgbdRenderer(MujocoWorld& world, const std::string& camera,
@@ -47,9 +47,7 @@ RgbdRenderer::RgbdRenderer(MujocoWorld& world, const std::string& camera,
   m->vis.quality.offsamples = settings.multisamples;
 
   Gl& g = *gl_;
-  g.context = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, nullptr);
-  if (!g.context) throw std::runtime_error("OSMesa: cannot create a context (is libosmesa6 installed?)");
-  g.window.resize(4);
+  g.context = GlContext::create(settings.backend);
   g.make_current();
   mjv_defaultScene(&g.scene);
   mjv_makeScene(m, &g.scene, 10000);

@@ -99,6 +99,33 @@ TEST(RgbdRenderer, ColourShowsTheScene) {
   EXPECT_NEAR(f.depth.at(static_cast<int>(k.cx), static_cast<int>(k.cy)), 0.7, 1e-3);
 }
 
+// EGL (Mesa's surfaceless platform) and OSMesa both rasterise with llvmpipe here: the same scene gives the
+// same bytes through both, on textured meshes, the skinned hand, shadows and the segmentation pass.
+TEST(RgbdRenderer, EglAndOsMesaGiveTheSameFrames) {
+  struct View {
+    std::string model, camera;
+    bool shadows;
+  };
+  for (const View& v : {View{"card_table.xml", "xtion", false}, View{"gesture_stage.xml", "webcam", true}}) {
+    sim::MujocoWorld world(std::string(TWINRIG_SOURCE_DIR) + "/models/" + v.model);
+    world.forward();
+    sim::IdealFrame frame[2];
+    for (int b = 0; b < 2; ++b) {
+      sim::RenderSettings s;
+      s.shadows = v.shadows;
+      s.backend = b == 0 ? sim::GlBackend::osmesa : sim::GlBackend::egl;
+      sim::RgbdRenderer renderer(world, v.camera, table1(), s);
+      renderer.render(frame[b], /*with_geom_ids=*/true);
+    }
+    EXPECT_EQ(frame[0].colour.data, frame[1].colour.data) << v.model;
+    EXPECT_EQ(frame[0].depth.data, frame[1].depth.data) << v.model;
+    EXPECT_EQ(frame[0].geom_id.data, frame[1].geom_id.data) << v.model;
+    long lit = 0;
+    for (unsigned char c : frame[1].colour.data) lit += c > 0;
+    EXPECT_GT(lit, static_cast<long>(frame[1].colour.data.size() / 2)) << v.model << ": the EGL frame should show the scene";
+  }
+}
+
 TEST(MujocoWorld, BadModelFileCarriesMuJoCosMessage) {
   const auto path = test::write_model("bad", "<mujoco><worldbody><geom type='sphere' size='-'/></worldbody>");
   try {

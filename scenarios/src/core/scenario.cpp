@@ -111,7 +111,7 @@ YAML::Node read_yaml(const std::filesystem::path& file, const std::string& f, co
   return root;
 }
 
-// name, seed, model (compiled now: a model MuJoCo refuses never starts a run), duration, physics.
+// name, seed, model (compiled now: a model MuJoCo refuses never starts a run), duration, physics, renderer.
 std::shared_ptr<const mjModel> read_header(Section& top, const std::filesystem::path& file, Scenario& sc) {
   sc.name = top.text("name", std::nullopt);
   if (!is_identifier(sc.name, "_.-")) top.fail_key("name", "'" + sc.name + "' may contain only letters, digits, '_', '-' and '.'");
@@ -128,6 +128,7 @@ std::shared_ptr<const mjModel> read_header(Section& top, const std::filesystem::
   Section p = top.section("physics");
   sc.timestep_s = p.number("timestep", 0.002, 0.0, 0.1, true);
   p.finish();
+  sc.renderer = top.choice("renderer", "osmesa", {"osmesa", "egl"}) == "egl" ? sim::GlBackend::egl : sim::GlBackend::osmesa;
   return compiled;
 }
 
@@ -155,6 +156,7 @@ void read_camera(Section& top, Scenario& sc) {
   if (cam.render.far_m <= cam.render.near_m) c.fail_key("far", "must be greater than near");
   cam.render.multisamples = static_cast<int>(c.integer("multisamples", 0, 0, 16));
   cam.render.shadows = c.boolean("shadows", false);
+  cam.render.backend = sc.renderer;
   if (c.has("photometric")) {
     Section p = c.section("photometric");
     cam.photometric = read_photometric(p);

@@ -185,6 +185,7 @@ struct Scenario {
   std::filesystem::path model;         ///< resolved against the scenario file's folder
   double duration_s = 1.0;
   double timestep_s = 0.002;
+  sim::GlBackend renderer = sim::GlBackend::osmesa;  ///< the GL provider of every camera of the run
   bool has_camera = false;             ///< a `camera` section was given
   sim::SimulatedCameraConfig camera;
   std::string task_type;

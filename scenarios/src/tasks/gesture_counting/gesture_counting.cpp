@@ -47,9 +47,10 @@ struct Render {
   double spread = 1.0, thumb_swing_deg = 0.0;
 };
 
-sim::RenderSettings render_settings(const GestureCountingTask& task) {
+sim::RenderSettings render_settings(const Scenario& sc) {
   sim::RenderSettings s;
-  s.shadows = task.shadows;
+  s.shadows = sc.gesture_counting.shadows;
+  s.backend = sc.renderer;
   return s;
 }
 
@@ -60,7 +61,7 @@ class GestureCounting : public Task {
  public:
   GestureCounting(const Scenario& sc, sim::MujocoWorld& world)
       : task_(sc.gesture_counting), world_(world), hand_(world),
-        renderer_(world, task_.camera, task_.intrinsics, render_settings(task_)), booth_(world, task_.camera, task_.intrinsics),
+        renderer_(world, task_.camera, task_.intrinsics, render_settings(sc)), booth_(world, task_.camera, task_.intrinsics),
         photometric_(task_.photometric, sc.seed), rng_(sc.seed),
         style_rng_(sc.seed ^ 0x7e1d5a3bu),
         sleeve_rng_(sc.seed ^ 0x5133e7e5u) {

@@ -49,9 +49,10 @@ sim::SuctionCupConfig suction_config(const sim::MujocoWorld& world) {
 constexpr std::uint64_t kWebcamStream = 0x776562636d;  // "webcm"
 
 // The gesture webcam renders the booth's soft shadows, as gesture_counting does (models/gesture_booth.xml).
-sim::RenderSettings webcam_settings() {
+sim::RenderSettings webcam_settings(sim::GlBackend backend) {
   sim::RenderSettings s;
   s.shadows = true;
+  s.backend = backend;
   return s;
 }
 
@@ -216,7 +217,7 @@ class PickAndPlace : public Task {
       : sc_(sc), world_(world), params_(program_params(sc.pick_and_place, world)),
         manipulator_(world, manipulator_device_config(sc.pick_and_place.rig, sc.seed)), suction_(world, suction_config(world)),
         webcam_(world, sc.pick_and_place.webcam, perception::CameraIntrinsics{640, 480, 554.0, 554.0, 319.5, 239.5, 0.0, 0.0},
-                webcam_settings(), sc.pick_and_place.webcam_photometric, perception::splitmix64(sc.seed ^ kWebcamStream)),
+                webcam_settings(sc.renderer), sc.pick_and_place.webcam_photometric, perception::splitmix64(sc.seed ^ kWebcamStream)),
         person_(world, sc.pick_and_place.webcam, sc.pick_and_place.wanted,
                 sim::random_card_layout(sc.pick_and_place.cards_on_table, sim::CardLayoutParams{}, sc.seed), sc.seed),
         program_(make_program()), scorer_(sc, world, suction_, params_.table_z_m) {

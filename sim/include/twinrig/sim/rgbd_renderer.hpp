@@ -1,5 +1,5 @@
 #pragma once
-// Off-screen OSMesa rendering of a MuJoCo camera into ideal colour and metric depth.
+// Off-screen rendering (OSMesa or EGL) of a MuJoCo camera into ideal colour and metric depth.
 #include <memory>
 #include <string>
 
@@ -9,12 +9,17 @@
 
 namespace twinrig::sim {
 
+/// The OpenGL provider: OSMesa (Mesa's off-screen software rasteriser) or EGL on Mesa's surfaceless
+/// platform (llvmpipe on a CPU, a GPU's EGL driver where there is one).
+enum class GlBackend { osmesa, egl };
+
 /// Rendering settings beyond the intrinsics.
 struct RenderSettings {
   double near_m = 0.05;     ///< near clipping plane, metres
   double far_m = 10.0;      ///< far clipping plane, metres
   int multisamples = 0;     ///< MSAA samples for colour (0 = off); depth is never blended
   bool shadows = false;     ///< shadows cast by the model's lights (MuJoCo renders one more pass per shadow light)
+  GlBackend backend = GlBackend::osmesa;
 };
 
 /// One ideal (noise-free) render: colour, metric depth and, on request, per-pixel geom ids.
@@ -32,11 +37,11 @@ struct IdealFrame {
 /// know `fovy`: the principal point comes from an asymmetric OpenGL frustum (set on the scene's
 /// cameras after mjv_updateScene), and fx != fy from scaling the rendered scene along the camera's
 /// x axis by fx / fy about the camera centre, which scales image columns without changing depth.
-/// Owns its OSMesa context; one renderer per thread.
+/// Owns its GL context; one renderer per thread.
 class RgbdRenderer {
  public:
-  /// @throws ModelError if the camera is missing; std::runtime_error if OSMesa or MuJoCo's GL
-  /// context cannot be created.
+  /// @throws ModelError if the camera is missing; std::runtime_error if the GL library is missing
+  /// or its context or MuJoCo's cannot be created.
   RgbdRenderer(MujocoWorld& world, const std::string& camera, const perception::CameraIntrinsics& k,
                const RenderSettings& settings = {});
   ~RgbdRenderer();

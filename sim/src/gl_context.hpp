@@ -1,0 +1,21 @@
+#pragma once
+// An off-screen OpenGL context for MuJoCo's renderer. The GL library is opened on first use (dlopen), so
+// that a command that never renders does not load Mesa, and the backend is a run-time choice.
+#include <memory>
+
+#include "twinrig/sim/rgbd_renderer.hpp"
+
+namespace twinrig::sim {
+
+class GlContext {
+ public:
+  virtual ~GlContext() = default;
+  /// Makes the context current on the calling thread. @throws std::runtime_error if the driver refuses.
+  virtual void make_current() = 0;
+
+  /// @throws std::runtime_error naming the library and call that failed (library missing, no display,
+  /// no configuration, context refused).
+  static std::unique_ptr<GlContext> create(GlBackend backend);
+};
+
+}  // namespace twinrig::sim
