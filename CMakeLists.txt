@@ -58,6 +58,9 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio features2d calib3d)
 find_package(Threads REQUIRED)
+# Image files through libpng and libjpeg-turbo (perception/src/image_codec.cpp), not OpenCV's imgcodecs.
+find_package(PNG REQUIRED)
+find_package(JPEG REQUIRED)
 find_package(urdfdom REQUIRED)
 # PCL for RANSAC plane removal and the k-d tree (perception only; its headers stay in .cpp files).
 include(cmake/twinrig_pcl.cmake)

@@ -9,8 +9,10 @@ add_library(perception
   src/gesture.cpp
   src/hand_eye.cpp
   src/homography.cpp
+  src/image_codec.cpp
   src/image_io.cpp
   src/log_polar.cpp
+  src/mjpeg_avi.cpp
   src/object_selection.cpp
   src/opencv_image.cpp
   src/raw_depth.cpp
@@ -22,6 +24,6 @@ set_target_properties(perception PROPERTIES OUTPUT_NAME twinrig_perception EXPOR
                       POSITION_INDEPENDENT_CODE ON)
 target_include_directories(perception PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(perception PUBLIC Eigen3::Eigen PRIVATE ${OpenCV_LIBS} twinrig_pcl)
+target_link_libraries(perception PUBLIC Eigen3::Eigen PRIVATE ${OpenCV_LIBS} twinrig_pcl PNG::PNG JPEG::JPEG)
 target_include_directories(perception SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 twinrig_warnings(perception)

@@ -5,12 +5,11 @@
 #include <cmath>
 #include <limits>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 #include <stdexcept>
 
 #include "twinrig/perception/atomic_file.hpp"
+#include "twinrig/perception/mjpeg_avi.hpp"
 #include "twinrig/perception/opencv_image.hpp"
 
 namespace twinrig::apps {
@@ -39,9 +38,7 @@ void draw_contour(cv::Mat& img, const perception::Contour& c, const std::vector<
 }
 
 void write_png(const fs::path& path, const cv::Mat& img) {
-  std::vector<unsigned char> bytes;
-  cv::imencode(".png", img, bytes);
-  perception::atomic_write_file(path, bytes);
+  perception::atomic_write_file(path, perception::png_of(img));
 }
 
 // The DTW matrix of two contours (Hui et al., Fig. 5b): accumulated cost in grey, cells outside the
@@ -79,24 +76,26 @@ class ContourVideo {
     } catch (...) {
     }
   }
-  void add(const cv::Mat& img, double rate) {
-    if (!writer_.isOpened()) {
+  void add(const cv::Mat& bgr, double rate) {
+    if (!writer_) {
       partial_ = path_;
       partial_.replace_extension(".partial.avi");
-      writer_.open(partial_.string(), cv::CAP_OPENCV_MJPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), rate, img.size());
-      if (!writer_.isOpened()) throw std::runtime_error(path_.string() + ": cannot open video writer");
+      writer_ = std::make_unique<perception::MjpegAviWriter>(partial_, bgr.cols, bgr.rows, rate);
     }
-    writer_.write(img);
+    cv::Mat rgb;
+    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+    writer_->add_frame(rgb.data, rgb.step);
   }
   void close() {
-    if (!writer_.isOpened()) return;
-    writer_.release();
+    if (!writer_) return;
+    writer_->finish();
+    writer_.reset();
     fs::rename(partial_, path_);
   }
 
  private:
   fs::path path_, partial_;
-  cv::VideoWriter writer_;
+  std::unique_ptr<perception::MjpegAviWriter> writer_;
 };
 
 MaterialCharacterisation::MaterialCharacterisation(const MaterialCharacterisationParams& params, int trials, const fs::path& video,

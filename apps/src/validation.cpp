@@ -10,10 +10,11 @@
 #include <sstream>
 
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "twinrig/perception/opencv_image.hpp"
+#include "twinrig/perception/atomic_file.hpp"
+#include "twinrig/perception/image_codec.hpp"
 
 namespace twinrig::apps {
 
@@ -158,7 +159,7 @@ void write_gesture_masks(const perception::ColourImage& rgb, const perception::G
     cv::circle(out, centre, static_cast<int>(std::lround(g.palm_radius_px)), cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
   }
   fs::create_directories(png.parent_path());
-  if (!cv::imwrite(png.string(), out)) throw DatasetError(png.string() + ": cannot write");
+  perception::atomic_write_file(png, perception::png_of(out));
 }
 
 }  // namespace
@@ -282,8 +283,12 @@ bool write_miss_mosaic(const ClassificationReport& report, const fs::path& folde
   int tile_height = 0;
   for (const auto& c : report.cases) {
     if (c.correct()) continue;
-    cv::Mat img = cv::imread((folder / c.file).string(), cv::IMREAD_COLOR);
-    if (img.empty()) continue;
+    cv::Mat img;
+    try {
+      img = perception::read_mat(folder / c.file, perception::ImreadMode::colour);
+    } catch (const perception::ImageFileError&) {
+      continue;
+    }
     cv::Mat tile;
     cv::resize(img, tile, cv::Size(tile_width, std::max(1, img.rows * tile_width / img.cols)), 0, 0, cv::INTER_AREA);
     if (tile_height == 0) tile_height = tile.rows;
@@ -300,7 +305,7 @@ bool write_miss_mosaic(const ClassificationReport& report, const fs::path& folde
   for (std::size_t i = 0; i < tiles.size(); ++i)
     tiles[i].copyTo(mosaic(cv::Rect(static_cast<int>(i % cols) * tile_width, static_cast<int>(i / cols) * tile_height, tile_width, tile_height)));
   if (!png.parent_path().empty()) fs::create_directories(png.parent_path());
-  if (!cv::imwrite(png.string(), mosaic)) throw DatasetError(png.string() + ": cannot write the mosaic");
+  perception::atomic_write_file(png, perception::png_of(mosaic));
   return true;
 }
 
@@ -369,8 +374,13 @@ DepthStepReport measure_depth_steps(const fs::path& folder, double focal_px, dou
   if (files.empty()) throw DatasetError(folder.string() + ": no depth.txt and no depth/*.png");
   std::vector<perception::DepthImage> frames;
   for (const auto& f : files) {
-    const cv::Mat m = cv::imread(f.string(), cv::IMREAD_ANYDEPTH);
-    if (m.empty() || m.type() != CV_16UC1) throw DatasetError(f.string() + ": cannot read a 16-bit depth image");
+    cv::Mat m;
+    try {
+      m = perception::read_mat(f, perception::ImreadMode::any_depth);
+    } catch (const perception::ImageFileError& e) {
+      throw DatasetError(e.what());
+    }
+    if (m.type() != CV_16UC1) throw DatasetError(f.string() + ": not a 16-bit depth image");
     perception::DepthImage d(m.cols, m.rows, 1, 0.0f);
     for (int v = 0; v < m.rows; ++v)
       for (int u = 0; u < m.cols; ++u) d.at(u, v) = static_cast<float>(m.at<std::uint16_t>(v, u) / depth_scale);

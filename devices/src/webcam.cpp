@@ -1,11 +1,15 @@
 #include "twinrig/devices/webcam.hpp"
 
+#include <dlfcn.h>
+
 #include <cmath>
+#include <cstdlib>
+#include <mutex>
 #include <numbers>
-#include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
+#include <vector>
 
 #include "twinrig/devices/device_error.hpp"
+#include "video_input.hpp"
 
 namespace twinrig::devices {
 
@@ -14,52 +18,73 @@ perception::CameraIntrinsics nominal_intrinsics(int width, int height, double hf
   return {width, height, f, f, 0.5 * (width - 1), 0.5 * (height - 1), 0.0, 0.0};
 }
 
+namespace {
+
+using OpenVideoInput = VideoInput* (*)(const WebcamConfig*, const std::string*, std::string*);
+
+// The video-input module: $TWINRIG_MODULE_DIR, then the build tree, then the install tree.
+OpenVideoInput video_input_module() {
+  static std::once_flag once;
+  static OpenVideoInput entry = nullptr;
+  static std::string failure;
+  std::call_once(once, [] {
+    std::vector<std::string> tried;
+    if (const char* dir = std::getenv("TWINRIG_MODULE_DIR"); dir && *dir) tried.push_back(std::string(dir) + "/libtwinrig_video_input.so");
+    tried.push_back(TWINRIG_BUILD_MODULE_DIR "/libtwinrig_video_input.so");
+    tried.push_back(TWINRIG_INSTALL_MODULE_DIR "/libtwinrig_video_input.so");
+    for (const std::string& path : tried) {
+      std::error_code ec;
+      if (!std::filesystem::exists(path, ec)) continue;
+      void* h = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+      if (!h) {
+        failure = path + ": " + dlerror();
+        return;
+      }
+      entry = reinterpret_cast<OpenVideoInput>(dlsym(h, "twinrig_open_video_input"));
+      if (!entry) failure = path + ": no twinrig_open_video_input";
+      return;
+    }
+    failure = "the video-input module is not installed (tried";
+    for (const std::string& path : tried) failure += " " + path;
+    failure += ")";
+  });
+  if (!entry) throw DeviceError(failure);
+  return entry;
+}
+
+}  // namespace
+
+std::unique_ptr<VideoInput> open_video_input(const WebcamConfig& config, const std::string& name) {
+  std::string error;
+  VideoInput* input = video_input_module()(&config, &name, &error);
+  if (!input) throw DeviceError(error);
+  return std::unique_ptr<VideoInput>(input);
+}
+
 struct Webcam::Impl {
   WebcamConfig config;
   std::string name;
-  cv::VideoCapture capture;
+  std::unique_ptr<VideoInput> input;
   perception::CameraIntrinsics intrinsics;
   std::optional<perception::ColourImage> first;  // the frame read when opening
 
-  // One frame as 8-bit RGB, or nothing.
-  std::optional<perception::ColourImage> read() {
-    cv::Mat bgr;
-    if (!capture.read(bgr) || bgr.empty()) return std::nullopt;
-    if (bgr.type() != CV_8UC3) {
-      cv::Mat converted;
-      if (bgr.channels() == 1) cv::cvtColor(bgr, converted, cv::COLOR_GRAY2BGR);
-      else if (bgr.channels() == 4) cv::cvtColor(bgr, converted, cv::COLOR_BGRA2BGR);
-      else return std::nullopt;
-      bgr = converted;
-    }
-    perception::ColourImage out(bgr.cols, bgr.rows, 3);
-    cv::Mat rgb(bgr.rows, bgr.cols, CV_8UC3, out.data.data());
-    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-    return out;
-  }
+  std::optional<perception::ColourImage> read() { return input->read(); }
 };
 
 Webcam::Webcam(WebcamConfig config) : impl_(std::make_unique<Impl>()) {
   Impl& s = *impl_;
   s.config = std::move(config);
-  const int timeout_ms = static_cast<int>(std::lround(s.config.timeout_s * 1000));
   if (!s.config.video_file.empty()) {
     s.name = "video " + s.config.video_file.string();
     std::error_code ec;
     if (!std::filesystem::is_regular_file(s.config.video_file, ec)) throw DeviceError(s.name + ": no such file");
-    s.capture.open(s.config.video_file.string(), cv::CAP_ANY);
-    if (!s.capture.isOpened()) throw DeviceError(s.name + ": OpenCV cannot read it as a video");
   } else {
     s.name = "webcam /dev/video" + std::to_string(s.config.device_index);
     std::error_code ec;
     if (!std::filesystem::exists("/dev/video" + std::to_string(s.config.device_index), ec))
       throw DeviceError(s.name + ": no such device (no V4L2 camera plugged in?)");
-    s.capture.open(s.config.device_index, cv::CAP_V4L2,
-                   {cv::CAP_PROP_OPEN_TIMEOUT_MSEC, timeout_ms, cv::CAP_PROP_READ_TIMEOUT_MSEC, timeout_ms});
-    if (!s.capture.isOpened()) throw DeviceError(s.name + ": cannot open it (in use, or not a capture device)");
-    s.capture.set(cv::CAP_PROP_FRAME_WIDTH, s.config.width);
-    s.capture.set(cv::CAP_PROP_FRAME_HEIGHT, s.config.height);
   }
+  s.input = open_video_input(s.config, s.name);
   s.first = s.read();
   if (!s.first) throw DeviceError(s.name + ": no frame (empty video, or the device delivers nothing)");
   s.intrinsics = s.config.intrinsics ? *s.config.intrinsics : nominal_intrinsics(s.first->width, s.first->height);

@@ -1,6 +1,5 @@
 #include "twinrig/perception/card_recognition.hpp"
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -10,6 +9,7 @@
 #include <numeric>
 
 #include "twinrig/perception/opencv_image.hpp"
+#include "twinrig/perception/image_codec.hpp"
 
 namespace twinrig::perception {
 namespace {
@@ -91,10 +91,14 @@ ColourImage read_colour_image(const std::filesystem::path& file) {
   if (!std::filesystem::is_regular_file(file, ec))
     throw CardDatabaseError("card database: " + file.string() + ": no such file");
   // An image with an alpha channel (a card face with transparent rounded corners) is composited over
-  // white, the colour of card stock; any other is read as colour (OpenCV applies a photo's EXIF
-  // orientation there, which it does not when it keeps the alpha channel).
-  cv::Mat bgr = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
-  if (bgr.empty()) throw CardDatabaseError("card database: " + file.string() + ": cannot be read as an image");
+  // white, the colour of card stock; any other is read as colour (a photo's EXIF orientation is applied
+  // there, as OpenCV's imread does, not when the alpha channel is kept).
+  cv::Mat bgr;
+  try {
+    bgr = read_mat(file, ImreadMode::unchanged);
+  } catch (const ImageFileError& e) {
+    throw CardDatabaseError(std::string("card database: ") + e.what());
+  }
   if (bgr.channels() == 4) {
     cv::Mat bgra;
     if (bgr.depth() == CV_8U) bgra = bgr;
@@ -109,8 +113,7 @@ ColourImage read_colour_image(const std::filesystem::path& file) {
       }
     }
   } else {
-    bgr = cv::imread(file.string(), cv::IMREAD_COLOR);
-    if (bgr.empty()) throw CardDatabaseError("card database: " + file.string() + ": cannot be read as an image");
+    bgr = read_mat(file, ImreadMode::colour);
   }
   return from_bgr(bgr);
 }

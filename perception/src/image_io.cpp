@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <vector>
@@ -16,9 +15,7 @@ namespace twinrig::perception {
 namespace {
 
 void write_png(const std::filesystem::path& path, const cv::Mat& image) {
-  std::vector<unsigned char> bytes;
-  if (!cv::imencode(".png", image, bytes)) throw std::runtime_error(path.string() + ": PNG encoding failed");
-  atomic_write_file(path, bytes);
+  atomic_write_file(path, png_of(image));
 }
 
 }  // namespace

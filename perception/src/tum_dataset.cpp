@@ -8,9 +8,7 @@
 #include <fstream>
 #include <map>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 #include <sstream>
 #include <stdexcept>
 
@@ -18,6 +16,8 @@
 #include "twinrig/perception/image_io.hpp"
 #include "twinrig/perception/opencv_image.hpp"
 #include "twinrig/perception/raw_depth.hpp"
+#include "twinrig/perception/image_codec.hpp"
+#include "twinrig/perception/mjpeg_avi.hpp"
 
 namespace twinrig::perception {
 namespace fs = std::filesystem;
@@ -43,7 +43,7 @@ struct TumRecorder::State {
   std::string rgb_index, depth_index, raw_index, assoc_index;
   int frames = 0;
   bool closed = false;
-  cv::VideoWriter video;
+  std::unique_ptr<MjpegAviWriter> video;
   double depth_lo = 0, depth_hi = 0;
 
   void write_indexes() {
@@ -119,12 +119,10 @@ void TumRecorder::write(const RgbdFrame& frame) {
   s.assoc_index += t + " " + rgb_name + " " + t + " " + depth_name + "\n";
 
   if (s.preview) {
-    if (!s.video.isOpened()) {
+    if (!s.video) {
       // The depth colour scale is fixed from the first frame so the preview does not flicker.
       depth_preview_range(depth, s.depth_lo, s.depth_hi);
-      s.video.open((s.folder / "preview.partial.avi").string(), cv::CAP_OPENCV_MJPEG,
-                   cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), s.rate, cv::Size(2 * k.width, k.height));
-      if (!s.video.isOpened()) throw std::runtime_error((s.folder / "preview.avi").string() + ": cannot open video writer");
+      s.video = std::make_unique<MjpegAviWriter>(s.folder / "preview.partial.avi", 2 * k.width, k.height, s.rate > 0 ? s.rate : 30.0);
     }
     // Colour beside colour-mapped depth.
     ColourImage side(2 * k.width, k.height, 3);
@@ -133,7 +131,7 @@ void TumRecorder::write(const RgbdFrame& frame) {
       std::copy_n(&frame.colour.at(0, v), 3 * k.width, &side.at(0, v));
       std::copy_n(&right.at(0, v), 3 * k.width, &side.at(k.width, v));
     }
-    s.video.write(to_bgr(side));
+    s.video->add_frame(side.data.data());
   }
   ++s.frames;
   if (s.rate <= 0 || s.frames % std::max(1, static_cast<int>(std::lround(s.rate))) == 0) s.write_indexes();
@@ -144,8 +142,8 @@ void TumRecorder::close() {
   if (s.closed) return;
   s.closed = true;
   s.write_indexes();
-  if (s.video.isOpened()) {
-    s.video.release();
+  if (s.video) {
+    s.video->finish();
     std::error_code ec;
     fs::rename(s.folder / "preview.partial.avi", s.folder / "preview.avi", ec);
     if (ec) throw std::runtime_error((s.folder / "preview.avi").string() + ": " + ec.message());
@@ -340,8 +338,12 @@ CameraFile read_camera_yaml(const fs::path& path) {
 
 // Whether an image file holds one 16-bit channel (a depth map), from its header only.
 bool reads_as_16bit(const fs::path& file) {
-  const cv::Mat m = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
-  return !m.empty() && m.depth() == CV_16U && m.channels() == 1;
+  try {
+    const DecodedImage d = read_image_file(file);
+    return d.bits == 16 && d.channels == 1;
+  } catch (const ImageFileError&) {
+    return false;
+  }
 }
 
 // The first path component says "depth" or "rgb" (TUM: rgb/, depth/; others: color/, image/).
@@ -435,11 +437,9 @@ std::optional<RgbdFrame> TumReplaySource::next() {
   const Entry& e = entries_[cursor_];
   const CameraIntrinsics& k = intrinsics_;
   const fs::path rgb_path = folder_ / e.rgb, depth_path = folder_ / e.depth;
-  cv::Mat bgr = cv::imread(rgb_path.string(), cv::IMREAD_COLOR);
-  if (bgr.empty()) throw std::runtime_error(rgb_path.string() + ": cannot read colour image");
-  cv::Mat d16 = cv::imread(depth_path.string(), cv::IMREAD_ANYDEPTH);
-  if (d16.empty() || d16.type() != CV_16UC1)
-    throw std::runtime_error(depth_path.string() + ": cannot read 16-bit depth image");
+  const cv::Mat bgr = read_mat(rgb_path, ImreadMode::colour);
+  const cv::Mat d16 = read_mat(depth_path, ImreadMode::any_depth);
+  if (d16.type() != CV_16UC1) throw std::runtime_error(depth_path.string() + ": not a 16-bit depth image");
   if (bgr.cols != k.width || bgr.rows != k.height || d16.cols != k.width || d16.rows != k.height)
     throw std::runtime_error(rgb_path.string() + ": image size does not match the intrinsics");
 

@@ -4,13 +4,14 @@
 #include <mujoco/mujoco.h>
 
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
 #include <stdexcept>
 
 #include "twinrig/perception/random.hpp"
+#include "twinrig/perception/image_codec.hpp"
+#include "twinrig/perception/opencv_image.hpp"
 
 namespace twinrig::sim {
 namespace {
@@ -128,8 +129,13 @@ std::vector<std::string> set_card_faces(MujocoWorld& world, const std::filesyste
     const std::string label = std::string(name).substr(5);
     const std::filesystem::path file = folder / (label + ".png");
     if (!std::filesystem::exists(file)) continue;
-    cv::Mat img = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
-    if (img.empty() || img.depth() != CV_8U) throw ModelError(file.string() + ": cannot read an 8-bit image");
+    cv::Mat img;
+    try {
+      img = perception::read_mat(file, perception::ImreadMode::unchanged);
+    } catch (const perception::ImageFileError& e) {
+      throw ModelError(e.what());
+    }
+    if (img.depth() != CV_8U) throw ModelError(file.string() + ": not an 8-bit image");
     // To RGB over white card stock: transparent pixels (a design's rounded corners) show the card's white.
     cv::Mat rgb(img.rows, img.cols, CV_8UC3);
     for (int v = 0; v < img.rows; ++v)

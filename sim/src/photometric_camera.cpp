@@ -4,7 +4,6 @@
 #include <cmath>
 #include <numeric>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <exception>
 #include <stdexcept>
@@ -12,6 +11,7 @@
 
 #include "counter_random.hpp"
 #include "parallel_rows.hpp"
+#include "twinrig/perception/image_codec.hpp"
 
 namespace twinrig::sim {
 
@@ -312,19 +312,19 @@ void PhotometricCamera::apply(perception::ColourImage& image, std::int64_t frame
     }
   });
 
-  // 10. Transport: JPEG compression and decompression (OpenCV codes BGR). The frame is coded as two
+  // 10. Transport: JPEG compression and decompression (libjpeg-turbo, as a UVC webcam's MJPEG). The frame is coded as two
   // horizontal strips split on a 16-row MCU boundary, in parallel: the same 8x8 DCT blocks and
   // quantisation as one image; only the chroma upsampling of the two rows at the seam differs.
   if (c.jpeg) {
     const int strips = h >= 64 ? 2 : 1;
     std::array<int, 3> edge{0, strips == 2 ? (h / 2) / 16 * 16 : h, h};
     const auto code = [&](int s) {
-      cv::Mat rgb8(edge[s + 1] - edge[s], w, CV_8UC3, image.data.data() + static_cast<std::size_t>(edge[s]) * w * 3), bgr;
-      cv::cvtColor(rgb8, bgr, cv::COLOR_RGB2BGR);
-      cv::imencode(".jpg", bgr, b.jpeg[s], {cv::IMWRITE_JPEG_QUALITY, c.jpeg_quality});
-      const cv::Mat decoded = cv::imdecode(b.jpeg[s], cv::IMREAD_COLOR);
-      if (decoded.rows != rgb8.rows || decoded.cols != w) throw std::runtime_error("photometric model: JPEG round trip failed");
-      cv::cvtColor(decoded, rgb8, cv::COLOR_BGR2RGB);  // into image.data
+      std::uint8_t* strip = image.data.data() + static_cast<std::size_t>(edge[s]) * w * 3;
+      const int rows = edge[s + 1] - edge[s];
+      b.jpeg[s] = perception::encode_jpeg(strip, w, rows, 3, c.jpeg_quality);
+      const perception::DecodedImage decoded = perception::decode_image(b.jpeg[s].data(), b.jpeg[s].size(), "photometric model JPEG");
+      if (decoded.height != rows || decoded.width != w || decoded.channels != 3) throw std::runtime_error("photometric model: JPEG round trip failed");
+      std::copy(decoded.samples8.begin(), decoded.samples8.end(), strip);
     };
     if (strips == 2) {
       std::exception_ptr failure;

@@ -4,10 +4,10 @@
 #include <cmath>
 #include <cstdio>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "twinrig/perception/atomic_file.hpp"
+#include "twinrig/perception/opencv_image.hpp"
 
 namespace twinrig::scenarios {
 namespace {
@@ -80,9 +80,7 @@ void write_plot(const std::filesystem::path& path, const std::vector<Panel>& pan
     cv::Mat roi = img(cv::Rect(0, static_cast<int>(i) * kHeight, kWidth, kHeight));
     draw_panel(roi, panels[i]);
   }
-  std::vector<unsigned char> bytes;
-  cv::imencode(".png", img, bytes);
-  perception::atomic_write_file(path, bytes);
+  perception::atomic_write_file(path, perception::png_of(img));
 }
 
 }  // namespace twinrig::scenarios

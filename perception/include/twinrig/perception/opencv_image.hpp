@@ -1,8 +1,11 @@
 #pragma once
 // perception::Image and cv::Mat: views without a copy, and the RGB <-> BGR copies that OpenCV's drawing and
 // I/O need. OpenCV's headers are heavy: include this in .cpp files only, never in a widely included header.
+#include <cstdint>
+#include <filesystem>
 #include <opencv2/core.hpp>
 #include <stdexcept>
+#include <vector>
 #include <type_traits>
 
 #include "twinrig/perception/image.hpp"
@@ -44,5 +47,16 @@ Image<T> image_of(const cv::Mat& m) {
 cv::Mat to_bgr(const ColourImage& rgb);
 /// A BGR CV_8UC3 cv::Mat as an RGB image. @throws std::invalid_argument for another type.
 ColourImage from_bgr(const cv::Mat& bgr);
+
+/// How read_mat gives a file's pixels, as cv::imread's flags of the same name.
+enum class ImreadMode {
+  unchanged,  ///< channels and bit depth as stored (BGR / BGRA order); no EXIF orientation
+  colour,     ///< 8-bit BGR: grey replicated, alpha dropped, 16 bits cut to 8; a JPEG's EXIF orientation applied
+  any_depth,  ///< one channel (colour converted to grey) at the file's bit depth; EXIF orientation applied
+};
+/// A PNG or JPEG file (image_codec.hpp) as a cv::Mat. @throws ImageFileError naming the path.
+cv::Mat read_mat(const std::filesystem::path& path, ImreadMode mode);
+/// PNG bytes of an 8- or 16-bit cv::Mat with 1 (grey), 3 (BGR) or 4 (BGRA) channels.
+std::vector<std::uint8_t> png_of(const cv::Mat& image);
 
 }  // namespace twinrig::perception
