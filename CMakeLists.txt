@@ -62,9 +62,8 @@ find_package(Threads REQUIRED)
 find_package(PNG REQUIRED)
 find_package(JPEG REQUIRED)
 find_package(urdfdom REQUIRED)
-# PCL for RANSAC plane removal and the k-d tree (perception only; its headers stay in .cpp files).
+# PCL for RANSAC plane removal and the k-d tree (perception's module twinrig_pcl_ops only).
 include(cmake/twinrig_pcl.cmake)
-install(FILES cmake/twinrig_pcl.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/twinrig)
 
 # The command line (CLI11) and the version header it prints.
 find_package(CLI11 REQUIRED)

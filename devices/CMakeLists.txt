@@ -17,21 +17,19 @@ add_library(twinrig::devices ALIAS devices)
 set_target_properties(devices PROPERTIES OUTPUT_NAME twinrig_devices EXPORT_NAME devices POSITION_INDEPENDENT_CODE ON)
 target_include_directories(devices PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(devices PUBLIC perception PRIVATE opencv_core opencv_imgproc ${CMAKE_DL_LIBS})
+target_link_libraries(devices PUBLIC perception PRIVATE opencv_core opencv_imgproc)
 target_include_directories(devices SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 twinrig_warnings(devices)
 
 # The webcam's OpenCV VideoCapture lives in a module opened on the first webcam (src/video_input.hpp).
 add_library(twinrig_video_input MODULE src/video_input_opencv.cpp)
-set_target_properties(twinrig_video_input PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib/twinrig
+set_target_properties(twinrig_video_input PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${TWINRIG_MODULE_OUTPUT_DIR}
                       CXX_VISIBILITY_PRESET hidden)
 target_link_libraries(twinrig_video_input PRIVATE perception opencv_core opencv_imgproc opencv_videoio)
 target_include_directories(twinrig_video_input PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(twinrig_video_input SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 twinrig_warnings(twinrig_video_input)
 install(TARGETS twinrig_video_input LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/twinrig)
-target_compile_definitions(devices PRIVATE TWINRIG_BUILD_MODULE_DIR="${PROJECT_BINARY_DIR}/lib/twinrig"
-                           TWINRIG_INSTALL_MODULE_DIR="${CMAKE_INSTALL_FULL_LIBDIR}/twinrig")
 add_dependencies(devices twinrig_video_input)
 
 # libfreenect is loaded at run time (dlopen): the system library for a device, its fakenect replacement

@@ -1,14 +1,10 @@
 #include "twinrig/devices/webcam.hpp"
 
-#include <dlfcn.h>
-
 #include <cmath>
-#include <cstdlib>
-#include <mutex>
 #include <numbers>
-#include <vector>
 
 #include "twinrig/devices/device_error.hpp"
+#include "twinrig/perception/module_loader.hpp"
 #include "video_input.hpp"
 
 namespace twinrig::devices {
@@ -22,41 +18,17 @@ namespace {
 
 using OpenVideoInput = VideoInput* (*)(const WebcamConfig*, const std::string*, std::string*);
 
-// The video-input module: $TWINRIG_MODULE_DIR, then the build tree, then the install tree.
-OpenVideoInput video_input_module() {
-  static std::once_flag once;
-  static OpenVideoInput entry = nullptr;
-  static std::string failure;
-  std::call_once(once, [] {
-    std::vector<std::string> tried;
-    if (const char* dir = std::getenv("TWINRIG_MODULE_DIR"); dir && *dir) tried.push_back(std::string(dir) + "/libtwinrig_video_input.so");
-    tried.push_back(TWINRIG_BUILD_MODULE_DIR "/libtwinrig_video_input.so");
-    tried.push_back(TWINRIG_INSTALL_MODULE_DIR "/libtwinrig_video_input.so");
-    for (const std::string& path : tried) {
-      std::error_code ec;
-      if (!std::filesystem::exists(path, ec)) continue;
-      void* h = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
-      if (!h) {
-        failure = path + ": " + dlerror();
-        return;
-      }
-      entry = reinterpret_cast<OpenVideoInput>(dlsym(h, "twinrig_open_video_input"));
-      if (!entry) failure = path + ": no twinrig_open_video_input";
-      return;
-    }
-    failure = "the video-input module is not installed (tried";
-    for (const std::string& path : tried) failure += " " + path;
-    failure += ")";
-  });
-  if (!entry) throw DeviceError(failure);
-  return entry;
-}
-
 }  // namespace
 
 std::unique_ptr<VideoInput> open_video_input(const WebcamConfig& config, const std::string& name) {
+  OpenVideoInput open = nullptr;
+  try {
+    open = reinterpret_cast<OpenVideoInput>(perception::module_function("twinrig_video_input", "twinrig_open_video_input"));
+  } catch (const std::runtime_error& e) {
+    throw DeviceError(name + ": " + e.what());
+  }
   std::string error;
-  VideoInput* input = video_input_module()(&config, &name, &error);
+  VideoInput* input = open(&config, &name, &error);
   if (!input) throw DeviceError(error);
   return std::unique_ptr<VideoInput>(input);
 }

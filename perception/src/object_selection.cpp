@@ -2,18 +2,6 @@
 // (Hui et al., sec. III-A/B). See object_selection.hpp.
 #include "twinrig/perception/object_selection.hpp"
 
-#include <pcl/ModelCoefficients.h>
-#include <pcl/PointIndices.h>
-#include <pcl/common/io.h>
-#include <pcl/filters/extract_indices.h>
-#include <pcl/kdtree/kdtree_flann.h>
-#include <pcl/point_cloud.h>
-#include <pcl/point_types.h>
-#include <pcl/sample_consensus/method_types.h>
-#include <pcl/sample_consensus/model_types.h>
-#include <pcl/sample_consensus/sac_model_plane.h>
-#include <pcl/segmentation/sac_segmentation.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -23,39 +11,11 @@
 #include <stdexcept>
 #include <utility>
 
+#include "pcl_ops.hpp"
+#include "twinrig/perception/module_loader.hpp"
+
 namespace twinrig::perception {
 namespace {
-
-using Cloud = pcl::PointCloud<pcl::PointXYZ>;
-
-// PCL's plane model seeds its sampler (boost::mt19937 rng_alg_) in its constructor with 12345, or
-// with std::time() when "random" is requested; there is no setter. This subclass re-seeds it with a
-// caller-chosen value right after construction, before any number is drawn. The sampler's
-// variate_generator holds a reference to rng_alg_, so the new seed takes effect.
-class SeededPlaneModel final : public pcl::SampleConsensusModelPlane<pcl::PointXYZ> {
- public:
-  SeededPlaneModel(const PointCloudConstPtr& cloud, const pcl::Indices& indices, std::uint32_t seed)
-      : pcl::SampleConsensusModelPlane<pcl::PointXYZ>(cloud, indices, /*random=*/false) {
-    rng_alg_.seed(seed);
-  }
-};
-
-// pcl::SACSegmentation whose plane model is a SeededPlaneModel; everything else (RANSAC, coefficient
-// refinement, inlier re-selection) is PCL's own segment().
-class SeededPlaneSegmentation final : public pcl::SACSegmentation<pcl::PointXYZ> {
- public:
-  explicit SeededPlaneSegmentation(std::uint32_t seed) : pcl::SACSegmentation<pcl::PointXYZ>(/*random=*/false), seed_(seed) {}
-
- protected:
-  bool initSACModel(const int model_type) override {
-    if (model_type != pcl::SACMODEL_PLANE) return pcl::SACSegmentation<pcl::PointXYZ>::initSACModel(model_type);
-    model_.reset(new SeededPlaneModel(input_, *indices_, seed_));
-    return true;
-  }
-
- private:
-  std::uint32_t seed_;
-};
 
 void require(bool condition, const char* what) {
   if (!condition) throw std::invalid_argument(std::string("select_object: ") + what);
@@ -95,10 +55,10 @@ ObjectSelection fail(ObjectSelection result, SelectionStatus status, std::string
   return result;
 }
 
-// Plane from PCL coefficients (a, b, c, d), normalised and oriented so that d >= 0.
-RemovedPlane to_plane(const pcl::ModelCoefficients& c, int inliers) {
-  Eigen::Vector3d n(c.values[0], c.values[1], c.values[2]);
-  double d = c.values[3];
+// Plane from RANSAC coefficients (a, b, c, d), normalised and oriented so that d >= 0.
+RemovedPlane to_plane(const std::vector<double>& c, int inliers) {
+  Eigen::Vector3d n(c[0], c[1], c[2]);
+  double d = c[3];
   const double norm = n.norm();
   n /= norm;
   d /= norm;
@@ -129,7 +89,7 @@ namespace {
 
 // The stride grid's valid pixels back-projected; each point keeps its pixel (linear index).
 struct PixelCloud {
-  std::shared_ptr<Cloud> cloud = std::make_shared<Cloud>();
+  std::vector<pcl_ops::Point> cloud;
   std::vector<int> pixel_of_point;
 };
 
@@ -137,20 +97,17 @@ PixelCloud back_project_grid(const DepthImage& depth_m, const CameraIntrinsics& 
   const int w = depth_m.width, h = depth_m.height, s = params.pixel_stride;
   PixelCloud pc;
   const std::size_t expected = static_cast<std::size_t>((w + s - 1) / s) * ((h + s - 1) / s);
-  pc.cloud->reserve(expected);
+  pc.cloud.reserve(expected);
   pc.pixel_of_point.reserve(expected);
   for (int v = 0; v < h; v += s) {
     for (int u = 0; u < w; u += s) {
       const float z = depth_m.at(u, v);
       if (!valid_depth(z, params)) continue;
       const Eigen::Vector3d p = k.back_project(u, v, z);
-      pc.cloud->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())));
+      pc.cloud.push_back({static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
       pc.pixel_of_point.push_back(v * w + u);
     }
   }
-  pc.cloud->width = static_cast<std::uint32_t>(pc.cloud->size());
-  pc.cloud->height = 1;
-  pc.cloud->is_dense = true;
   return pc;
 }
 
@@ -165,31 +122,28 @@ void remove_planes(PixelCloud& pc, const ObjectSelectionParams& params, ObjectSe
       static_cast<std::size_t>(std::ceil(params.min_plane_fraction * static_cast<double>(result.cloud_size))));
   result.plane_stop = PlaneRemovalStop::kMaxPlanes;
   for (int i = 0; i < params.max_planes; ++i) {
-    if (cloud->size() < min_inliers) {
-      result.plane_stop = cloud->size() < 3 ? PlaneRemovalStop::kNoPlaneFound : PlaneRemovalStop::kTooFewInliers;
+    if (cloud.size() < min_inliers) {
+      result.plane_stop = cloud.size() < 3 ? PlaneRemovalStop::kNoPlaneFound : PlaneRemovalStop::kTooFewInliers;
       break;
     }
-    SeededPlaneSegmentation seg(params.ransac_seed + static_cast<std::uint32_t>(i));
-    seg.setModelType(pcl::SACMODEL_PLANE);
-    seg.setMethodType(pcl::SAC_RANSAC);
-    seg.setDistanceThreshold(params.plane_distance_threshold_m);
-    seg.setMaxIterations(params.ransac_max_iterations);
-    seg.setProbability(params.ransac_probability);
-    seg.setOptimizeCoefficients(params.refine_planes);
-    seg.setNumberOfThreads(-1);  // serial: PCL's parallel RANSAC draws samples in a racy order
-    seg.setInputCloud(cloud);
-    auto inliers = std::make_shared<pcl::PointIndices>();
-    pcl::ModelCoefficients coefficients;
-    seg.segment(*inliers, coefficients);
-    if (inliers->indices.empty() || coefficients.values.size() != 4) {
+    pcl_ops::PlaneSearch search;
+    search.seed = params.ransac_seed + static_cast<std::uint32_t>(i);
+    search.distance_threshold_m = params.plane_distance_threshold_m;
+    search.max_iterations = params.ransac_max_iterations;
+    search.probability = params.ransac_probability;
+    search.refine = params.refine_planes;
+    pcl_ops::PlaneFound found;
+    if (const std::string error = pcl_ops::api().fit_plane(cloud, search, found); !error.empty()) throw std::runtime_error(error);
+    const std::vector<int>& inliers = found.inliers;
+    if (inliers.empty() || found.coefficients.size() != 4) {
       result.plane_stop = PlaneRemovalStop::kNoPlaneFound;
       break;
     }
-    if (inliers->indices.size() < min_inliers) {
+    if (inliers.size() < min_inliers) {
       result.plane_stop = PlaneRemovalStop::kTooFewInliers;
       break;
     }
-    const RemovedPlane plane = to_plane(coefficients, static_cast<int>(inliers->indices.size()));
+    const RemovedPlane plane = to_plane(found.coefficients, static_cast<int>(inliers.size()));
     if (params.keep_plane_through_fixation &&
         std::abs(plane.signed_distance(result.fixation_point)) <= params.plane_distance_threshold_m) {
       result.plane_stop = PlaneRemovalStop::kPlaneThroughFixation;
@@ -197,20 +151,21 @@ void remove_planes(PixelCloud& pc, const ObjectSelectionParams& params, ObjectSe
     }
     result.planes.push_back(plane);
     const auto label = static_cast<std::uint8_t>(kLabelFirstPlane + i);
-    for (const int idx : inliers->indices)
+    for (const int idx : inliers)
       result.labels.data[static_cast<std::size_t>(pixel_of_point[static_cast<std::size_t>(idx)])] = label;
 
-    // The cloud without the plane's inliers, and the pixels of the points kept.
-    pcl::ExtractIndices<pcl::PointXYZ> extract;
-    extract.setInputCloud(cloud);
-    extract.setIndices(inliers);
-    extract.setNegative(true);
-    pcl::Indices kept;
-    extract.filter(kept);
-    auto next = std::make_shared<Cloud>();
-    pcl::copyPointCloud(*cloud, kept, *next);
-    std::vector<int> next_pixels(kept.size());
-    for (std::size_t j = 0; j < kept.size(); ++j) next_pixels[j] = pixel_of_point[static_cast<std::size_t>(kept[j])];
+    // The cloud without the plane's inliers (in their order), and the pixels of the points kept.
+    std::vector<bool> in_plane(cloud.size(), false);
+    for (const int idx : inliers) in_plane[static_cast<std::size_t>(idx)] = true;
+    std::vector<pcl_ops::Point> next;
+    std::vector<int> next_pixels;
+    next.reserve(cloud.size() - inliers.size());
+    next_pixels.reserve(cloud.size() - inliers.size());
+    for (std::size_t j = 0; j < cloud.size(); ++j) {
+      if (in_plane[j]) continue;
+      next.push_back(cloud[j]);
+      next_pixels.push_back(pixel_of_point[j]);
+    }
     cloud = std::move(next);
     pixel_of_point = std::move(next_pixels);
   }
@@ -267,26 +222,23 @@ ObjectSelection select_object(const DepthImage& depth_m, const CameraIntrinsics&
   PixelCloud pc = back_project_grid(depth_m, k, params);
   const auto& cloud = pc.cloud;
   const auto& pixel_of_point = pc.pixel_of_point;
-  result.cloud_size = static_cast<int>(cloud->size());
+  result.cloud_size = static_cast<int>(cloud.size());
   result.labels = Image<std::uint8_t>(w, h, 1, kLabelNoPoint);
   for (const int pix : pixel_of_point) result.labels.data[static_cast<std::size_t>(pix)] = kLabelKept;
   remove_planes(pc, params, result);
 
   // Hui et al., sec. III-B: the k nearest points to the 3-D fixation point, via a k-d tree.
   const int kn = params.k_neighbours;
-  if (static_cast<int>(cloud->size()) < kn) {
+  if (static_cast<int>(cloud.size()) < kn) {
     std::ostringstream msg;
-    msg << cloud->size() << " points left after removing " << result.planes.size() << " plane(s), k = " << kn;
+    msg << cloud.size() << " points left after removing " << result.planes.size() << " plane(s), k = " << kn;
     return fail(std::move(result), SelectionStatus::kTooFewPoints, msg.str());
   }
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-  tree.setSortedResults(true);
-  tree.setInputCloud(cloud);
-  const pcl::PointXYZ query(static_cast<float>(result.fixation_point.x()), static_cast<float>(result.fixation_point.y()),
-                            static_cast<float>(result.fixation_point.z()));
-  pcl::Indices nearest;
-  std::vector<float> sq_dist;
-  if (tree.nearestKSearch(query, kn, nearest, sq_dist) != kn) {
+  const pcl_ops::Point query{static_cast<float>(result.fixation_point.x()), static_cast<float>(result.fixation_point.y()),
+                             static_cast<float>(result.fixation_point.z())};
+  std::vector<int> nearest;
+  if (const std::string error = pcl_ops::api().k_nearest(cloud, query, kn, nearest); !error.empty()) throw std::runtime_error(error);
+  if (static_cast<int>(nearest.size()) != kn) {
     return fail(std::move(result), SelectionStatus::kTooFewPoints, "k-d tree returned fewer than k neighbours");
   }
 
@@ -295,7 +247,7 @@ ObjectSelection select_object(const DepthImage& depth_m, const CameraIntrinsics&
   result.cluster_pixels.reserve(static_cast<std::size_t>(kn));
   PixelBox box{w, h, -1, -1};
   for (const int idx : nearest) {
-    const pcl::PointXYZ& q = (*cloud)[static_cast<std::size_t>(idx)];
+    const pcl_ops::Point& q = cloud[static_cast<std::size_t>(idx)];
     const int pix = pixel_of_point[static_cast<std::size_t>(idx)];
     const int u = pix % w;
     const int v = pix / w;
@@ -313,5 +265,14 @@ ObjectSelection select_object(const DepthImage& depth_m, const CameraIntrinsics&
                    std::min(h - 1, box.bottom + b)};
   return result;
 }
+
+namespace pcl_ops {
+
+const Api& api() {
+  static const Api* const loaded = reinterpret_cast<const Api* (*)()>(module_function("twinrig_pcl_ops", "twinrig_pcl_ops_api"))();
+  return *loaded;
+}
+
+}  // namespace pcl_ops
 
 }  // namespace twinrig::perception
