@@ -119,6 +119,17 @@ if(TWINRIG_WITH_SIM)
   target_compile_definitions(bench_scenarios PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   twinrig_warnings(bench_scenarios)
 
+  # The performance check (docs/benchmarks.md): ratios to a reference workload, against the recorded
+  # baseline; alone on the machine (RUN_SERIAL), not under the sanitizers (they slow each part differently).
+  add_executable(perf_check bench/perf_check.cpp)
+  target_link_libraries(perf_check PRIVATE scenarios)
+  target_compile_definitions(perf_check PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  twinrig_warnings(perf_check)
+  if(NOT TWINRIG_SANITIZE)
+    add_test(NAME perf_check COMMAND perf_check ${PROJECT_SOURCE_DIR}/tests/bench/perf_baseline.txt)
+    set_tests_properties(perf_check PROPERTIES LABELS perf RUN_SERIAL TRUE TIMEOUT 300)
+  endif()
+
   # twinrig tune: runs the twinrig binary (child trials) and the tuner's library entry point.
   add_executable(test_tune scenarios/test_tune.cpp)
   target_link_libraries(test_tune PRIVATE scenarios nlohmann_json::nlohmann_json GTest::gtest_main)
