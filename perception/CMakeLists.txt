@@ -33,7 +33,8 @@ twinrig_warnings(perception)
 # Run-time modules (module_loader.hpp): built into <build>/lib/twinrig, installed into <libdir>/twinrig.
 set(TWINRIG_MODULE_OUTPUT_DIR ${PROJECT_BINARY_DIR}/lib/twinrig CACHE INTERNAL "")
 target_compile_definitions(perception PRIVATE TWINRIG_BUILD_MODULE_DIR="${TWINRIG_MODULE_OUTPUT_DIR}"
-                           TWINRIG_INSTALL_MODULE_DIR="${CMAKE_INSTALL_FULL_LIBDIR}/twinrig")
+                           TWINRIG_INSTALL_MODULE_DIR="${CMAKE_INSTALL_FULL_LIBDIR}/twinrig"
+                           TWINRIG_INSTALL_LIBDIR="${CMAKE_INSTALL_LIBDIR}")
 # Object selection's PCL (RANSAC plane, k-d tree): src/pcl_ops.hpp.
 add_library(twinrig_pcl_ops MODULE src/pcl_ops_module.cpp)
 set_target_properties(twinrig_pcl_ops PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${TWINRIG_MODULE_OUTPUT_DIR} CXX_VISIBILITY_PRESET hidden)

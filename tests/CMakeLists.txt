@@ -15,6 +15,7 @@ add_executable(test_perception_control
   perception/test_hand_eye.cpp
   perception/test_homography.cpp
   perception/test_log_polar.cpp
+  perception/test_module_loader.cpp
   perception/test_object_selection.cpp
   perception/test_image_codec.cpp
   perception/test_opencv_image.cpp

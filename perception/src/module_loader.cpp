@@ -18,7 +18,7 @@ std::vector<std::filesystem::path> module_dirs() {
   dirs.emplace_back(TWINRIG_BUILD_MODULE_DIR);
   std::error_code ec;
   const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (!ec) dirs.push_back(exe.parent_path().parent_path() / "lib" / "twinrig");
+  if (!ec) dirs.push_back(exe.parent_path().parent_path() / TWINRIG_INSTALL_LIBDIR / "twinrig");
   dirs.emplace_back(TWINRIG_INSTALL_MODULE_DIR);
   return dirs;
 }

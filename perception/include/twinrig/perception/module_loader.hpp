@@ -7,7 +7,7 @@
 namespace twinrig::perception {
 
 /// The function `symbol` of module lib<name>.so, opened once per process from $TWINRIG_MODULE_DIR, the
-/// build tree, <executable>/../lib/twinrig or the install tree, whichever has it first.
+/// build tree, <executable>/../<libdir>/twinrig or the install tree, whichever has it first.
 /// @throws std::runtime_error naming the module and every path tried, or dlopen's message.
 void* module_function(const std::string& name, const char* symbol);
 
