@@ -4,6 +4,7 @@
 
 #include <cstdlib>
 
+#include "bench_cameras.hpp"
 #include "twinrig/sim/operator_hand.hpp"
 #include "twinrig/sim/simulated_camera.hpp"
 
@@ -12,16 +13,7 @@ using namespace twinrig;
 
 const std::string kModel = std::string(TWINRIG_SOURCE_DIR) + "/models/camera_table.xml";
 
-sim::SimulatedCameraConfig xtion_config() {
-  sim::SimulatedCameraConfig c;
-  c.camera = "xtion";
-  c.intrinsics = perception::xtion_table1_intrinsics();
-  c.intrinsics.k1 = c.intrinsics.k2 = 0;
-  c.depth_format = perception::DepthFormat::kRaw11;
-  c.seed = 1;
-  c.render.shadows = true;
-  return c;
-}
+sim::SimulatedCameraConfig xtion_config() { return bench::xtion_table1_camera(/*shadows=*/true); }
 
 void BM_RenderAndReadBack(benchmark::State& state) {
   sim::MujocoWorld world(kModel);

@@ -17,9 +17,8 @@
 #include <sstream>
 #include <string>
 
-#include "twinrig/perception/camera_intrinsics.hpp"
+#include "bench_cameras.hpp"
 #include "twinrig/scenarios/runner.hpp"
-#include "twinrig/sim/simulated_camera.hpp"
 
 namespace {
 using namespace twinrig;
@@ -69,14 +68,7 @@ std::vector<Workload> workloads() {
                [squeeze, out] { scenarios::run_scenario(*squeeze, {out / "s", false, false, std::nullopt}); }});
   for (bool shadows : {false, true}) {
     auto world = std::make_shared<sim::MujocoWorld>((kSource / "models/camera_table.xml").string());
-    sim::SimulatedCameraConfig c;
-    c.camera = "xtion";
-    c.intrinsics = perception::xtion_table1_intrinsics();
-    c.intrinsics.k1 = c.intrinsics.k2 = 0;
-    c.depth_format = perception::DepthFormat::kRaw11;
-    c.seed = 1;
-    c.render.shadows = shadows;
-    auto camera = std::make_shared<sim::SimulatedRgbdCamera>(*world, c);
+    auto camera = std::make_shared<sim::SimulatedRgbdCamera>(*world, bench::xtion_table1_camera(shadows));
     camera->capture();  // the first frame builds the renderer's buffers
     camera->next();
     w.push_back({shadows ? "device_frame_shadows" : "device_frame", "one 640 x 480 Xtion frame of camera_table", 15,
