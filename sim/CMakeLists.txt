@@ -7,6 +7,7 @@ add_library(sim
   src/gl_context.cpp
   src/mujoco_world.cpp
   src/operator_hand.cpp
+  src/parallel_rows.cpp
   src/photometric_camera.cpp
   src/pneumatic_cylinder.cpp
   src/rgbd_renderer.cpp
@@ -27,3 +28,7 @@ target_link_libraries(sim PUBLIC perception control mujoco::mujoco PRIVATE Threa
 target_include_directories(sim SYSTEM PRIVATE $<TARGET_PROPERTY:PkgConfig::OSMesa,INTERFACE_INCLUDE_DIRECTORIES>)
 target_include_directories(sim SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 twinrig_warnings(sim)
+# The sensor models' per-pixel loops: no errno from sqrt and no trapping comparisons, so that
+# branch-free code stays branch-free (the results are the same IEEE operations).
+set_source_files_properties(src/structured_light.cpp src/photometric_camera.cpp
+  PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "gl_context.hpp"
+#include "parallel_rows.hpp"
 
 namespace twinrig::sim {
 
@@ -188,14 +189,14 @@ void RgbdRenderer::render(IdealFrame& out, bool with_geom_ids) {
   if (out.colour.width != w || out.colour.height != h) out.colour = perception::ColourImage(w, h, 3);
   if (out.depth.width != w || out.depth.height != h) out.depth = perception::DepthImage(w, h);
   const double a = 1.0 - n / f;
-  for (int v = 0; v < h; ++v) {
+  parallel_rows(h, [&](int v) {
     const int src = h - 1 - v;
     std::copy_n(g.rgb.data() + static_cast<std::size_t>(src) * w * 3, w * 3,
                 out.colour.data.data() + static_cast<std::size_t>(v) * w * 3);
     const float* zb = g.depth.data() + static_cast<std::size_t>(src) * w;
     float* z = out.depth.data.data() + static_cast<std::size_t>(v) * w;
     for (int u = 0; u < w; ++u) z[u] = zb[u] >= 1.0f ? 0.0f : static_cast<float>(n / (1.0 - zb[u] * a));
-  }
+  });
 
   if (with_geom_ids) {
     // Segmentation pass: each scene geom drawn flat in the colour of its index + 1.

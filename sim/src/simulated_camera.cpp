@@ -37,21 +37,22 @@ void SimulatedRgbdCamera::capture(bool with_truth) {
   f.colour = truth_.colour;
   photometric_.apply(f.colour, index, config_.intrinsics.fx);  // the ideal colour stays in truth_
   f.depth_format = config_.depth_format;
+  const bool raw = config_.depth_format == perception::DepthFormat::kRaw11;
   perception::DepthImage depth;
-  if (config_.sensor_model)
-    apply_structured_light(config_.sensor, config_.intrinsics, truth_.depth, config_.seed, index, depth);
-  else
-    depth = truth_.depth;
-  if (config_.depth_format == perception::DepthFormat::kRaw11) {
-    f.depth_raw = perception::RawDepthImage(depth.width, depth.height);
-    const int w = depth.width;
-    parallel_rows(depth.height, [&](int v) {
-      for (std::size_t i = static_cast<std::size_t>(v) * w; i < static_cast<std::size_t>(v + 1) * w; ++i)
-        f.depth_raw.data[i] = metres_to_raw_code(depth.data[i]);
-    });
+  if (config_.sensor_model) {
+    apply_structured_light(config_.sensor, config_.intrinsics, truth_.depth, config_.seed, index, depth,
+                           raw ? &f.depth_raw : nullptr);
   } else {
-    f.depth_m = std::move(depth);
+    depth = truth_.depth;
+    if (raw) {
+      f.depth_raw = perception::RawDepthImage(depth.width, depth.height);
+      parallel_rows(depth.height, [&](int v) {
+        const std::size_t w = depth.width;
+        for (std::size_t i = v * w; i < (v + 1) * w; ++i) f.depth_raw.data[i] = metres_to_raw_code(depth.data[i]);
+      });
+    }
   }
+  if (!raw) f.depth_m = std::move(depth);
   queue_.push_back(std::move(f));
 }
 

@@ -118,113 +118,103 @@ const IncidenceTables& incidence_tables() {
   return t;
 }
 
-// cos(incidence) of every pixel of the ideal surface: the normal from finite differences of
-// back-projected points, taking on each axis the side with the smaller depth jump so that depth
-// edges do not smear normals. 0 where there is no surface.
+// Quantised depths by disparity step count n, z = |f_ir b| / (n step), and their raw codes: one table
+// lookup per pixel. Kept per thread for the last (|f_ir b|, step) (a camera's constants).
+struct QuantisedDepths {
+  double fb = -1, step = -1;
+  std::vector<float> depth;         // depth[n], metres; depth[0] unused
+  std::vector<std::uint16_t> raw;   // metres_to_raw_code(depth[n])
+};
+const QuantisedDepths& quantised_depths(double fb, double step) {
+  thread_local QuantisedDepths t;
+  if (t.fb == fb && t.step == step) return t;
+  t.fb = fb, t.step = step;
+  const int max_steps = fb > 0 && step > 0 ? static_cast<int>(fb / (0.05 * step)) + 2 : 0;  // down to 5 cm
+  t.depth.assign(max_steps + 1, 0.0f);
+  t.raw.assign(max_steps + 1, perception::kRawNoReading);
+  for (int n = 1; n <= max_steps; ++n) {
+    t.depth[n] = static_cast<float>(fb / (n * step));
+    t.raw[n] = metres_to_raw_code(t.depth[n]);
+  }
+  return t;
+}
+
+// cos(incidence) of one pixel of the ideal surface at depth z with neighbours left, right, up, down
+// (0 = none): the normal from finite differences of back-projected points, taking on each axis the
+// side with the smaller depth jump so that depth edges do not smear normals; 0 where there is no
+// surface or no normal. Branch-free single precision, so that the row loop vectorises.
+inline float incidence_cosine(float z, float zl, float zr, float zu, float zd, float rx, float ry, float ifx,
+                              float ify) {
+  const bool left = (zl > 0) & ((zr <= 0) | (std::abs(zl - z) < std::abs(zr - z)));  // & |: no branches
+  const float zh = left ? zl : zr, sh = left ? -1.0f : 1.0f;
+  const bool above = (zu > 0) & ((zd <= 0) | (std::abs(zu - z) < std::abs(zd - z)));
+  const float zv = above ? zu : zd, sv = above ? -1.0f : 1.0f;
+  // Tangents (difference of back-projected points) along u and v, oriented +u and +v.
+  const float dxu = sh * (zh * (rx + sh * ifx) - z * rx), dyu = sh * (zh - z) * ry, dzu = sh * (zh - z);
+  const float dxv = sv * (zv - z) * rx, dyv = sv * (zv * (ry + sv * ify) - z * ry), dzv = sv * (zv - z);
+  const float nx = dyu * dzv - dzu * dyv, ny = dzu * dxv - dxu * dzv, nz = dxu * dyv - dyu * dxv;
+  const float nn = nx * nx + ny * ny + nz * nz, pp = rx * rx + ry * ry + 1.0f;
+  const bool valid = (z > 0) & (zh > 0) & (zv > 0) & (nn > 0);  // an isolated pixel has no normal: grazing
+  const float c = std::abs(nx * rx + ny * ry + nz) / std::sqrt(valid ? nn * pp : 1.0f);
+  return valid ? std::min(1.0f, c) : 0.0f;
+}
+
+// incidence_cosine of every pixel; the borders have no neighbour outside the image.
 void incidence_cosines(const perception::CameraIntrinsics& k, const perception::DepthImage& ideal, std::vector<float>& out) {
   const int w = ideal.width, h = ideal.height;
-  out.assign(static_cast<std::size_t>(w) * h, 0.0f);
-  const double ifx = 1.0 / k.fx, ify = 1.0 / k.fy;
-  parallel_rows(h, [&](int v) {
-    const float* row = ideal.data.data() + static_cast<std::size_t>(v) * w;
-    const float* up = v > 0 ? row - w : nullptr;
-    const float* down = v + 1 < h ? row + w : nullptr;
-    const double ry = (v - k.cy) * ify;
-    for (int u = 0; u < w; ++u) {
-      const double z = row[u];
-      if (z <= 0) continue;
-      const double rx = (u - k.cx) * ifx;
-      // Horizontal neighbour: left (-1) or right (+1).
-      const float zl = u > 0 ? row[u - 1] : 0.0f, zr = u + 1 < w ? row[u + 1] : 0.0f;
-      const bool left = zl > 0 && (zr <= 0 || std::abs(zl - z) < std::abs(zr - z));
-      const double zh = left ? zl : zr, sh = left ? -1.0 : 1.0;
-      const float zu = up ? up[u] : 0.0f, zd = down ? down[u] : 0.0f;
-      const bool above = zu > 0 && (zd <= 0 || std::abs(zu - z) < std::abs(zd - z));
-      const double zv = above ? zu : zd, sv = above ? -1.0 : 1.0;
-      if (zh <= 0 || zv <= 0) continue;  // isolated pixel: no normal, treated as grazing
-      // Tangents (difference of back-projected points) along u and v, oriented +u and +v.
-      const double dxu = sh * (zh * (rx + sh * ifx) - z * rx), dyu = sh * (zh - z) * ry, dzu = sh * (zh - z);
-      const double dxv = sv * (zv - z) * rx, dyv = sv * (zv * (ry + sv * ify) - z * ry), dzv = sv * (zv - z);
-      const double nx = dyu * dzv - dzu * dyv, ny = dzu * dxv - dxu * dzv, nz = dxu * dyv - dyu * dxv;
-      const double nn = nx * nx + ny * ny + nz * nz, pp = rx * rx + ry * ry + 1.0;
-      if (nn <= 0) continue;
-      const double c = std::abs(nx * rx + ny * ry + nz) / std::sqrt(nn * pp);
-      out[static_cast<std::size_t>(v) * w + u] = static_cast<float>(std::min(1.0, c));
+  out.resize(static_cast<std::size_t>(w) * h);
+  const float ifx = static_cast<float>(1.0 / k.fx), ify = static_cast<float>(1.0 / k.fy);
+  const float cx = static_cast<float>(k.cx), cy = static_cast<float>(k.cy);
+  float* const cos_out = out.data();
+  const float* const depth = ideal.data.data();
+  parallel_rows(h, [=](int v) {
+    // Locals, not the closure's members (which the stores to o might alias), so the loop vectorises.
+    const float fx_inv = ifx, fy_inv = ify, u0 = cx;
+    const float* row = depth + static_cast<std::size_t>(v) * w;
+    float* o = cos_out + static_cast<std::size_t>(v) * w;
+    const float ry = (v - cy) * fy_inv;
+    const auto at = [&](int u) {
+      const float zu = v > 0 ? row[u - w] : 0.0f, zd = v + 1 < h ? row[u + w] : 0.0f;
+      return incidence_cosine(row[u], u > 0 ? row[u - 1] : 0.0f, u + 1 < w ? row[u + 1] : 0.0f, zu, zd,
+                              (u - u0) * fx_inv, ry, fx_inv, fy_inv);
+    };
+    if (v == 0 || v + 1 == h || w < 3) {
+      for (int u = 0; u < w; ++u) o[u] = at(u);
+      return;
     }
+    o[0] = at(0);
+    const float* up = row - w;
+    const float* down = row + w;
+    for (int u = 1; u + 1 < w; ++u)
+      o[u] = incidence_cosine(row[u], row[u - 1], row[u + 1], up[u], down[u], (u - u0) * fx_inv, ry, fx_inv, fy_inv);
+    o[w - 1] = at(w - 1);
   });
 }
 
-}  // namespace
+// The per-pixel noise, holes and quantisation of one row (apply_structured_light's last pass).
+struct NoiseRows {
+  const float* in;
+  float* depth_out;
+  std::uint16_t* raw_out;  // null: no raw codes wanted
+  const float* cosine;
+  const std::uint8_t* shadow;
+  const float* lateral_px;
+  const float* axial_ratio2;
+  const float* normals;
+  const float* z_of_steps;
+  const std::uint16_t* raw_of_steps;
+  std::uint64_t key;
+  int w, h, max_steps;
+  bool lateral, axial, grazing, ranged, quantise;
+  double z_min, z_max, fb_over_step;
+  float cos_max_incidence;
 
-void apply_structured_light(const StructuredLightConfig& cfg, const perception::CameraIntrinsics& k,
-                            const perception::DepthImage& ideal, std::uint64_t seed, std::int64_t frame,
-                            perception::DepthImage& out) {
-  const int w = ideal.width, h = ideal.height;
-  out = perception::DepthImage(w, h);
-  const std::vector<float>& normal = normal_table();
-  const IncidenceTables& tables = incidence_tables();
-  const std::uint64_t key = counter_key(seed, static_cast<std::uint64_t>(frame));
-  const float cos_max_incidence = static_cast<float>(std::cos(cfg.max_incidence_deg * std::numbers::pi / 180.0));
-  const double fb = k.fx * cfg.baseline_m;
-
-  std::vector<float> cosines;
-  const bool need_angle = cfg.axial_noise || cfg.lateral_noise || cfg.grazing_holes;
-  if (need_angle) incidence_cosines(k, ideal, cosines);
-
-  // Projector shadows: a pixel is lit when no surface nearer the projector covers its projector
-  // column. With the projector at +b, projector column u_p = u - fx b / z grows along a lit row, so
-  // scanning from the projector's side, a pixel whose u_p is not beyond all seen so far is shadowed.
-  std::vector<std::uint8_t> shadowed(static_cast<std::size_t>(w) * h, 0);
-  if (cfg.shadows && cfg.baseline_m != 0) {
-    constexpr double kTolerancePx = 0.05;
-    parallel_rows(h, [&](int v) {
-      double extreme = cfg.baseline_m > 0 ? 1e30 : -1e30;
-      for (int i = 0; i < w; ++i) {
-        const int u = cfg.baseline_m > 0 ? w - 1 - i : i;
-        const float z = ideal.at(u, v);
-        if (z <= 0) continue;
-        const double up = u - fb / z;
-        if (cfg.baseline_m > 0 ? up < extreme + kTolerancePx : up > extreme - kTolerancePx) {
-          extreme = cfg.baseline_m > 0 ? std::min(extreme, up) : std::max(extreme, up);
-        } else {
-          shadowed[static_cast<std::size_t>(v) * w + u] = 1;
-        }
-      }
-    });
-  }
-
-  // Quantised depths by disparity step count n: z = f_ir b / (n step), one table lookup per pixel; the
-  // disparity is measured in the infrared camera, whose focal length may differ from the colour camera's.
-  const double fb_ir = (cfg.ir_focal_px > 0 ? cfg.ir_focal_px : k.fx) * cfg.baseline_m;
-  const bool quantise = cfg.quantise_disparity && fb_ir != 0;
-  const double step = cfg.disparity_step_px;
-  std::vector<float> z_of_steps;
-  if (quantise) {
-    const int max_steps = static_cast<int>(std::abs(fb_ir) / (0.05 * step)) + 2;  // down to 5 cm
-    z_of_steps.resize(max_steps + 1, 0.0f);
-    for (int n = 1; n <= max_steps; ++n) z_of_steps[n] = static_cast<float>(std::abs(fb_ir) / (n * step));
-  }
-  const double fb_over_step = quantise ? std::abs(fb_ir) / step : 0.0;
-
-  // Locals, not captured references, so the compiler keeps them in registers.
-  const float* const in = ideal.data.data();
-  float* const depth_out = out.data.data();
-  const float* const cosine = cosines.data();
-  const std::uint8_t* const shadow = shadowed.data();
-  const float* const lateral_px = tables.lateral_px.data();
-  const float* const axial_ratio2 = tables.axial_ratio2.data();
-  const float* const normals = normal.data();
-  const bool lateral = cfg.lateral_noise, axial = cfg.axial_noise, grazing = cfg.grazing_holes;
-  const bool ranged = cfg.range_limits;
-  const double z_min = cfg.min_range_m, z_max = cfg.max_range_m;
-  const int max_steps = static_cast<int>(z_of_steps.size()) - 1;
-
-  parallel_rows(h, [=](int v) {
+  void operator()(int v) const {
     for (int u = 0; u < w; ++u) {
       const std::size_t i = static_cast<std::size_t>(v) * w + u;
       if (in[i] <= 0) continue;
       const std::uint64_t bits = counter_bits(key, i, 0);
-      const auto draw = [bits, normals](int n) { return static_cast<double>(normals[(bits >> (16 * n)) & 0xFFFF]); };
+      const auto draw = [bits, this](int n) { return static_cast<double>(normals[(bits >> (16 * n)) & 0xFFFF]); };
 
       // Lateral noise: the device reports the depth of a laterally displaced surface point.
       std::size_t j = i;
@@ -248,10 +238,92 @@ void apply_structured_light(const StructuredLightConfig& cfg, const perception::
       if (quantise) {
         const int n = static_cast<int>(fb_over_step / z + 0.5);  // disparity in steps, rounded
         if (n < 1 || n > max_steps) continue;
-        z = z_of_steps[n];
+        depth_out[i] = z_of_steps[n];
+        if (raw_out) raw_out[i] = raw_of_steps[n];
+        continue;
       }
       depth_out[i] = static_cast<float>(z);
+      if (raw_out) raw_out[i] = metres_to_raw_code(depth_out[i]);
     }
+  }
+};
+
+}  // namespace
+
+void apply_structured_light(const StructuredLightConfig& cfg, const perception::CameraIntrinsics& k,
+                            const perception::DepthImage& ideal, std::uint64_t seed, std::int64_t frame,
+                            perception::DepthImage& out, perception::RawDepthImage* raw) {
+  const int w = ideal.width, h = ideal.height;
+  if (out.width != w || out.height != h || out.channels != 1) out = perception::DepthImage(w, h);
+  std::fill(out.data.begin(), out.data.end(), 0.0f);
+  if (raw && (raw->width != w || raw->height != h || raw->channels != 1)) *raw = perception::RawDepthImage(w, h);
+  if (raw) std::fill(raw->data.begin(), raw->data.end(), perception::kRawNoReading);
+  const std::vector<float>& normal = normal_table();
+  const IncidenceTables& tables = incidence_tables();
+  const std::uint64_t key = counter_key(seed, static_cast<std::uint64_t>(frame));
+  const float cos_max_incidence = static_cast<float>(std::cos(cfg.max_incidence_deg * std::numbers::pi / 180.0));
+  const double fb = k.fx * cfg.baseline_m;
+
+  // Scratch buffers reused from frame to frame (one set per calling thread).
+  thread_local std::vector<float> cosines;
+  thread_local std::vector<std::uint8_t> shadowed;
+  const bool need_angle = cfg.axial_noise || cfg.lateral_noise || cfg.grazing_holes;
+  if (need_angle) incidence_cosines(k, ideal, cosines);
+
+  // Projector shadows: a pixel is lit when no surface nearer the projector covers its projector
+  // column. With the projector at +b, projector column u_p = u - fx b / z grows along a lit row, so
+  // scanning from the projector's side, a pixel whose u_p is not beyond all seen so far is shadowed.
+  shadowed.assign(static_cast<std::size_t>(w) * h, 0);
+  std::uint8_t* const shadow_mask = shadowed.data();  // the workers must not name the thread_local
+  if (cfg.shadows && cfg.baseline_m != 0) {
+    constexpr double kTolerancePx = 0.05;
+    parallel_rows(h, [&](int v) {
+      double extreme = cfg.baseline_m > 0 ? 1e30 : -1e30;
+      for (int i = 0; i < w; ++i) {
+        const int u = cfg.baseline_m > 0 ? w - 1 - i : i;
+        const float z = ideal.at(u, v);
+        if (z <= 0) continue;
+        const double up = u - fb / z;
+        if (cfg.baseline_m > 0 ? up < extreme + kTolerancePx : up > extreme - kTolerancePx) {
+          extreme = cfg.baseline_m > 0 ? std::min(extreme, up) : std::max(extreme, up);
+        } else {
+          shadow_mask[static_cast<std::size_t>(v) * w + u] = 1;
+        }
+      }
+    });
+  }
+
+  // Quantised depths by disparity step count n: z = f_ir b / (n step), one table lookup per pixel; the
+  // disparity is measured in the infrared camera, whose focal length may differ from the colour camera's.
+  const double fb_ir = (cfg.ir_focal_px > 0 ? cfg.ir_focal_px : k.fx) * cfg.baseline_m;
+  const bool quantise = cfg.quantise_disparity && fb_ir != 0;
+  const double step = cfg.disparity_step_px;
+  const double fb_over_step = quantise ? std::abs(fb_ir) / step : 0.0;
+  const QuantisedDepths& steps = quantised_depths(quantise ? std::abs(fb_ir) : 0.0, step);
+
+  NoiseRows rows;
+  rows.in = ideal.data.data();
+  rows.depth_out = out.data.data();
+  rows.raw_out = raw ? raw->data.data() : nullptr;
+  rows.cosine = cosines.data();
+  rows.shadow = shadow_mask;
+  rows.lateral_px = tables.lateral_px.data();
+  rows.axial_ratio2 = tables.axial_ratio2.data();
+  rows.normals = normal.data();
+  rows.z_of_steps = steps.depth.data();
+  rows.raw_of_steps = steps.raw.data();
+  rows.key = key;
+  rows.w = w, rows.h = h;
+  rows.max_steps = static_cast<int>(steps.depth.size()) - 1;
+  rows.lateral = cfg.lateral_noise, rows.axial = cfg.axial_noise, rows.grazing = cfg.grazing_holes;
+  rows.ranged = cfg.range_limits, rows.quantise = quantise;
+  rows.z_min = cfg.min_range_m, rows.z_max = cfg.max_range_m;
+  rows.fb_over_step = fb_over_step;
+  rows.cos_max_incidence = cos_max_incidence;
+  // A copy per call: its members are then locals the stores to the outputs cannot alias.
+  parallel_rows(h, [rows](int v) {
+    const NoiseRows local = rows;
+    local(v);
   });
 }
 

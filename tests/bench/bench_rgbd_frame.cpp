@@ -1,5 +1,6 @@
 // One 640x480 RGB-D frame of the camera_table scene: render + read-back, the sensor model, and the
-// whole device frame (what SimulatedRgbdCamera::capture does). Target: <= 20 ms median per frame.
+// whole device frame (what SimulatedRgbdCamera::capture does). Targets: <= 15 ms median per frame with
+// shadows off, <= 20 ms with shadows on, the photometric model included.
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
@@ -42,11 +43,13 @@ void BM_SensorModel(benchmark::State& state) {
 }
 BENCHMARK(BM_SensorModel)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// The full device frame: render, read-back, sensor model, raw 11-bit encoding.
+// The full device frame: render, read-back, the Xtion's photometric colour model (photometric:1, as in
+// the scenarios), the structured-light model and the raw 11-bit encoding.
 void BM_DeviceFrame(benchmark::State& state) {
   sim::MujocoWorld world(kModel);
   auto config = xtion_config();
   config.render.shadows = state.range(0) != 0;
+  if (state.range(1) != 0) config.photometric = sim::photometric_preset("xtion");
   sim::SimulatedRgbdCamera camera(world, config);
   for (auto _ : state) {
     camera.capture();
@@ -54,7 +57,14 @@ void BM_DeviceFrame(benchmark::State& state) {
     benchmark::DoNotOptimize(f->depth_raw.data.data());
   }
 }
-BENCHMARK(BM_DeviceFrame)->ArgName("shadows")->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DeviceFrame)
+    ->ArgNames({"shadows", "photometric"})
+    ->Args({1, 1})
+    ->Args({0, 1})
+    ->Args({1, 0})
+    ->Args({0, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

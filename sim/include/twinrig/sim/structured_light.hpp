@@ -35,10 +35,11 @@ double lateral_noise_sigma_px(double theta);
 
 /// Applies the sensor model to `ideal` (metres, 0 = nothing) into `out` (same size). Random draws
 /// come from a counter-based generator keyed by (seed, frame, pixel): the result depends on nothing
-/// else, so it is reproducible and independent of evaluation order.
+/// else, so it is reproducible and independent of evaluation order. With `raw`, the same depths are
+/// also written there as 11-bit codes (`metres_to_raw_code` of each), in the same pass.
 void apply_structured_light(const StructuredLightConfig& config, const perception::CameraIntrinsics& k,
                             const perception::DepthImage& ideal, std::uint64_t seed, std::int64_t frame,
-                            perception::DepthImage& out);
+                            perception::DepthImage& out, perception::RawDepthImage* raw = nullptr);
 
 /// The device's 11-bit code for a depth: the inverse of the parallel-manipulator paper's eq. 14
 /// (the code whose eq. 14 depth is nearest to z). 0 or a depth outside the codes' span gives
