@@ -416,7 +416,11 @@ void expand_runs(const SweepFile& in, Sweep& sw, const std::map<std::string, Sce
 }
 
 void validate_runs(const std::string& f, const Sweep& sw) {
+  // Runs that differ only in their seed load the same scenario file with the same settings: one load
+  // each (the loader reads nothing else, so the others would give the same answer).
+  std::set<std::pair<std::filesystem::path, std::vector<std::string>>> loaded;
   for (const SweepRun& run : sw.runs) {
+    if (!loaded.emplace(run.scenario, run.settings).second) continue;
     try {
       load_scenario(run.scenario, run.overrides());
     } catch (const ScenarioError& e) {
