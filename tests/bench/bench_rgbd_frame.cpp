@@ -47,10 +47,7 @@ BENCHMARK(BM_SensorModel)->Unit(benchmark::kMillisecond)->UseRealTime();
 // the scenarios), the structured-light model and the raw 11-bit encoding.
 void BM_DeviceFrame(benchmark::State& state) {
   sim::MujocoWorld world(kModel);
-  auto config = xtion_config();
-  config.render.shadows = state.range(0) != 0;
-  if (state.range(1) != 0) config.photometric = sim::photometric_preset("xtion");
-  sim::SimulatedRgbdCamera camera(world, config);
+  sim::SimulatedRgbdCamera camera(world, bench::xtion_table1_camera(state.range(0) != 0, state.range(1) != 0));
   for (auto _ : state) {
     camera.capture();
     auto f = camera.next();

@@ -68,10 +68,10 @@ std::vector<Workload> workloads() {
                [squeeze, out] { scenarios::run_scenario(*squeeze, {out / "s", false, false, std::nullopt}); }});
   for (bool shadows : {false, true}) {
     auto world = std::make_shared<sim::MujocoWorld>((kSource / "models/camera_table.xml").string());
-    auto camera = std::make_shared<sim::SimulatedRgbdCamera>(*world, bench::xtion_table1_camera(shadows));
+    auto camera = std::make_shared<sim::SimulatedRgbdCamera>(*world, bench::xtion_table1_camera(shadows, /*photometric=*/true));
     camera->capture();  // the first frame builds the renderer's buffers
     camera->next();
-    w.push_back({shadows ? "device_frame_shadows" : "device_frame", "one 640 x 480 Xtion frame of camera_table", 15,
+    w.push_back({shadows ? "device_frame_shadows" : "device_frame", "one 640 x 480 Xtion frame of camera_table, photometric model on", 15,
                  [world, camera] {
                    camera->capture();
                    camera->next();
