@@ -15,6 +15,7 @@ add_library(scenarios STATIC
   src/core/schema.cpp
   src/core/task.cpp
   src/core/yaml_paths.cpp
+  src/output/footage_labels.cpp
   src/output/plot.cpp
   src/output/report.cpp
   src/output/sweep_report.cpp

@@ -24,11 +24,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string stamp(double t) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6f", t);
-  return buf;
-}
+std::string stamp(double t) { return tum_stamp(t); }
 
 const char* format_name(DepthFormat f) { return f == DepthFormat::kRaw11 ? "raw11" : "metres"; }
 
@@ -206,6 +202,33 @@ std::vector<TumListEntry> parse_tum_list(const std::string& text, const std::str
     out.push_back({*t, cols[1], line});
   });
   return out;
+}
+
+std::vector<TumPose> parse_tum_trajectory(const std::string& text, const std::string& name) {
+  std::vector<TumPose> out;
+  for_each_line(text, [&](const std::vector<std::string>& cols, int line) {
+    TumPose p;
+    p.line = line;
+    double v[8];
+    for (int i = 0; i < 8; ++i) {
+      const auto x = i < static_cast<int>(cols.size()) ? number(cols[i]) : std::nullopt;
+      if (!x) throw std::runtime_error(where(name, line) + "expected 'timestamp tx ty tz qx qy qz qw' (eight numbers)");
+      v[i] = *x;
+    }
+    p.t = v[0];
+    std::copy_n(v + 1, 3, p.position);
+    std::copy_n(v + 4, 4, p.quaternion);
+    const double n = std::sqrt(v[4] * v[4] + v[5] * v[5] + v[6] * v[6] + v[7] * v[7]);
+    if (std::abs(n - 1.0) > 1e-3) throw std::runtime_error(where(name, line) + "the quaternion's length is " + std::to_string(n) + ", not 1");
+    out.push_back(p);
+  });
+  return out;
+}
+
+std::string tum_stamp(double t) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6f", t);
+  return buf;
 }
 
 std::vector<TumAssociation> parse_tum_associations(const std::string& text, const std::string& name) {

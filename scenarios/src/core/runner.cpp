@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/task.hpp"
+#include "output/footage_labels.hpp"
 #include "twinrig/devices/fakenect.hpp"
 #include "twinrig/perception/image_io.hpp"
 #include "twinrig/perception/tum_dataset.hpp"
@@ -91,9 +92,11 @@ Report run_scenario(Scenario sc, const RunOptions& opt) {
   if (ec) throw std::runtime_error(opt.out_dir.string() + ": cannot create run folder: " + ec.message());
 
   std::unique_ptr<perception::TumRecorder> recorder;
+  std::unique_ptr<FootageLabels> labels;
   std::unique_ptr<devices::FakenectRecorder> fakenect;
   const auto close_footage = [&] {
     if (recorder) recorder->close();
+    if (labels) labels->close();
     if (fakenect) fakenect->close();
   };
   double render_s = 0, score_s = 0;
@@ -106,6 +109,11 @@ Report run_scenario(Scenario sc, const RunOptions& opt) {
                                                            sc.camera.rate_hz);
       report.outputs["footage"] = ".";
       report.outputs["preview_video"] = "preview.avi";
+      labels = std::make_unique<FootageLabels>(opt.out_dir, *world, *camera);
+      report.outputs["labels"] = "labels.jsonl";
+      report.outputs["ground_truth_trajectory"] = "groundtruth.txt";
+      report.outputs["instance_masks"] = "mask/";
+      report.outputs["mask_preview_video"] = "mask_preview.avi";
     }
     if (opt.record && camera && opt.footage != FootageFormat::kTum) {
       if (const std::string why = fakenect_unsupported(sc); !why.empty()) throw std::runtime_error("--record-format fakenect: " + why);
@@ -130,6 +138,7 @@ Report run_scenario(Scenario sc, const RunOptions& opt) {
           const auto s0 = clock::now();
           task->on_frame(*frame, *camera);
           if (recorder) recorder->write(*frame);
+          if (labels) labels->write(*frame, *world, *camera);
           if (fakenect) fakenect->write(*frame);
           if (!snapshot) write_snapshot(*frame, opt.out_dir, report), snapshot = true;
           score_s += std::chrono::duration<double>(clock::now() - s0).count();

@@ -67,6 +67,23 @@ std::vector<TumListEntry> parse_tum_list(const std::string& text, const std::str
 /// column after the first filename that is followed by a non-numeric one). @throws std::runtime_error "name:line: ...".
 std::vector<TumAssociation> parse_tum_associations(const std::string& text, const std::string& name);
 
+/// One pose of a TUM trajectory (groundtruth.txt): the colour camera's optical centre and orientation
+/// in the world, "timestamp tx ty tz qx qy qz qw" (metres; unit quaternion, scalar last).
+struct TumPose {
+  double t = 0;
+  double position[3] = {0, 0, 0};
+  double quaternion[4] = {0, 0, 0, 1};  ///< qx qy qz qw
+  int line = 0;
+};
+
+/// Parses a TUM trajectory file (same line rules as parse_tum_list). @throws std::runtime_error
+/// "name:line: ..." for a line without eight finite numbers or whose quaternion is not of unit length
+/// (within 1e-3).
+std::vector<TumPose> parse_tum_trajectory(const std::string& text, const std::string& name);
+
+/// The TUM layout's name of a timestamp ("%.6f" seconds), as in rgb/<stamp>.png.
+std::string tum_stamp(double t);
+
 /// TUM's associate.py rule: candidate pairs with |a - b| < max_difference, taken greedily from the
 /// smallest difference, each stamp used at most once; the pairs (index into a, index into b) sorted by a.
 std::vector<std::pair<std::size_t, std::size_t>> associate_by_time(const std::vector<double>& a, const std::vector<double>& b,

@@ -1,0 +1,198 @@
+#include "footage_labels.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "twinrig/perception/atomic_file.hpp"
+#include "twinrig/perception/image_io.hpp"
+#include "twinrig/perception/random.hpp"
+#include "twinrig/perception/tum_dataset.hpp"
+
+namespace twinrig::scenarios {
+namespace fs = std::filesystem;
+namespace {
+
+std::string name_or(const mjModel& m, mjtObj type, int id, const char* fallback) {
+  const char* n = mj_id2name(&m, type, id);
+  return n && *n ? std::string(n) : std::string(fallback) + std::to_string(id);
+}
+
+// Rotation matrix (row-major, columns = rotated axes) to a unit quaternion x y z w with w >= 0.
+void matrix_to_quaternion(const double r[9], double q[4]) {
+  double wxyz[4];
+  mju_mat2Quat(wxyz, r);
+  const double s = wxyz[0] < 0 ? -1.0 : 1.0;
+  q[0] = s * wxyz[1], q[1] = s * wxyz[2], q[2] = s * wxyz[3], q[3] = s * wxyz[0];
+}
+
+// Stable colour of an instance for the preview.
+void instance_colour(int id, std::uint8_t rgb[3]) {
+  if (id == 0) {
+    rgb[0] = rgb[1] = rgb[2] = 0;
+    return;
+  }
+  const std::uint64_t h = perception::splitmix64(static_cast<std::uint64_t>(id));
+  for (int c = 0; c < 3; ++c) rgb[c] = static_cast<std::uint8_t>(64 + ((h >> (8 * c)) & 0xFF) * 191 / 255);
+}
+
+std::string fixed(double x, int digits) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, x);
+  return buf;
+}
+
+}  // namespace
+
+Instances::Instances(const mjModel& m) : of_geom(m.ngeom, 0) {
+  std::vector<int> body_geoms(m.nbody, 0);
+  for (int g = 0; g < m.ngeom; ++g) ++body_geoms[m.geom_bodyid[g]];
+  for (int b = 1; b < m.nbody; ++b)
+    if (body_geoms[b] > 0) entries.push_back({b, name_or(m, mjOBJ_BODY, b, "body"), false, b});
+  for (int g = 0; g < m.ngeom; ++g) {
+    if (m.geom_bodyid[g] == 0) {
+      of_geom[g] = m.nbody + g;
+      entries.push_back({m.nbody + g, name_or(m, mjOBJ_GEOM, g, "geom"), true, g});
+    } else {
+      of_geom[g] = m.geom_bodyid[g];
+    }
+  }
+  if (m.nbody + m.ngeom > 65535) throw std::runtime_error("the model has more than 65535 bodies and geoms: instance ids do not fit a 16-bit mask");
+}
+
+FootageLabels::FootageLabels(fs::path folder, const sim::MujocoWorld& world, const sim::SimulatedRgbdCamera& camera)
+    : folder_(std::move(folder)), instances_(*world.model()), rate_hz_(camera.config().rate_hz) {
+  std::error_code ec;
+  fs::create_directories(folder_ / "mask", ec);
+  if (ec) throw std::runtime_error((folder_ / "mask").string() + ": cannot create: " + ec.message());
+  nlohmann::ordered_json inst = nlohmann::ordered_json::array();
+  for (const auto& e : instances_.entries)
+    inst.push_back({{"id", e.id}, {"name", e.name}, {"kind", e.world_geom ? "geom" : "body"}, {"mujoco_id", e.object}});
+  nlohmann::ordered_json doc;
+  doc["mask_format"] = "16-bit PNG, value = instance id, 0 = no surface";
+  doc["model"] = world.file().string();
+  doc["camera"] = camera.config().camera;
+  doc["instances"] = inst;
+  perception::atomic_write_file(folder_ / "instances.json", doc.dump(2) + "\n");
+  // Appended a frame at a time and flushed: a killed run keeps every frame written before.
+  labels_.open(folder_ / "labels.jsonl", std::ios::trunc);
+  trajectory_.open(folder_ / "groundtruth.txt", std::ios::trunc);
+  if (!labels_ || !trajectory_) throw std::runtime_error(folder_.string() + ": cannot write labels.jsonl / groundtruth.txt");
+  trajectory_ << "# ground truth trajectory of the colour camera (twinrig)\n"
+              << "# timestamp tx ty tz qx qy qz qw\n";
+}
+
+FootageLabels::~FootageLabels() {
+  try {
+    close();
+  } catch (const std::exception&) {
+  }
+}
+
+void FootageLabels::write(const perception::RgbdFrame& frame, const sim::MujocoWorld& world, const sim::SimulatedRgbdCamera& camera) {
+  if (closed_) throw std::runtime_error(folder_.string() + ": labels already closed");
+  const sim::IdealFrame& truth = camera.last_truth();
+  const int w = truth.geom_id.width, h = truth.geom_id.height;
+  if (w != frame.colour.width || h != frame.colour.height)
+    throw std::runtime_error(folder_.string() + ": labels need the frame's truth with geom ids");
+  const mjModel& m = *world.model();
+  const mjData& d = *world.data();
+  const std::string t = perception::tum_stamp(frame.timestamp);
+
+  // Instance mask and per-instance pixel count and box.
+  struct Seen {
+    long long pixels = 0;
+    int u0 = 1 << 30, v0 = 1 << 30, u1 = -1, v1 = -1;
+  };
+  std::vector<Seen> seen(m.nbody + m.ngeom);
+  perception::Image<std::uint16_t> mask(w, h);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const int g = truth.geom_id.at(u, v);
+      if (g < 0 || g >= m.ngeom) continue;
+      const int id = instances_.of_geom[g];
+      mask.at(u, v) = static_cast<std::uint16_t>(id);
+      Seen& s = seen[id];
+      ++s.pixels;
+      s.u0 = std::min(s.u0, u), s.v0 = std::min(s.v0, v), s.u1 = std::max(s.u1, u), s.v1 = std::max(s.v1, v);
+    }
+  perception::write_u16_png(folder_ / "mask" / (t + ".png"), mask);
+
+  // Camera pose in the world, and each visible instance's pose in the camera frame.
+  double r[9], p[3];
+  camera.renderer().camera_pose(r, p);
+  double q[4];
+  matrix_to_quaternion(r, q);
+  trajectory_ << t;
+  for (double x : p) trajectory_ << ' ' << fixed(x, 9);
+  for (double x : q) trajectory_ << ' ' << fixed(x, 9);
+  trajectory_ << '\n' << std::flush;
+
+  nlohmann::ordered_json objects = nlohmann::ordered_json::array();
+  for (const auto& e : instances_.entries) {
+    const Seen& s = seen[e.id];
+    if (s.pixels == 0) continue;
+    const double* xpos = e.world_geom ? d.geom_xpos + 3 * e.object : d.xpos + 3 * e.object;
+    double xmat[9];
+    if (e.world_geom)
+      std::copy_n(d.geom_xmat + 9 * e.object, 9, xmat);
+    else
+      mju_quat2Mat(xmat, d.xquat + 4 * e.object);
+    // x_cam = R^T (x_world - p); R_cam_from_obj = R^T R_obj.
+    double t_cam[3], r_cam[9];
+    for (int i = 0; i < 3; ++i) {
+      t_cam[i] = 0;
+      for (int k = 0; k < 3; ++k) t_cam[i] += r[3 * k + i] * (xpos[k] - p[k]);
+      for (int j = 0; j < 3; ++j) {
+        double acc = 0;
+        for (int k = 0; k < 3; ++k) acc += r[3 * k + i] * xmat[3 * k + j];
+        r_cam[3 * i + j] = acc;
+      }
+    }
+    double q_cam[4];
+    matrix_to_quaternion(r_cam, q_cam);
+    objects.push_back({{"id", e.id},
+                       {"name", e.name},
+                       {"pixels", s.pixels},
+                       {"bbox", {s.u0, s.v0, s.u1 - s.u0 + 1, s.v1 - s.v0 + 1}},
+                       {"t_cam", {t_cam[0], t_cam[1], t_cam[2]}},
+                       {"q_cam", {q_cam[0], q_cam[1], q_cam[2], q_cam[3]}}});
+  }
+  nlohmann::ordered_json line;
+  line["index"] = frame.index;
+  line["timestamp"] = frame.timestamp;
+  line["rgb"] = "rgb/" + t + ".png";
+  line["depth"] = "depth/" + t + ".png";
+  line["mask"] = "mask/" + t + ".png";
+  line["camera"] = {{"t", {p[0], p[1], p[2]}}, {"q", {q[0], q[1], q[2], q[3]}}};
+  line["objects"] = objects;
+  labels_ << line.dump() << '\n' << std::flush;
+  if (!labels_ || !trajectory_) throw std::runtime_error(folder_.string() + ": cannot append to labels.jsonl / groundtruth.txt");
+
+  // Preview: the colour frame beside the colourised mask.
+  if (!preview_) preview_ = std::make_unique<perception::MjpegAviWriter>(folder_ / "mask_preview.partial.avi", 2 * w, h, rate_hz_ > 0 ? rate_hz_ : 30.0);
+  perception::ColourImage side(2 * w, h, 3);
+  for (int v = 0; v < h; ++v) {
+    std::copy_n(&frame.colour.at(0, v), 3 * w, &side.at(0, v));
+    for (int u = 0; u < w; ++u) instance_colour(mask.at(u, v), &side.at(w + u, v));
+  }
+  preview_->add_frame(side.data.data());
+  if (preview_->frames() == 1) perception::write_colour_png(folder_ / "snapshot_mask.png", side);
+}
+
+void FootageLabels::close() {
+  if (closed_) return;
+  closed_ = true;
+  labels_.close();
+  trajectory_.close();
+  if (preview_) {
+    preview_->finish();
+    std::error_code ec;
+    fs::rename(folder_ / "mask_preview.partial.avi", folder_ / "mask_preview.avi", ec);
+    if (ec) throw std::runtime_error((folder_ / "mask_preview.avi").string() + ": cannot finalise: " + ec.message());
+  }
+}
+
+}  // namespace twinrig::scenarios

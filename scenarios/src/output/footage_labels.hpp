@@ -1,0 +1,54 @@
+#pragma once
+// Ground truth beside recorded footage (docs/footage.md): per frame an instance mask of the colour
+// frame, the camera's pose (TUM groundtruth.txt) and one labels.jsonl line with every visible
+// instance's pixel count, box and pose in the camera frame. Scorer side: it reads the simulator's truth.
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "twinrig/perception/mjpeg_avi.hpp"
+#include "twinrig/perception/rgbd_frame.hpp"
+#include "twinrig/sim/simulated_camera.hpp"
+
+namespace twinrig::scenarios {
+
+/// The instances of a model: every body but the world that has geoms (id = body id), and every geom
+/// of the world body on its own (id = nbody + geom id). 0 is "no surface". Stable for a model file.
+struct Instances {
+  struct Entry {
+    int id = 0;
+    std::string name;  ///< the body's or geom's name, or "body<N>" / "geom<N>" when unnamed
+    bool world_geom = false;
+    int object = -1;  ///< body id, or geom id for a world geom
+  };
+  std::vector<Entry> entries;  ///< by id order
+  std::vector<int> of_geom;    ///< instance id of each geom
+  explicit Instances(const mjModel& m);
+};
+
+class FootageLabels {
+ public:
+  /// @throws std::runtime_error naming the folder when it cannot be written.
+  FootageLabels(std::filesystem::path folder, const sim::MujocoWorld& world, const sim::SimulatedRgbdCamera& camera);
+  ~FootageLabels();
+  FootageLabels(const FootageLabels&) = delete;
+  FootageLabels& operator=(const FootageLabels&) = delete;
+
+  /// The labels of `frame`, rendered with the camera's last truth in the world's current state.
+  /// @throws std::runtime_error on a write failure or a truth without geom ids.
+  void write(const perception::RgbdFrame& frame, const sim::MujocoWorld& world, const sim::SimulatedRgbdCamera& camera);
+  /// Flushes the files and finalises the mask preview.
+  void close();
+
+ private:
+  std::filesystem::path folder_;
+  Instances instances_;
+  std::ofstream labels_, trajectory_;
+  std::unique_ptr<perception::MjpegAviWriter> preview_;
+  double rate_hz_;
+  bool closed_ = false;
+};
+
+}  // namespace twinrig::scenarios

@@ -1,0 +1,179 @@
+// Ground truth beside recorded footage: masks, camera trajectory and labels.jsonl, checked against the
+// files as written (PNG decoded by libpng, the trajectory by the TUM reader, the JSON by nlohmann) and
+// against MuJoCo's own camera and body state, not against the writer's code.
+#include <gtest/gtest.h>
+#include <mujoco/mujoco.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "twinrig/perception/image_codec.hpp"
+#include "twinrig/perception/tum_dataset.hpp"
+#include "twinrig/scenarios/runner.hpp"
+#include "twinrig/sim/mujoco_world.hpp"
+
+using namespace twinrig;
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kSource = TWINRIG_SOURCE_DIR;
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+fs::path temp(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("twinrig_labels_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  return p;
+}
+
+scenarios::Scenario short_table_scenario() {
+  scenarios::Scenario sc = scenarios::load_scenario(kSource / "scenarios/camera_table.yaml");
+  sc.duration_s = 0.2;  // 7 frames
+  sc.criteria.erase(std::remove_if(sc.criteria.begin(), sc.criteria.end(),
+                                   [](const auto& c) { return c.metric == "frames.scored"; }),
+                    sc.criteria.end());
+  return sc;
+}
+
+std::vector<nlohmann::json> jsonl(const fs::path& p) {
+  std::vector<nlohmann::json> out;
+  std::istringstream in(read(p));
+  for (std::string line; std::getline(in, line);) out.push_back(nlohmann::json::parse(line));
+  return out;
+}
+
+// Quaternion x y z w to a row-major rotation matrix.
+void quaternion_matrix(const double q[4], double r[9]) {
+  const double wxyz[4] = {q[3], q[0], q[1], q[2]};
+  mju_quat2Mat(r, wxyz);
+}
+
+}  // namespace
+
+TEST(FootageLabels, ARecordedRunCarriesMasksTrajectoryAndLabelsThatAgreeWithTheFiles) {
+  const fs::path out = temp("table");
+  const scenarios::Report r = scenarios::run_scenario(short_table_scenario(), {out, true, false, std::nullopt});
+  ASSERT_TRUE(r.error.empty()) << r.error;
+
+  const auto rgb = perception::parse_tum_list(read(out / "rgb.txt"), "rgb.txt");
+  const auto poses = perception::parse_tum_trajectory(read(out / "groundtruth.txt"), "groundtruth.txt");
+  const auto labels = jsonl(out / "labels.jsonl");
+  const auto instances = nlohmann::json::parse(read(out / "instances.json"));
+  ASSERT_EQ(rgb.size(), 7u);
+  ASSERT_EQ(poses.size(), rgb.size());
+  ASSERT_EQ(labels.size(), rgb.size());
+  EXPECT_TRUE(fs::exists(out / "mask_preview.avi"));
+  EXPECT_TRUE(fs::exists(out / "snapshot_mask.png"));
+  std::map<int, std::string> names;
+  for (const auto& e : instances["instances"]) names[e["id"].get<int>()] = e["name"].get<std::string>();
+  EXPECT_EQ(names.at(5), "table_top");
+
+  // The camera's pose from MuJoCo itself: its position, and OpenCV axes = MuJoCo's x, -y, -z.
+  sim::MujocoWorld world(kSource / "models/camera_table.xml");
+  const mjModel* m = world.model();
+  const mjData* d = world.data();
+  const int cam = mj_name2id(m, mjOBJ_CAMERA, "xtion");
+  ASSERT_GE(cam, 0);
+  const perception::CameraIntrinsics k = short_table_scenario().camera.intrinsics;
+
+  for (std::size_t f = 0; f < rgb.size(); ++f) {
+    const auto& L = labels[f];
+    EXPECT_EQ(L["rgb"], rgb[f].file);
+    EXPECT_NEAR(poses[f].t, rgb[f].t, 1e-9);
+    EXPECT_EQ(L["mask"], "mask/" + perception::tum_stamp(rgb[f].t) + ".png");
+
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(poses[f].position[i], d->cam_xpos[3 * cam + i], 1e-6);
+    double rc[9];
+    quaternion_matrix(poses[f].quaternion, rc);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR(rc[3 * i + 0], d->cam_xmat[9 * cam + 3 * i + 0], 1e-6);
+      EXPECT_NEAR(rc[3 * i + 1], -d->cam_xmat[9 * cam + 3 * i + 1], 1e-6);
+      EXPECT_NEAR(rc[3 * i + 2], -d->cam_xmat[9 * cam + 3 * i + 2], 1e-6);
+    }
+
+    // Pixel counts and boxes from the decoded mask.
+    const perception::DecodedImage mask = perception::read_image_file(out / L["mask"].get<std::string>());
+    ASSERT_EQ(mask.bits, 16);
+    ASSERT_EQ(mask.channels, 1);
+    struct Extent {
+      long long n = 0;
+      int u0 = 1 << 30, v0 = 1 << 30, u1 = -1, v1 = -1;
+      double su = 0, sv = 0;
+    };
+    std::map<int, Extent> extent;
+    for (int v = 0; v < mask.height; ++v)
+      for (int u = 0; u < mask.width; ++u) {
+        const int id = mask.samples16[static_cast<std::size_t>(v) * mask.width + u];
+        if (id == 0) continue;
+        ASSERT_TRUE(names.count(id)) << "mask id " << id << " is not in instances.json";
+        Extent& e = extent[id];
+        ++e.n, e.su += u, e.sv += v;
+        e.u0 = std::min(e.u0, u), e.v0 = std::min(e.v0, v), e.u1 = std::max(e.u1, u), e.v1 = std::max(e.v1, v);
+      }
+    std::set<int> listed;
+    for (const auto& o : L["objects"]) {
+      const int id = o["id"];
+      listed.insert(id);
+      ASSERT_TRUE(extent.count(id)) << names[id];
+      const Extent& e = extent[id];
+      EXPECT_EQ(o["pixels"].get<long long>(), e.n) << names[id];
+      EXPECT_EQ(o["bbox"], nlohmann::json::array({e.u0, e.v0, e.u1 - e.u0 + 1, e.v1 - e.v0 + 1})) << names[id];
+      EXPECT_EQ(o["name"], names[id]);
+      // Round trip for the ball (a sphere about its body origin): its projected centre is its mask's centroid.
+      if (names[id] == "ball") {
+        const auto t = o["t_cam"];
+        const double u = k.fx * t[0].get<double>() / t[2].get<double>() + k.cx;
+        const double v = k.fy * t[1].get<double>() / t[2].get<double>() + k.cy;
+        EXPECT_NEAR(u, e.su / e.n, 1.0);
+        EXPECT_NEAR(v, e.sv / e.n, 1.0);
+      }
+    }
+    for (const auto& [id, e] : extent) EXPECT_TRUE(listed.count(id)) << names[id] << " is in the mask, not in labels.jsonl";
+  }
+  EXPECT_EQ(r.outputs.at("labels"), "labels.jsonl");
+  fs::remove_all(out);
+}
+
+TEST(FootageLabels, TheSameSeedGivesByteIdenticalLabels) {
+  const fs::path a = temp("a"), b = temp("b");
+  scenarios::run_scenario(short_table_scenario(), {a, true, false, std::nullopt});
+  scenarios::run_scenario(short_table_scenario(), {b, true, false, std::nullopt});
+  for (const char* f : {"labels.jsonl", "groundtruth.txt", "instances.json"}) EXPECT_EQ(read(a / f), read(b / f)) << f;
+  std::size_t masks = 0;
+  for (const auto& e : fs::directory_iterator(a / "mask")) {
+    EXPECT_EQ(read(e.path()), read(b / "mask" / e.path().filename())) << e.path().filename();
+    ++masks;
+  }
+  EXPECT_EQ(masks, 7u);
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
+TEST(FootageLabels, TumTrajectoryReaderRejectsBadLinesWithTheirLine) {
+  const auto ok = perception::parse_tum_trajectory("# comment\n\n1.5 0 0 1 0 0 0 1\n", "gt.txt");
+  ASSERT_EQ(ok.size(), 1u);
+  EXPECT_EQ(ok[0].line, 3);
+  EXPECT_DOUBLE_EQ(ok[0].position[2], 1.0);
+  const auto message = [](const std::string& text) {
+    try {
+      perception::parse_tum_trajectory(text, "gt.txt");
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message("1 0 0 0 0 0 0 1\n2 0 0 0 0 0 1\n").find("gt.txt:2"), std::string::npos);
+  EXPECT_NE(message("1 0 0 0 0 0 0 2\n").find("quaternion"), std::string::npos);
+  EXPECT_NE(message("1 0 0 x 0 0 0 1\n").find("gt.txt:1"), std::string::npos);
+}
