@@ -177,3 +177,64 @@ TEST(FootageLabels, TumTrajectoryReaderRejectsBadLinesWithTheirLine) {
   EXPECT_NE(message("1 0 0 0 0 0 0 2\n").find("quaternion"), std::string::npos);
   EXPECT_NE(message("1 0 0 x 0 0 0 1\n").find("gt.txt:1"), std::string::npos);
 }
+
+TEST(FootageLabels, CardRunsLabelEachCardWithItsProjectedFace) {
+  const fs::path out = temp("cards");
+  scenarios::ScenarioOverrides o;
+  o.settings = {"duration=1", "task.layouts=3"};
+  const scenarios::Report r =
+      scenarios::run_scenario(scenarios::load_scenario(kSource / "scenarios/card_recognition.yaml", o), {out, true, false, std::nullopt});
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  int checked = 0;
+  for (const auto& L : jsonl(out / "labels.jsonl")) {
+    ASSERT_TRUE(L.contains("cards"));
+    std::map<int, nlohmann::json> object;
+    for (const auto& ob : L["objects"]) object[ob["id"].get<int>()] = ob;
+    for (const auto& c : L["cards"]) {
+      const long long visible = c["visible_pixels"];
+      if (visible == 0) continue;
+      ASSERT_TRUE(object.count(c["id"].get<int>())) << c["label"];
+      EXPECT_EQ(object[c["id"].get<int>()]["pixels"].get<long long>(), visible);
+      // The projected face (shoelace area) covers the card's visible pixels: an unoccluded card's mask is its face.
+      double area = 0;
+      const auto& q = c["corners_px"];
+      for (int i = 0; i < 4; ++i)
+        area += q[i][0].get<double>() * q[(i + 1) % 4][1].get<double>() - q[(i + 1) % 4][0].get<double>() * q[i][1].get<double>();
+      area = std::abs(area) / 2;
+      EXPECT_NEAR(visible / area, 1.0, 0.06) << c["label"] << " in frame " << L["index"];
+      const auto& box = object[c["id"].get<int>()]["bbox"];
+      const double cu = c["centre_px"][0], cv = c["centre_px"][1];
+      EXPECT_GT(cu, box[0].get<double>());
+      EXPECT_LT(cu, box[0].get<double>() + box[2].get<double>());
+      EXPECT_GT(cv, box[1].get<double>());
+      EXPECT_LT(cv, box[1].get<double>() + box[3].get<double>());
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 9);  // three layouts of three to four cards, each seen at least once
+  fs::remove_all(out);
+}
+
+TEST(FootageLabels, SqueezeRunsLabelTheObjectsCompressionAndClass) {
+  const fs::path out = temp("squeeze");
+  scenarios::ScenarioOverrides o;
+  o.settings = {"duration=2"};
+  scenarios::Scenario sc = scenarios::load_scenario(kSource / "scenarios/squeeze_elastic.yaml", o);
+  sc.criteria.clear();
+  const scenarios::Report r = scenarios::run_scenario(sc, {out, true, false, std::nullopt});
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  const auto labels = jsonl(out / "labels.jsonl");
+  ASSERT_GT(labels.size(), 30u);
+  double most = 0;
+  for (const auto& L : labels) {
+    ASSERT_TRUE(L.contains("task"));
+    const auto& t = L["task"];
+    EXPECT_EQ(t["material"], "elastic");
+    const double c = t["compression_pct"];
+    EXPECT_NEAR(c, 100.0 * (1.0 - t["object_length_mm"].get<double>() / t["object_rest_length_mm"].get<double>()), 1e-9);
+    most = std::max(most, c);
+  }
+  EXPECT_NEAR(labels.front()["task"]["compression_pct"].get<double>(), 0.0, 0.5);
+  EXPECT_GT(most, 1.0);  // the hand has squeezed within 2 s
+  fs::remove_all(out);
+}

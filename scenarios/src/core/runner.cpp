@@ -6,6 +6,7 @@
 #include <cmath>
 #include <ctime>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <vector>
 
 #include "core/task.hpp"
@@ -138,7 +139,11 @@ Report run_scenario(Scenario sc, const RunOptions& opt) {
           const auto s0 = clock::now();
           task->on_frame(*frame, *camera);
           if (recorder) recorder->write(*frame);
-          if (labels) labels->write(*frame, *world, *camera);
+          if (labels) {
+            nlohmann::ordered_json task_labels = nlohmann::ordered_json::object();
+            task->frame_labels(task_labels);
+            labels->write(*frame, *world, *camera, task_labels);
+          }
           if (fakenect) fakenect->write(*frame);
           if (!snapshot) write_snapshot(*frame, opt.out_dir, report), snapshot = true;
           score_s += std::chrono::duration<double>(clock::now() - s0).count();

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 
 #include "twinrig/perception/rgbd_frame.hpp"
@@ -29,6 +30,9 @@ class Task {
   /// After finish(): text results (e.g. a recognised class) and wall-clock figures, which are not
   /// metrics (a metric is a number that the same seed reproduces exactly).
   virtual void annotate(std::map<std::string, std::string>& /*labels*/, std::map<std::string, double>& /*timing*/) {}
+  /// The task's ground truth for the frame just delivered (labels.jsonl's "task" object, docs/footage.md),
+  /// e.g. the squeezed object's compression. Called only when footage is recorded.
+  virtual void frame_labels(nlohmann::ordered_json& /*labels*/) const {}
   /// Before the first step: the run folder, and whether footage is being recorded.
   virtual void set_output(const std::filesystem::path& /*out_dir*/, bool /*record*/) {}
 };

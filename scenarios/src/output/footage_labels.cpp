@@ -10,6 +10,7 @@
 #include "twinrig/perception/image_io.hpp"
 #include "twinrig/perception/random.hpp"
 #include "twinrig/perception/tum_dataset.hpp"
+#include "twinrig/sim/card_layout.hpp"
 
 namespace twinrig::scenarios {
 namespace fs = std::filesystem;
@@ -63,7 +64,8 @@ Instances::Instances(const mjModel& m) : of_geom(m.ngeom, 0) {
 }
 
 FootageLabels::FootageLabels(fs::path folder, const sim::MujocoWorld& world, const sim::SimulatedRgbdCamera& camera)
-    : folder_(std::move(folder)), instances_(*world.model()), rate_hz_(camera.config().rate_hz) {
+    : folder_(std::move(folder)), instances_(*world.model()), cards_(sim::model_card_labels(world)),
+      rate_hz_(camera.config().rate_hz) {
   std::error_code ec;
   fs::create_directories(folder_ / "mask", ec);
   if (ec) throw std::runtime_error((folder_ / "mask").string() + ": cannot create: " + ec.message());
@@ -91,7 +93,8 @@ FootageLabels::~FootageLabels() {
   }
 }
 
-void FootageLabels::write(const perception::RgbdFrame& frame, const sim::MujocoWorld& world, const sim::SimulatedRgbdCamera& camera) {
+void FootageLabels::write(const perception::RgbdFrame& frame, const sim::MujocoWorld& world, const sim::SimulatedRgbdCamera& camera,
+                          const nlohmann::ordered_json& task) {
   if (closed_) throw std::runtime_error(folder_.string() + ": labels already closed");
   const sim::IdealFrame& truth = camera.last_truth();
   const int w = truth.geom_id.width, h = truth.geom_id.height;
@@ -168,6 +171,31 @@ void FootageLabels::write(const perception::RgbdFrame& frame, const sim::MujocoW
   line["mask"] = "mask/" + t + ".png";
   line["camera"] = {{"t", {p[0], p[1], p[2]}}, {"q", {q[0], q[1], q[2], q[3]}}};
   line["objects"] = objects;
+
+  // Cards: identity, true face corners (face image order: top left, top right, bottom right, bottom
+  // left) and centre projected into the image (pinhole, the frame's intrinsics), visible pixels.
+  if (!cards_.empty()) {
+    const auto& k = frame.intrinsics;
+    const auto project = [&](const Eigen::Vector3d& x) {
+      double c[3];
+      for (int i = 0; i < 3; ++i) c[i] = r[i] * (x[0] - p[0]) + r[3 + i] * (x[1] - p[1]) + r[6 + i] * (x[2] - p[2]);
+      return nlohmann::ordered_json::array({k.fx * c[0] / c[2] + k.cx, k.fy * c[1] / c[2] + k.cy});
+    };
+    nlohmann::ordered_json cards = nlohmann::ordered_json::array();
+    for (const std::string& label : cards_) {
+      const sim::CardFaceTruth truth = sim::card_face_truth(world, label);
+      const int body = mj_name2id(&m, mjOBJ_BODY, ("card_" + label).c_str());
+      nlohmann::ordered_json corners = nlohmann::ordered_json::array();
+      for (const auto& c : truth.corners) corners.push_back(project(c));
+      cards.push_back({{"label", label},
+                       {"id", body},
+                       {"visible_pixels", body > 0 ? seen[body].pixels : 0},
+                       {"centre_px", project(truth.centre)},
+                       {"corners_px", corners}});
+    }
+    line["cards"] = cards;
+  }
+  if (!task.empty()) line["task"] = task;
   labels_ << line.dump() << '\n' << std::flush;
   if (!labels_ || !trajectory_) throw std::runtime_error(folder_.string() + ": cannot append to labels.jsonl / groundtruth.txt");
 

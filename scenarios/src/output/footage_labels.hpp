@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
@@ -36,15 +37,18 @@ class FootageLabels {
   FootageLabels(const FootageLabels&) = delete;
   FootageLabels& operator=(const FootageLabels&) = delete;
 
-  /// The labels of `frame`, rendered with the camera's last truth in the world's current state.
+  /// The labels of `frame`, rendered with the camera's last truth in the world's current state, with
+  /// the task's own (`task`, an object; empty: none).
   /// @throws std::runtime_error on a write failure or a truth without geom ids.
-  void write(const perception::RgbdFrame& frame, const sim::MujocoWorld& world, const sim::SimulatedRgbdCamera& camera);
+  void write(const perception::RgbdFrame& frame, const sim::MujocoWorld& world, const sim::SimulatedRgbdCamera& camera,
+             const nlohmann::ordered_json& task);
   /// Flushes the files and finalises the mask preview.
   void close();
 
  private:
   std::filesystem::path folder_;
   Instances instances_;
+  std::vector<std::string> cards_;  // the model's card labels (card_<label> bodies)
   std::ofstream labels_, trajectory_;
   std::unique_ptr<perception::MjpegAviWriter> preview_;
   double rate_hz_;

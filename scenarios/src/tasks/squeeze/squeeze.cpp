@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include <nlohmann/json.hpp>
+
 #include "twinrig/apps/material_characterisation.hpp"
 #include "output/plot.hpp"
 #include "core/task.hpp"
@@ -42,6 +44,15 @@ class Squeeze : public Task {
     if (!perception_) return;
     if (!perception_->started() && !fixation_) fixation_ = user_click(frame, camera);
     perception_->on_frame(frame, *fixation_);
+  }
+
+  void frame_labels(nlohmann::ordered_json& labels) const override {
+    const double l = length();
+    labels["object_length_mm"] = 1e3 * l;  // along the squeeze axis
+    labels["object_rest_length_mm"] = 1e3 * rest_length_;
+    labels["compression_pct"] = 100.0 * (rest_length_ - l) / rest_length_;
+    if (task_.kind) labels["material"] = std::string(perception::to_string(*task_.kind));
+    labels["squeeze_cycle"] = controller_.cycle();
   }
 
   void before_step(long long step) override {
