@@ -145,11 +145,64 @@ TEST(FootageLabels, ARecordedRunCarriesMasksTrajectoryAndLabelsThatAgreeWithTheF
   fs::remove_all(out);
 }
 
+// COCO's instances format as published (cocodataset.org/#format-data; pycocotools' mask.py): images,
+// annotations with an uncompressed RLE (counts alternate, starting with pixels outside the object, in
+// column-major order over a [height, width] mask), categories.
+TEST(FootageLabels, CocoInstancesDecodeToTheMasks) {
+  const fs::path out = temp("coco");
+  const scenarios::Report r = scenarios::run_scenario(short_table_scenario(), {out, true, false, std::nullopt});
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  const auto coco = nlohmann::json::parse(read(out / "coco_instances.json"));
+  ASSERT_EQ(coco["images"].size(), 7u);
+  std::map<long long, std::string> image_file;
+  for (const auto& im : coco["images"]) image_file[im["id"].get<long long>()] = im["file_name"];
+  std::set<int> categories;
+  for (const auto& c : coco["categories"]) categories.insert(c["id"].get<int>());
+  std::map<long long, int> per_image;
+  for (const auto& a : coco["annotations"]) {
+    const long long image = a["image_id"];
+    ASSERT_TRUE(image_file.count(image));
+    const int category = a["category_id"];
+    ASSERT_TRUE(categories.count(category));
+    ++per_image[image];
+    const std::string rgb = image_file[image];
+    const std::string mask_file = "mask/" + rgb.substr(4);  // rgb/<stamp>.png -> mask/<stamp>.png
+    const perception::DecodedImage mask = perception::read_image_file(out / mask_file);
+    const int h = a["segmentation"]["size"][0], w = a["segmentation"]["size"][1];
+    ASSERT_EQ(h, mask.height);
+    ASSERT_EQ(w, mask.width);
+    std::vector<std::uint8_t> decoded(static_cast<std::size_t>(w) * h, 0);  // column-major
+    std::size_t at = 0;
+    bool inside = false;
+    for (const auto& c : a["segmentation"]["counts"]) {
+      const std::size_t n = c.get<std::size_t>();
+      ASSERT_LE(at + n, decoded.size());
+      if (inside) std::fill_n(decoded.begin() + static_cast<std::ptrdiff_t>(at), n, 1);
+      at += n, inside = !inside;
+    }
+    EXPECT_EQ(at, decoded.size());
+    long long area = 0, mismatches = 0;
+    int u0 = w, v0 = h, u1 = -1, v1 = -1;
+    for (int u = 0; u < w; ++u)
+      for (int v = 0; v < h; ++v) {
+        const bool in_rle = decoded[static_cast<std::size_t>(u) * h + v] != 0;
+        const bool in_mask = mask.samples16[static_cast<std::size_t>(v) * w + u] == category;
+        mismatches += in_rle != in_mask;
+        if (in_rle) ++area, u0 = std::min(u0, u), v0 = std::min(v0, v), u1 = std::max(u1, u), v1 = std::max(v1, v);
+      }
+    EXPECT_EQ(mismatches, 0) << "category " << category << " in " << rgb;
+    EXPECT_EQ(a["area"].get<long long>(), area);
+    EXPECT_EQ(a["bbox"], nlohmann::json::array({u0, v0, u1 - u0 + 1, v1 - v0 + 1}));
+  }
+  EXPECT_EQ(per_image.size(), 7u);
+  fs::remove_all(out);
+}
+
 TEST(FootageLabels, TheSameSeedGivesByteIdenticalLabels) {
   const fs::path a = temp("a"), b = temp("b");
   scenarios::run_scenario(short_table_scenario(), {a, true, false, std::nullopt});
   scenarios::run_scenario(short_table_scenario(), {b, true, false, std::nullopt});
-  for (const char* f : {"labels.jsonl", "groundtruth.txt", "instances.json"}) EXPECT_EQ(read(a / f), read(b / f)) << f;
+  for (const char* f : {"labels.jsonl", "groundtruth.txt", "instances.json", "coco_instances.json"}) EXPECT_EQ(read(a / f), read(b / f)) << f;
   std::size_t masks = 0;
   for (const auto& e : fs::directory_iterator(a / "mask")) {
     EXPECT_EQ(read(e.path()), read(b / "mask" / e.path().filename())) << e.path().filename();

@@ -115,6 +115,7 @@ Report run_scenario(Scenario sc, const RunOptions& opt) {
       report.outputs["ground_truth_trajectory"] = "groundtruth.txt";
       report.outputs["instance_masks"] = "mask/";
       report.outputs["mask_preview_video"] = "mask_preview.avi";
+      report.outputs["coco_instances"] = "coco_instances.json";
     }
     if (opt.record && camera && opt.footage != FootageFormat::kTum) {
       if (const std::string why = fakenect_unsupported(sc); !why.empty()) throw std::runtime_error("--record-format fakenect: " + why);

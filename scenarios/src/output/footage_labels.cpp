@@ -45,6 +45,34 @@ std::string fixed(double x, int digits) {
   return buf;
 }
 
+// COCO's uncompressed RLE of every instance of a mask: run lengths over the pixels in column-major
+// order (down each column, columns left to right), alternating, starting with a run of pixels not in
+// the instance (0 when the first pixel is). One pass: each change of id toggles the two ids' runs.
+std::vector<std::vector<std::uint32_t>> coco_rle(const perception::Image<std::uint16_t>& mask, std::size_t ids) {
+  const int w = mask.width, h = mask.height;
+  std::vector<std::vector<std::uint32_t>> toggles(ids);  // positions where the instance starts or stops
+  std::uint16_t previous = 0;
+  std::uint32_t i = 0;
+  for (int u = 0; u < w; ++u)
+    for (int v = 0; v < h; ++v, ++i) {
+      const std::uint16_t id = mask.at(u, v);
+      if (id == previous) continue;
+      if (previous != 0) toggles[previous].push_back(i);
+      if (id != 0) toggles[id].push_back(i);
+      previous = id;
+    }
+  if (previous != 0) toggles[previous].push_back(i);
+  std::vector<std::vector<std::uint32_t>> rle(ids);
+  for (std::size_t id = 1; id < ids; ++id) {
+    if (toggles[id].empty()) continue;
+    std::uint32_t at = 0;
+    for (std::uint32_t t : toggles[id]) rle[id].push_back(t - at), at = t;
+    rle[id].push_back(i - at);  // the last run: to the end (0 when the instance reaches it)
+    if (rle[id].back() == 0) rle[id].pop_back();
+  }
+  return rle;
+}
+
 }  // namespace
 
 Instances::Instances(const mjModel& m) : of_geom(m.ngeom, 0) {
@@ -82,6 +110,8 @@ FootageLabels::FootageLabels(fs::path folder, const sim::MujocoWorld& world, con
   labels_.open(folder_ / "labels.jsonl", std::ios::trunc);
   trajectory_.open(folder_ / "groundtruth.txt", std::ios::trunc);
   if (!labels_ || !trajectory_) throw std::runtime_error(folder_.string() + ": cannot write labels.jsonl / groundtruth.txt");
+  coco_images_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::array());
+  coco_annotations_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::array());
   trajectory_ << "# ground truth trajectory of the colour camera (twinrig)\n"
               << "# timestamp tx ty tz qx qy qz qw\n";
 }
@@ -196,6 +226,23 @@ void FootageLabels::write(const perception::RgbdFrame& frame, const sim::MujocoW
     line["cards"] = cards;
   }
   if (!task.empty()) line["task"] = task;
+
+  // COCO: the frame's image and an annotation per visible instance, the mask as uncompressed RLE.
+  const long long image_id = static_cast<long long>(coco_images_->size()) + 1;
+  coco_images_->push_back({{"id", image_id}, {"file_name", "rgb/" + t + ".png"}, {"width", w}, {"height", h},
+                           {"frame_index", frame.index}, {"timestamp", frame.timestamp}});
+  const auto rle = coco_rle(mask, seen.size());
+  for (const auto& e : instances_.entries) {
+    const Seen& s = seen[e.id];
+    if (s.pixels == 0) continue;
+    coco_annotations_->push_back({{"id", static_cast<long long>(coco_annotations_->size()) + 1},
+                                  {"image_id", image_id},
+                                  {"category_id", e.id},
+                                  {"segmentation", {{"size", {h, w}}, {"counts", rle[e.id]}}},
+                                  {"area", s.pixels},
+                                  {"bbox", {s.u0, s.v0, s.u1 - s.u0 + 1, s.v1 - s.v0 + 1}},
+                                  {"iscrowd", 0}});
+  }
   labels_ << line.dump() << '\n' << std::flush;
   if (!labels_ || !trajectory_) throw std::runtime_error(folder_.string() + ": cannot append to labels.jsonl / groundtruth.txt");
 
@@ -215,6 +262,15 @@ void FootageLabels::close() {
   closed_ = true;
   labels_.close();
   trajectory_.close();
+  nlohmann::ordered_json coco;
+  coco["info"] = {{"description", "twinrig recording, ground truth of the colour frames (docs/footage.md)"}};
+  coco["images"] = std::move(*coco_images_);
+  coco["annotations"] = std::move(*coco_annotations_);
+  nlohmann::ordered_json categories = nlohmann::ordered_json::array();
+  for (const auto& e : instances_.entries)
+    categories.push_back({{"id", e.id}, {"name", e.name}, {"supercategory", e.world_geom ? "scene" : "body"}});
+  coco["categories"] = std::move(categories);
+  perception::atomic_write_file(folder_ / "coco_instances.json", coco.dump() + "\n");
   if (preview_) {
     preview_->finish();
     std::error_code ec;

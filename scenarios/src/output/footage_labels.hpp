@@ -42,13 +42,14 @@ class FootageLabels {
   /// @throws std::runtime_error on a write failure or a truth without geom ids.
   void write(const perception::RgbdFrame& frame, const sim::MujocoWorld& world, const sim::SimulatedRgbdCamera& camera,
              const nlohmann::ordered_json& task);
-  /// Flushes the files and finalises the mask preview.
+  /// Flushes the files, writes coco_instances.json and finalises the mask preview.
   void close();
 
  private:
   std::filesystem::path folder_;
   Instances instances_;
   std::vector<std::string> cards_;  // the model's card labels (card_<label> bodies)
+  std::unique_ptr<nlohmann::ordered_json> coco_images_, coco_annotations_;  // coco_instances.json, written on close
   std::ofstream labels_, trajectory_;
   std::unique_ptr<perception::MjpegAviWriter> preview_;
   double rate_hz_;
