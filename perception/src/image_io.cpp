@@ -39,6 +39,11 @@ void write_u16_png(const std::filesystem::path& path, const Image<std::uint16_t>
   write_png(path, mat_view(values));
 }
 
+void write_grey_png(const std::filesystem::path& path, const Image<std::uint8_t>& values) {
+  if (values.channels != 1) throw std::invalid_argument(path.string() + ": grey image must have 1 channel");
+  write_png(path, mat_view(values));
+}
+
 void depth_preview_range(const DepthImage& depth, double& near_m, double& far_m) {
   std::vector<float> valid;
   for (float z : depth.data)

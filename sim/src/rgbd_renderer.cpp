@@ -236,4 +236,36 @@ void RgbdRenderer::render(IdealFrame& out, bool with_geom_ids) {
   }
 }
 
+void RgbdRenderer::render_geoms_alone(const std::vector<int>& geoms, perception::Image<std::uint8_t>& covered) {
+  Gl& g = *gl_;
+  g.make_current();
+  const int w = k_.width, h = k_.height;
+  if (covered.width != w || covered.height != h || covered.channels != 1) covered = perception::Image<std::uint8_t>(w, h);
+  // The last render's scene (camera, column stretch and all) with only these geoms, drawn in the
+  // segmentation colours: a geom's index + 1 in the compacted list, so any non-black pixel is covered.
+  std::vector<mjvGeom> all(g.scene.geoms, g.scene.geoms + g.scene.ngeom);
+  int n = 0;
+  for (const mjvGeom& geom : all)
+    if (geom.objtype == mjOBJ_GEOM && std::find(geoms.begin(), geoms.end(), geom.objid) != geoms.end()) g.scene.geoms[n++] = geom;
+  const int nskin = g.scene.nskin;
+  g.scene.ngeom = n;
+  g.scene.nskin = 0;
+  g.scene.flags[mjRND_SEGMENT] = 1;
+  g.scene.flags[mjRND_IDCOLOR] = 1;
+  g.scene.flags[mjRND_SHADOW] = 0;
+  const mjrRect viewport{0, 0, w, h};
+  mjr_render(viewport, &g.scene, &g.con);
+  mjr_readPixels(g.rgb.data(), nullptr, viewport, &g.con);
+  g.scene.flags[mjRND_SEGMENT] = 0;
+  g.scene.flags[mjRND_IDCOLOR] = 0;
+  g.scene.nskin = nskin;
+  g.scene.ngeom = static_cast<int>(all.size());
+  std::copy(all.begin(), all.end(), g.scene.geoms);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const unsigned char* c = g.rgb.data() + (static_cast<std::size_t>(h - 1 - v) * w + u) * 3;
+      covered.at(u, v) = (c[0] | c[1] | c[2]) != 0;
+    }
+}
+
 }  // namespace twinrig::sim

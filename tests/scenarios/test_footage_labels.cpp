@@ -130,6 +130,31 @@ TEST(FootageLabels, ARecordedRunCarriesMasksTrajectoryAndLabelsThatAgreeWithTheF
       EXPECT_EQ(o["pixels"].get<long long>(), e.n) << names[id];
       EXPECT_EQ(o["bbox"], nlohmann::json::array({e.u0, e.v0, e.u1 - e.u0 + 1, e.v1 - e.v0 + 1})) << names[id];
       EXPECT_EQ(o["name"], names[id]);
+      // The full (amodal) mask: the instance drawn alone covers every pixel it shows, and more where hidden.
+      ASSERT_TRUE(o.contains("mask_full")) << names[id];
+      const perception::DecodedImage full = perception::read_image_file(out / o["mask_full"].get<std::string>());
+      ASSERT_EQ(full.bits, 8);
+      ASSERT_EQ(full.channels, 1);
+      long long full_pixels = 0, visible_outside = 0;
+      int fu0 = 1 << 30, fv0 = 1 << 30, fu1 = -1, fv1 = -1;
+      for (int v = 0; v < full.height; ++v)
+        for (int u = 0; u < full.width; ++u) {
+          const std::size_t i = static_cast<std::size_t>(v) * full.width + u;
+          const bool in_full = full.samples8[i] == 255;
+          ASSERT_TRUE(full.samples8[i] == 0 || in_full);
+          if (in_full) ++full_pixels, fu0 = std::min(fu0, u), fv0 = std::min(fv0, v), fu1 = std::max(fu1, u), fv1 = std::max(fv1, v);
+          visible_outside += mask.samples16[i] == id && !in_full;
+        }
+      EXPECT_EQ(visible_outside, 0) << names[id];
+      EXPECT_EQ(o["pixels_full"].get<long long>(), full_pixels) << names[id];
+      EXPECT_EQ(o["bbox_full"], nlohmann::json::array({fu0, fv0, fu1 - fu0 + 1, fv1 - fv0 + 1})) << names[id];
+      EXPECT_DOUBLE_EQ(o["visible_fraction"].get<double>(), static_cast<double>(e.n) / static_cast<double>(full_pixels));
+      if (names[id] == "leg_3") {
+        EXPECT_LT(o["visible_fraction"].get<double>(), 0.1);  // mostly under the table top
+      }
+      if (names[id] == "ball") {
+        EXPECT_DOUBLE_EQ(o["visible_fraction"].get<double>(), 1.0);
+      }
       // Round trip for the ball (a sphere about its body origin): its projected centre is its mask's centroid.
       if (names[id] == "ball") {
         const auto t = o["t_cam"];

@@ -76,27 +76,33 @@ std::vector<std::vector<std::uint32_t>> coco_rle(const perception::Image<std::ui
 }  // namespace
 
 Instances::Instances(const mjModel& m) : of_geom(m.ngeom, 0) {
-  std::vector<int> body_geoms(m.nbody, 0);
-  for (int g = 0; g < m.ngeom; ++g) ++body_geoms[m.geom_bodyid[g]];
+  if (m.nbody + m.ngeom > 65535) throw std::runtime_error("the model has more than 65535 bodies and geoms: instance ids do not fit a 16-bit mask");
+  std::vector<std::vector<int>> body_geoms(m.nbody);
+  for (int g = 0; g < m.ngeom; ++g) body_geoms[m.geom_bodyid[g]].push_back(g);
+  std::vector<bool> bone(m.nbody, false);
+  for (int i = 0; i < m.nskinbone; ++i) bone[m.skin_bonebodyid[i]] = true;
   for (int b = 1; b < m.nbody; ++b)
-    if (body_geoms[b] > 0) entries.push_back({b, name_or(m, mjOBJ_BODY, b, "body"), false, b});
+    if (!body_geoms[b].empty()) entries.push_back({b, name_or(m, mjOBJ_BODY, b, "body"), false, b, body_geoms[b], bone[b]});
   for (int g = 0; g < m.ngeom; ++g) {
     if (m.geom_bodyid[g] == 0) {
       of_geom[g] = m.nbody + g;
-      entries.push_back({m.nbody + g, name_or(m, mjOBJ_GEOM, g, "geom"), true, g});
+      entries.push_back({m.nbody + g, name_or(m, mjOBJ_GEOM, g, "geom"), true, g, {g}, false});
     } else {
       of_geom[g] = m.geom_bodyid[g];
     }
   }
-  if (m.nbody + m.ngeom > 65535) throw std::runtime_error("the model has more than 65535 bodies and geoms: instance ids do not fit a 16-bit mask");
+  entry_of.assign(m.nbody + m.ngeom, -1);
+  for (std::size_t i = 0; i < entries.size(); ++i) entry_of[entries[i].id] = static_cast<int>(i);
 }
 
 FootageLabels::FootageLabels(fs::path folder, const sim::MujocoWorld& world, const sim::SimulatedRgbdCamera& camera)
     : folder_(std::move(folder)), instances_(*world.model()), cards_(sim::model_card_labels(world)),
       rate_hz_(camera.config().rate_hz) {
   std::error_code ec;
-  fs::create_directories(folder_ / "mask", ec);
-  if (ec) throw std::runtime_error((folder_ / "mask").string() + ": cannot create: " + ec.message());
+  for (const char* dir : {"mask", "mask_full"}) {
+    fs::create_directories(folder_ / dir, ec);
+    if (ec) throw std::runtime_error((folder_ / dir).string() + ": cannot create: " + ec.message());
+  }
   nlohmann::ordered_json inst = nlohmann::ordered_json::array();
   for (const auto& e : instances_.entries)
     inst.push_back({{"id", e.id}, {"name", e.name}, {"kind", e.world_geom ? "geom" : "body"}, {"mujoco_id", e.object}});
@@ -123,7 +129,7 @@ FootageLabels::~FootageLabels() {
   }
 }
 
-void FootageLabels::write(const perception::RgbdFrame& frame, const sim::MujocoWorld& world, const sim::SimulatedRgbdCamera& camera,
+void FootageLabels::write(const perception::RgbdFrame& frame, const sim::MujocoWorld& world, sim::SimulatedRgbdCamera& camera,
                           const nlohmann::ordered_json& task) {
   if (closed_) throw std::runtime_error(folder_.string() + ": labels already closed");
   const sim::IdealFrame& truth = camera.last_truth();
@@ -152,6 +158,24 @@ void FootageLabels::write(const perception::RgbdFrame& frame, const sim::MujocoW
       s.u0 = std::min(s.u0, u), s.v0 = std::min(s.v0, v), s.u1 = std::max(s.u1, u), s.v1 = std::max(s.v1, v);
     }
   perception::write_u16_png(folder_ / "mask" / (t + ".png"), mask);
+
+  // Full masks: each visible instance drawn alone (not for skin bones, seen only through their skin).
+  std::vector<Seen> full(seen.size());
+  perception::Image<std::uint8_t> covered;
+  for (const auto& e : instances_.entries) {
+    if (seen[e.id].pixels == 0 || e.skinned) continue;
+    camera.renderer().render_geoms_alone(e.geoms, covered);
+    Seen& s = full[e.id];
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        std::uint8_t& c = covered.at(u, v);
+        if (!c) continue;
+        c = 255;
+        ++s.pixels;
+        s.u0 = std::min(s.u0, u), s.v0 = std::min(s.v0, v), s.u1 = std::max(s.u1, u), s.v1 = std::max(s.v1, v);
+      }
+    perception::write_grey_png(folder_ / "mask_full" / (t + "_" + std::to_string(e.id) + ".png"), covered);
+  }
 
   // Camera pose in the world, and each visible instance's pose in the camera frame.
   double r[9], p[3];
@@ -186,12 +210,19 @@ void FootageLabels::write(const perception::RgbdFrame& frame, const sim::MujocoW
     }
     double q_cam[4];
     matrix_to_quaternion(r_cam, q_cam);
-    objects.push_back({{"id", e.id},
-                       {"name", e.name},
-                       {"pixels", s.pixels},
-                       {"bbox", {s.u0, s.v0, s.u1 - s.u0 + 1, s.v1 - s.v0 + 1}},
-                       {"t_cam", {t_cam[0], t_cam[1], t_cam[2]}},
-                       {"q_cam", {q_cam[0], q_cam[1], q_cam[2], q_cam[3]}}});
+    nlohmann::ordered_json o = {{"id", e.id},
+                                {"name", e.name},
+                                {"pixels", s.pixels},
+                                {"bbox", {s.u0, s.v0, s.u1 - s.u0 + 1, s.v1 - s.v0 + 1}}};
+    if (const Seen& f = full[e.id]; f.pixels > 0) {
+      o["pixels_full"] = f.pixels;
+      o["bbox_full"] = {f.u0, f.v0, f.u1 - f.u0 + 1, f.v1 - f.v0 + 1};
+      o["visible_fraction"] = static_cast<double>(s.pixels) / static_cast<double>(f.pixels);
+      o["mask_full"] = "mask_full/" + t + "_" + std::to_string(e.id) + ".png";
+    }
+    o["t_cam"] = {t_cam[0], t_cam[1], t_cam[2]};
+    o["q_cam"] = {q_cam[0], q_cam[1], q_cam[2], q_cam[3]};
+    objects.push_back(std::move(o));
   }
   nlohmann::ordered_json line;
   line["index"] = frame.index;

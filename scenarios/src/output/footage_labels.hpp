@@ -1,7 +1,8 @@
 #pragma once
 // Ground truth beside recorded footage (docs/footage.md): per frame an instance mask of the colour
-// frame, the camera's pose (TUM groundtruth.txt) and one labels.jsonl line with every visible
-// instance's pixel count, box and pose in the camera frame. Scorer side: it reads the simulator's truth.
+// frame, each visible instance's full (amodal) mask, the camera's pose (TUM groundtruth.txt), one
+// labels.jsonl line with every visible instance's pixel counts, boxes and pose in the camera frame, and
+// COCO instances. Scorer side: it reads the simulator's truth.
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -23,9 +24,12 @@ struct Instances {
     std::string name;  ///< the body's or geom's name, or "body<N>" / "geom<N>" when unnamed
     bool world_geom = false;
     int object = -1;  ///< body id, or geom id for a world geom
+    std::vector<int> geoms;  ///< its geoms
+    bool skinned = false;    ///< a bone of a skin (MuJoCo <skin>): seen through the skin, no full mask
   };
   std::vector<Entry> entries;  ///< by id order
   std::vector<int> of_geom;    ///< instance id of each geom
+  std::vector<int> entry_of;   ///< index into entries of each instance id (-1: none)
   explicit Instances(const mjModel& m);
 };
 
@@ -40,7 +44,8 @@ class FootageLabels {
   /// The labels of `frame`, rendered with the camera's last truth in the world's current state, with
   /// the task's own (`task`, an object; empty: none).
   /// @throws std::runtime_error on a write failure or a truth without geom ids.
-  void write(const perception::RgbdFrame& frame, const sim::MujocoWorld& world, const sim::SimulatedRgbdCamera& camera,
+  /// The camera's renderer draws each visible instance alone for its full mask.
+  void write(const perception::RgbdFrame& frame, const sim::MujocoWorld& world, sim::SimulatedRgbdCamera& camera,
              const nlohmann::ordered_json& task);
   /// Flushes the files, writes coco_instances.json and finalises the mask preview.
   void close();

@@ -13,6 +13,8 @@ void write_colour_png(const std::filesystem::path& path, const ColourImage& rgb)
 void write_depth_png(const std::filesystem::path& path, const DepthImage& depth);
 /// 16-bit single-channel PNG of raw values (e.g. 11-bit depth codes).
 void write_u16_png(const std::filesystem::path& path, const Image<std::uint16_t>& values);
+/// One-channel 8-bit values as an 8-bit grey PNG (e.g. a 0 / 255 mask), atomically.
+void write_grey_png(const std::filesystem::path& path, const Image<std::uint8_t>& values);
 
 /// A colour-mapped view of depth for people: near red, far blue over [near_m, far_m], no reading black.
 ColourImage depth_preview(const DepthImage& depth, double near_m, double far_m);

@@ -1,6 +1,7 @@
 #pragma once
 // Off-screen rendering (OSMesa or EGL) of a MuJoCo camera into ideal colour and metric depth.
 #include <memory>
+#include <vector>
 #include <string>
 
 #include "twinrig/perception/camera_intrinsics.hpp"
@@ -51,6 +52,10 @@ class RgbdRenderer {
   /// Renders the world's current state. With `with_geom_ids`, a second segmentation pass fills
   /// IdealFrame::geom_id.
   void render(IdealFrame& out, bool with_geom_ids = false);
+
+  /// After render(): which pixels the given geoms cover when drawn alone (the others and the skins
+  /// hidden), from the same camera and state: the full (amodal) mask of an object. 1 = covered.
+  void render_geoms_alone(const std::vector<int>& geoms, perception::Image<std::uint8_t>& covered);
 
   const perception::CameraIntrinsics& intrinsics() const { return k_; }
   /// Camera pose in the world: OpenCV axes (x right, y down, z forward) as columns, and position.
