@@ -316,3 +316,36 @@ TEST(FootageLabels, SqueezeRunsLabelTheObjectsCompressionAndClass) {
   EXPECT_GT(most, 1.0);  // the hand has squeezed within 2 s
   fs::remove_all(out);
 }
+
+TEST(FootageLabels, GestureRendersCarryTheFingersShownAndTheHandsMask) {
+  const fs::path out = temp("gesture");
+  scenarios::ScenarioOverrides o;
+  o.settings = {"task.renders=6"};
+  scenarios::Scenario sc = scenarios::load_scenario(kSource / "scenarios/gesture_counting.yaml", o);
+  sc.criteria.clear();
+  const scenarios::Report r = scenarios::run_scenario(sc, {out, true, false, std::nullopt});
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  const fs::path renders = out / "gesture_renders";
+  const auto labels = jsonl(renders / "labels.jsonl");
+  ASSERT_EQ(labels.size(), 6u);
+  // The truth the task scores against (gesture_renders.csv: render,true_k,...).
+  std::istringstream csv(read(out / "gesture_renders.csv"));
+  std::string row;
+  std::getline(csv, row);
+  for (const auto& L : labels) {
+    ASSERT_TRUE(std::getline(csv, row));
+    const int true_k = std::stoi(row.substr(row.find(',') + 1));
+    EXPECT_EQ(L["task"]["fingers_shown"].get<int>(), true_k);
+    EXPECT_TRUE(fs::exists(renders / L["rgb"].get<std::string>()));
+    const perception::DecodedImage mask = perception::read_image_file(renders / L["mask"].get<std::string>());
+    long long hand_pixels = 0, listed = 0;
+    std::set<int> hand_ids;
+    for (const auto& ob : L["objects"])
+      if (ob["name"].get<std::string>().rfind("operator_", 0) == 0) hand_ids.insert(ob["id"].get<int>()), listed += ob["pixels"].get<long long>();
+    for (std::uint16_t id : mask.samples16) hand_pixels += hand_ids.count(id);
+    EXPECT_GT(hand_pixels, 5000) << "render " << L["index"];  // the hand fills a good part of the webcam's view
+    EXPECT_EQ(hand_pixels, listed);
+  }
+  EXPECT_EQ(r.outputs.at("gesture_render_labels"), "gesture_renders/labels.jsonl");
+  fs::remove_all(out);
+}

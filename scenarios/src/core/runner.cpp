@@ -110,7 +110,7 @@ Report run_scenario(Scenario sc, const RunOptions& opt) {
                                                            sc.camera.rate_hz);
       report.outputs["footage"] = ".";
       report.outputs["preview_video"] = "preview.avi";
-      labels = std::make_unique<FootageLabels>(opt.out_dir, *world, *camera);
+      labels = std::make_unique<FootageLabels>(opt.out_dir, *world, sc.camera.camera, sc.camera.rate_hz);
       report.outputs["labels"] = "labels.jsonl";
       report.outputs["ground_truth_trajectory"] = "groundtruth.txt";
       report.outputs["instance_masks"] = "mask/";

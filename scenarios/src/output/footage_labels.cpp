@@ -95,9 +95,8 @@ Instances::Instances(const mjModel& m) : of_geom(m.ngeom, 0) {
   for (std::size_t i = 0; i < entries.size(); ++i) entry_of[entries[i].id] = static_cast<int>(i);
 }
 
-FootageLabels::FootageLabels(fs::path folder, const sim::MujocoWorld& world, const sim::SimulatedRgbdCamera& camera)
-    : folder_(std::move(folder)), instances_(*world.model()), cards_(sim::model_card_labels(world)),
-      rate_hz_(camera.config().rate_hz) {
+FootageLabels::FootageLabels(fs::path folder, const sim::MujocoWorld& world, const std::string& camera_name, double rate_hz)
+    : folder_(std::move(folder)), instances_(*world.model()), cards_(sim::model_card_labels(world)), rate_hz_(rate_hz) {
   std::error_code ec;
   for (const char* dir : {"mask", "mask_full"}) {
     fs::create_directories(folder_ / dir, ec);
@@ -109,7 +108,7 @@ FootageLabels::FootageLabels(fs::path folder, const sim::MujocoWorld& world, con
   nlohmann::ordered_json doc;
   doc["mask_format"] = "16-bit PNG, value = instance id, 0 = no surface";
   doc["model"] = world.file().string();
-  doc["camera"] = camera.config().camera;
+  doc["camera"] = camera_name;
   doc["instances"] = inst;
   perception::atomic_write_file(folder_ / "instances.json", doc.dump(2) + "\n");
   // Appended a frame at a time and flushed: a killed run keeps every frame written before.
@@ -131,14 +130,22 @@ FootageLabels::~FootageLabels() {
 
 void FootageLabels::write(const perception::RgbdFrame& frame, const sim::MujocoWorld& world, sim::SimulatedRgbdCamera& camera,
                           const nlohmann::ordered_json& task) {
+  const std::string t = perception::tum_stamp(frame.timestamp);
+  write({frame.colour, camera.last_truth(), frame.intrinsics, frame.index, frame.timestamp, t, "rgb/" + t + ".png",
+         "depth/" + t + ".png"},
+        world, camera.renderer(), task);
+}
+
+void FootageLabels::write(const LabelledFrame& frame, const sim::MujocoWorld& world, sim::RgbdRenderer& renderer,
+                          const nlohmann::ordered_json& task) {
   if (closed_) throw std::runtime_error(folder_.string() + ": labels already closed");
-  const sim::IdealFrame& truth = camera.last_truth();
+  const sim::IdealFrame& truth = frame.truth;
   const int w = truth.geom_id.width, h = truth.geom_id.height;
   if (w != frame.colour.width || h != frame.colour.height)
     throw std::runtime_error(folder_.string() + ": labels need the frame's truth with geom ids");
   const mjModel& m = *world.model();
   const mjData& d = *world.data();
-  const std::string t = perception::tum_stamp(frame.timestamp);
+  const std::string& t = frame.stem;
 
   // Instance mask and per-instance pixel count and box.
   struct Seen {
@@ -164,7 +171,7 @@ void FootageLabels::write(const perception::RgbdFrame& frame, const sim::MujocoW
   perception::Image<std::uint8_t> covered;
   for (const auto& e : instances_.entries) {
     if (seen[e.id].pixels == 0 || e.skinned) continue;
-    camera.renderer().render_geoms_alone(e.geoms, covered);
+    renderer.render_geoms_alone(e.geoms, covered);
     Seen& s = full[e.id];
     for (int v = 0; v < h; ++v)
       for (int u = 0; u < w; ++u) {
@@ -179,10 +186,10 @@ void FootageLabels::write(const perception::RgbdFrame& frame, const sim::MujocoW
 
   // Camera pose in the world, and each visible instance's pose in the camera frame.
   double r[9], p[3];
-  camera.renderer().camera_pose(r, p);
+  renderer.camera_pose(r, p);
   double q[4];
   matrix_to_quaternion(r, q);
-  trajectory_ << t;
+  trajectory_ << perception::tum_stamp(frame.timestamp);
   for (double x : p) trajectory_ << ' ' << fixed(x, 9);
   for (double x : q) trajectory_ << ' ' << fixed(x, 9);
   trajectory_ << '\n' << std::flush;
@@ -227,8 +234,8 @@ void FootageLabels::write(const perception::RgbdFrame& frame, const sim::MujocoW
   nlohmann::ordered_json line;
   line["index"] = frame.index;
   line["timestamp"] = frame.timestamp;
-  line["rgb"] = "rgb/" + t + ".png";
-  line["depth"] = "depth/" + t + ".png";
+  if (!frame.rgb.empty()) line["rgb"] = frame.rgb;
+  if (!frame.depth.empty()) line["depth"] = frame.depth;
   line["mask"] = "mask/" + t + ".png";
   line["camera"] = {{"t", {p[0], p[1], p[2]}}, {"q", {q[0], q[1], q[2], q[3]}}};
   line["objects"] = objects;
@@ -260,7 +267,7 @@ void FootageLabels::write(const perception::RgbdFrame& frame, const sim::MujocoW
 
   // COCO: the frame's image and an annotation per visible instance, the mask as uncompressed RLE.
   const long long image_id = static_cast<long long>(coco_images_->size()) + 1;
-  coco_images_->push_back({{"id", image_id}, {"file_name", "rgb/" + t + ".png"}, {"width", w}, {"height", h},
+  coco_images_->push_back({{"id", image_id}, {"file_name", frame.rgb}, {"width", w}, {"height", h},
                            {"frame_index", frame.index}, {"timestamp", frame.timestamp}});
   const auto rle = coco_rle(mask, seen.size());
   for (const auto& e : instances_.entries) {

@@ -33,18 +33,32 @@ struct Instances {
   explicit Instances(const mjModel& m);
 };
 
+/// One frame to label: its colour (as delivered), the truth rendered with it, and its names.
+struct LabelledFrame {
+  const perception::ColourImage& colour;
+  const sim::IdealFrame& truth;           ///< with geom ids
+  const perception::CameraIntrinsics& intrinsics;
+  std::int64_t index = 0;
+  double timestamp = 0;                   ///< s
+  std::string stem;                       ///< file stem of its masks, e.g. the TUM stamp
+  std::string rgb, depth;                 ///< its footage files, relative to the folder ("" = none)
+};
+
 class FootageLabels {
  public:
-  /// @throws std::runtime_error naming the folder when it cannot be written.
-  FootageLabels(std::filesystem::path folder, const sim::MujocoWorld& world, const sim::SimulatedRgbdCamera& camera);
+  /// Labels of `camera_name`'s frames under `folder`. @throws std::runtime_error naming the folder
+  /// when it cannot be written.
+  FootageLabels(std::filesystem::path folder, const sim::MujocoWorld& world, const std::string& camera_name, double rate_hz);
   ~FootageLabels();
   FootageLabels(const FootageLabels&) = delete;
   FootageLabels& operator=(const FootageLabels&) = delete;
 
-  /// The labels of `frame`, rendered with the camera's last truth in the world's current state, with
-  /// the task's own (`task`, an object; empty: none).
+  /// The labels of a frame in the world's current state, with the task's own (`task`, an object;
+  /// empty: none). `renderer` (the frame's) draws each visible instance alone for its full mask.
   /// @throws std::runtime_error on a write failure or a truth without geom ids.
-  /// The camera's renderer draws each visible instance alone for its full mask.
+  void write(const LabelledFrame& frame, const sim::MujocoWorld& world, sim::RgbdRenderer& renderer,
+             const nlohmann::ordered_json& task);
+  /// A delivered frame of a simulated RGB-D camera (its last truth), named as the TUM layout names it.
   void write(const perception::RgbdFrame& frame, const sim::MujocoWorld& world, sim::SimulatedRgbdCamera& camera,
              const nlohmann::ordered_json& task);
   /// Flushes the files, writes coco_instances.json and finalises the mask preview.

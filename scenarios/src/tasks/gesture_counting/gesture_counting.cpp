@@ -9,15 +9,18 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <numeric>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "core/task.hpp"
+#include "output/footage_labels.hpp"
 #include "twinrig/perception/atomic_file.hpp"
 #include "twinrig/perception/gesture.hpp"
 #include "twinrig/perception/image_io.hpp"
@@ -54,6 +57,7 @@ sim::RenderSettings render_settings(const Scenario& sc) {
   return s;
 }
 
+constexpr double kLabelPreviewRate = 2.0;      // renders per second in gesture_renders/mask_preview.avi
 constexpr int kSettleFrames = 10;             // auto-exposure frames watched per render
 constexpr double kFingertipReachM = 0.17;     // palm centre to the middle fingertip (0.127 m), pitched towards the webcam, a margin
 
@@ -93,7 +97,11 @@ class GestureCounting : public Task {
   void set_output(const std::filesystem::path& out_dir, bool record) override {
     out_dir_ = out_dir;
     record_ = record;
-    if (record_) std::filesystem::create_directories(out_dir_ / "gesture_renders");
+    if (record_) {
+      std::filesystem::create_directories(out_dir_ / "gesture_renders");
+      // Ground truth of every render beside it (docs/footage.md); a render is a scene of its own.
+      labels_ = std::make_unique<FootageLabels>(out_dir_ / "gesture_renders", world_, task_.camera, kLabelPreviewRate);
+    }
   }
 
   void before_step(long long step) override {
@@ -107,6 +115,10 @@ class GestureCounting : public Task {
               std::map<std::string, std::string>& outputs) override {
     // The last render, when the run ended right after its settle steps.
     if (posed_ >= 0 && static_cast<int>(results_.size()) == posed_) score(posed_);
+    if (labels_) {
+      labels_->close();
+      outputs["gesture_render_labels"] = "gesture_renders/labels.jsonl";
+    }
     const double nan = std::numeric_limits<double>::quiet_NaN();
     const int n = static_cast<int>(results_.size());
     int correct = 0, found = 0, shown = 0, rejected = 0;
@@ -246,7 +258,7 @@ class GestureCounting : public Task {
     r.pose_error_rad = hand_.max_joint_error();
     const auto t0 = clock::now();
     sim::IdealFrame frame;
-    renderer_.render(frame);
+    renderer_.render(frame, /*with_geom_ids=*/record_);  // the ids only for the labels: the colour is the same
     // Every render is a new scene: the webcam's auto exposure has watched it for a third of a second
     // (10 frames at 30 Hz) before the frame that is counted, as when the operator holds the gesture.
     photometric_.settle_exposure(frame.colour, kSettleFrames);
@@ -276,6 +288,18 @@ class GestureCounting : public Task {
       char name[32];
       std::snprintf(name, sizeof name, "render_%04d.png", i);
       perception::write_colour_png(out_dir_ / "gesture_renders" / name, frame.colour);
+      nlohmann::ordered_json truth = {{"fingers_shown", r.truth},
+                                      {"skin_tone", r.tone},
+                                      {"palm_distance_m", r.distance_m},
+                                      {"roll_deg", r.roll_deg},
+                                      {"back_of_hand", r.back},
+                                      {"painted_wall", r.wall},
+                                      {"distractors", r.distractors},
+                                      {"spread", r.spread},
+                                      {"thumb_swing_deg", r.thumb_swing_deg},
+                                      {"pose_error_rad", r.pose_error_rad}};
+      const std::string stem = std::string(name).substr(0, std::strlen(name) - 4);
+      labels_->write({frame.colour, frame, task_.intrinsics, i, world_.time(), stem, name, ""}, world_, renderer_, truth);
     }
   }
 
@@ -332,6 +356,7 @@ class GestureCounting : public Task {
   std::string confusion_text_;
   std::filesystem::path out_dir_;
   bool record_ = false;
+  std::unique_ptr<FootageLabels> labels_;
   double render_s_ = 0, count_s_ = 0;
 };
 
