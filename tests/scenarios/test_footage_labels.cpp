@@ -349,3 +349,37 @@ TEST(FootageLabels, GestureRendersCarryTheFingersShownAndTheHandsMask) {
   EXPECT_EQ(r.outputs.at("gesture_render_labels"), "gesture_renders/labels.jsonl");
   fs::remove_all(out);
 }
+
+TEST(FootageLabels, PickAndPlaceFramesCarryTheManipulatorsTrueState) {
+  const fs::path out = temp("pick");
+  scenarios::ScenarioOverrides o;
+  o.settings = {"duration=1"};
+  scenarios::Scenario sc = scenarios::load_scenario(kSource / "scenarios/pick_and_place.yaml", o);
+  sc.criteria.clear();
+  const scenarios::Report r = scenarios::run_scenario(sc, {out, true, false, std::nullopt});
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  const auto labels = jsonl(out / "labels.jsonl");
+  ASSERT_GE(labels.size(), 10u);  // 10 Hz over 1 s
+  sim::MujocoWorld world(sc.model);
+  const mjModel* m = world.model();
+  for (const auto& L : labels) {
+    ASSERT_TRUE(L.contains("task")) << L["index"];
+    const auto& arm = L["task"]["manipulator"];
+    ASSERT_EQ(arm["axes"].size(), 3u);
+    for (int i = 0; i < 3; ++i) {
+      const auto& a = arm["axes"][i];
+      // Travel within the rail's range; chamber pressures between vacuum and the supply's order.
+      const int j = mj_name2id(m, mjOBJ_JOINT, (std::string("rail_") + "abc"[i]).c_str());
+      ASSERT_GE(j, 0);
+      EXPECT_GE(a["travel_m"].get<double>(), -1e-3);
+      EXPECT_LE(a["travel_m"].get<double>(), m->jnt_range[2 * j + 1] - m->jnt_range[2 * j] + 1e-3);
+      for (const auto& p : a["chamber_pressures_pa"]) {
+        EXPECT_GT(p.get<double>(), 0.5e5);
+        EXPECT_LT(p.get<double>(), 10e5);
+      }
+    }
+    ASSERT_EQ(arm["tool_point_m"].size(), 3u);
+    EXPECT_TRUE(arm["suction_holds"].is_null());  // nothing is picked in the first second
+  }
+  fs::remove_all(out);
+}

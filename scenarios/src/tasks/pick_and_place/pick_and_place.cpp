@@ -4,6 +4,7 @@
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <nlohmann/json.hpp>
 #include <cmath>
 #include <optional>
 #include <stdexcept>
@@ -226,6 +227,29 @@ class PickAndPlace : public Task {
   }
 
   void set_output(const std::filesystem::path& out_dir, bool) override { program_->set_output(out_dir); }
+
+  // The manipulator's true state at the frame: rails, chambers and valves, the tool point, the cup.
+  void frame_labels(nlohmann::ordered_json& labels) const override {
+    nlohmann::ordered_json axes = nlohmann::ordered_json::array();
+    for (int i = 0; i < 3; ++i) {
+      const sim::PneumaticCylinder& c = manipulator_.cylinder(i);
+      axes.push_back({{"travel_m", manipulator_.travel(i)},
+                      {"velocity_m_s", manipulator_.velocity(i)},
+                      {"chamber_pressures_pa", {c.p1(), c.p2()}},
+                      {"valve_command", c.command()},
+                      {"valve_spool", c.spool()}});
+    }
+    const mjModel* m = world_.model();
+    const int tcp = mj_name2id(m, mjOBJ_SITE, "tcp");
+    nlohmann::ordered_json arm = {{"axes", axes}};
+    if (tcp >= 0) {
+      const mjtNum* x = world_.data()->site_xpos + 3 * tcp;
+      arm["tool_point_m"] = {x[0], x[1], x[2]};
+    }
+    const int held = suction_.held_part();
+    arm["suction_holds"] = held >= 0 ? nlohmann::ordered_json(suction_.config().parts[held]) : nlohmann::ordered_json(nullptr);
+    labels["manipulator"] = arm;
+  }
 
   void before_step(long long step) override {
     if (step % control_every_ == 0) {
