@@ -383,3 +383,78 @@ TEST(FootageLabels, PickAndPlaceFramesCarryTheManipulatorsTrueState) {
   }
   fs::remove_all(out);
 }
+
+// The BOP format as published (bop_toolkit's docs/bop_datasets_format.md): scene_camera.json (cam_K row-major,
+// depth_scale = mm per depth unit, cam_R_w2c / cam_t_w2c in mm), scene_gt.json (cam_R_m2c, cam_t_m2c mm,
+// obj_id), scene_gt_info.json (bbox_obj, bbox_visib, px_count_all / valid / visib, visib_fract), masks
+// mask/ and mask_visib/ as IMID_GTID.png, rgb/ and depth/ as IMID.png, models/models_info.json.
+TEST(FootageLabels, BopSceneAgreesWithItsMasksDepthAndPoses) {
+  const fs::path out = temp("bop");
+  const scenarios::Report r = scenarios::run_scenario(short_table_scenario(), {out, true, false, std::nullopt});
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  const fs::path scene = out / "bop" / "train" / "000000";
+  const auto cameras = nlohmann::json::parse(read(scene / "scene_camera.json"));
+  const auto gt = nlohmann::json::parse(read(scene / "scene_gt.json"));
+  const auto info = nlohmann::json::parse(read(scene / "scene_gt_info.json"));
+  const auto models = nlohmann::json::parse(read(out / "bop" / "models" / "models_info.json"));
+  const auto poses = perception::parse_tum_trajectory(read(out / "groundtruth.txt"), "groundtruth.txt");
+  ASSERT_EQ(gt.size(), 7u);
+  ASSERT_EQ(cameras.size(), 7u);
+  EXPECT_DOUBLE_EQ(models["3"]["diameter"].get<double>(), 100.0);  // the ball: a sphere of radius 50 mm
+  char name[32];
+  for (int im = 0; im < 7; ++im) {
+    const std::string key = std::to_string(im);
+    const auto& cam = cameras[key];
+    const auto& K = cam["cam_K"];
+    // cam_R_w2c, cam_t_w2c: the inverse of the trajectory's camera pose.
+    double rc[9];
+    quaternion_matrix(poses[im].quaternion, rc);
+    for (int i = 0; i < 3; ++i) {
+      double t = 0;
+      for (int j = 0; j < 3; ++j) {
+        EXPECT_NEAR(cam["cam_R_w2c"][3 * i + j].get<double>(), rc[3 * j + i], 1e-6);
+        t -= rc[3 * j + i] * poses[im].position[j];
+      }
+      EXPECT_NEAR(cam["cam_t_w2c"][i].get<double>(), 1e3 * t, 1e-3);
+    }
+    std::snprintf(name, sizeof name, "%06d.png", im);
+    const perception::DecodedImage depth = perception::read_image_file(scene / "depth" / name);
+    ASSERT_EQ(depth.bits, 16);
+    ASSERT_TRUE(fs::exists(scene / "rgb" / name));
+    ASSERT_EQ(gt[key].size(), info[key].size());
+    for (std::size_t g = 0; g < gt[key].size(); ++g) {
+      std::snprintf(name, sizeof name, "%06d_%06zu.png", im, g);
+      const perception::DecodedImage full = perception::read_image_file(scene / "mask" / name);
+      const perception::DecodedImage visib = perception::read_image_file(scene / "mask_visib" / name);
+      long long all = 0, visible = 0, valid = 0, outside = 0;
+      double su = 0, sv = 0;
+      for (std::size_t i = 0; i < full.samples8.size(); ++i) {
+        all += full.samples8[i] != 0;
+        if (visib.samples8[i] == 0) continue;
+        ++visible, valid += depth.samples16[i] != 0, outside += full.samples8[i] == 0;
+        su += static_cast<double>(i % visib.width), sv += static_cast<double>(i / visib.width);
+      }
+      const auto& in = info[key][g];
+      EXPECT_EQ(in["px_count_all"].get<long long>(), all);
+      EXPECT_EQ(in["px_count_visib"].get<long long>(), visible);
+      EXPECT_EQ(in["px_count_valid"].get<long long>(), valid);
+      EXPECT_EQ(outside, 0);
+      EXPECT_DOUBLE_EQ(in["visib_fract"].get<double>(), static_cast<double>(visible) / static_cast<double>(all));
+      ASSERT_TRUE(models.contains(std::to_string(gt[key][g]["obj_id"].get<int>())));
+      if (gt[key][g]["obj_id"] == 3) {  // the ball: its centre projected by cam_K lands on its visible mask's centroid
+        const auto& t = gt[key][g]["cam_t_m2c"];
+        const double u = K[0].get<double>() * t[0].get<double>() / t[2].get<double>() + K[2].get<double>();
+        const double v = K[4].get<double>() * t[1].get<double>() / t[2].get<double>() + K[5].get<double>();
+        EXPECT_NEAR(u, su / visible, 1.0);
+        EXPECT_NEAR(v, sv / visible, 1.0);
+        // Its depth: the sensor's mean over the mask (depth_scale mm per unit) near the centre's distance less the radius.
+        double dsum = 0;
+        long long dn = 0;
+        for (std::size_t i = 0; i < visib.samples8.size(); ++i)
+          if (visib.samples8[i] && depth.samples16[i]) dsum += depth.samples16[i] * cam["depth_scale"].get<double>(), ++dn;
+        EXPECT_NEAR(dsum / dn, t[2].get<double>() - 50.0 * 2.0 / 3.0, 15.0);  // a sphere's mean visible depth: z - 2r/3
+      }
+    }
+  }
+  fs::remove_all(out);
+}

@@ -116,6 +116,7 @@ Report run_scenario(Scenario sc, const RunOptions& opt) {
       report.outputs["instance_masks"] = "mask/";
       report.outputs["mask_preview_video"] = "mask_preview.avi";
       report.outputs["coco_instances"] = "coco_instances.json";
+      report.outputs["bop_dataset"] = "bop/";
     }
     if (opt.record && camera && opt.footage != FootageFormat::kTum) {
       if (const std::string why = fakenect_unsupported(sc); !why.empty()) throw std::runtime_error("--record-format fakenect: " + why);

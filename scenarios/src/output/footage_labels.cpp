@@ -1,6 +1,7 @@
 #include "footage_labels.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -95,6 +96,46 @@ Instances::Instances(const mjModel& m) : of_geom(m.ngeom, 0) {
   for (std::size_t i = 0; i < entries.size(); ++i) entry_of[entries[i].id] = static_cast<int>(i);
 }
 
+ModelInfo model_info(const mjModel& m, const Instances::Entry& e) {
+  double lo[3] = {1e30, 1e30, 1e30}, hi[3] = {-1e30, -1e30, -1e30};
+  std::vector<std::array<double, 4>> spheres;  // centre and radius in the instance frame
+  for (int g : e.geoms) {
+    // The geom's local box (half sizes) by type; a plane of size 0 (infinite) counts as a point.
+    const mjtNum* s = m.geom_size + 3 * g;
+    double half[3] = {0, 0, 0};
+    switch (m.geom_type[g]) {
+      case mjGEOM_SPHERE: half[0] = half[1] = half[2] = s[0]; break;
+      case mjGEOM_CAPSULE: half[0] = half[1] = s[0], half[2] = s[1] + s[0]; break;
+      case mjGEOM_CYLINDER: half[0] = half[1] = s[0], half[2] = s[1]; break;
+      case mjGEOM_PLANE: half[0] = s[0], half[1] = s[1]; break;
+      case mjGEOM_BOX:
+      case mjGEOM_ELLIPSOID: std::copy_n(s, 3, half); break;
+      default: half[0] = half[1] = half[2] = m.geom_rbound[g]; break;  // meshes, height fields: the bounding sphere
+    }
+    // Its pose in the instance frame: the body's geoms by geom_pos / geom_quat, a world geom is its own frame.
+    double pos[3] = {0, 0, 0}, mat[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    if (!e.world_geom) {
+      std::copy_n(m.geom_pos + 3 * g, 3, pos);
+      mju_quat2Mat(mat, m.geom_quat + 4 * g);
+    }
+    for (int c = 0; c < 8; ++c) {
+      const double l[3] = {(c & 1 ? 1 : -1) * half[0], (c & 2 ? 1 : -1) * half[1], (c & 4 ? 1 : -1) * half[2]};
+      for (int i = 0; i < 3; ++i) {
+        const double x = pos[i] + mat[3 * i] * l[0] + mat[3 * i + 1] * l[1] + mat[3 * i + 2] * l[2];
+        lo[i] = std::min(lo[i], x), hi[i] = std::max(hi[i], x);
+      }
+    }
+    const double r = m.geom_type[g] == mjGEOM_PLANE ? std::hypot(half[0], half[1]) : m.geom_rbound[g];
+    spheres.push_back({pos[0], pos[1], pos[2], r});
+  }
+  ModelInfo info;
+  for (int i = 0; i < 3; ++i) info.min[i] = 1e3 * lo[i], info.size[i] = 1e3 * (hi[i] - lo[i]);
+  for (const auto& a : spheres)
+    for (const auto& b : spheres)
+      info.diameter = std::max(info.diameter, 1e3 * (std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]) + a[3] + b[3]));
+  return info;
+}
+
 FootageLabels::FootageLabels(fs::path folder, const sim::MujocoWorld& world, const std::string& camera_name, double rate_hz)
     : folder_(std::move(folder)), instances_(*world.model()), cards_(sim::model_card_labels(world)), rate_hz_(rate_hz) {
   std::error_code ec;
@@ -115,6 +156,16 @@ FootageLabels::FootageLabels(fs::path folder, const sim::MujocoWorld& world, con
   labels_.open(folder_ / "labels.jsonl", std::ios::trunc);
   trajectory_.open(folder_ / "groundtruth.txt", std::ios::trunc);
   if (!labels_ || !trajectory_) throw std::runtime_error(folder_.string() + ": cannot write labels.jsonl / groundtruth.txt");
+  bop_models_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::object());
+  for (const auto& e : instances_.entries) {
+    if (e.skinned) continue;
+    const ModelInfo i = model_info(*world.model(), e);
+    (*bop_models_)[std::to_string(e.id)] = {{"diameter", i.diameter}, {"min_x", i.min[0]}, {"min_y", i.min[1]}, {"min_z", i.min[2]},
+                                            {"size_x", i.size[0]},    {"size_y", i.size[1]}, {"size_z", i.size[2]}};
+  }
+  bop_camera_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::object());
+  bop_gt_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::object());
+  bop_gt_info_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::object());
   coco_images_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::array());
   coco_annotations_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::array());
   trajectory_ << "# ground truth trajectory of the colour camera (twinrig)\n"
@@ -131,8 +182,9 @@ FootageLabels::~FootageLabels() {
 void FootageLabels::write(const perception::RgbdFrame& frame, const sim::MujocoWorld& world, sim::SimulatedRgbdCamera& camera,
                           const nlohmann::ordered_json& task) {
   const std::string t = perception::tum_stamp(frame.timestamp);
+  const perception::DepthImage depth = perception::metric_depth(frame);
   write({frame.colour, camera.last_truth(), frame.intrinsics, frame.index, frame.timestamp, t, "rgb/" + t + ".png",
-         "depth/" + t + ".png"},
+         "depth/" + t + ".png", &depth},
         world, camera.renderer(), task);
 }
 
@@ -194,6 +246,39 @@ void FootageLabels::write(const LabelledFrame& frame, const sim::MujocoWorld& wo
   for (double x : q) trajectory_ << ' ' << fixed(x, 9);
   trajectory_ << '\n' << std::flush;
 
+  // BOP (frames with colour and depth files): image IMID = its order; a GT per visible instance with a full mask.
+  const bool bop = frame.depth_m && !frame.rgb.empty() && !frame.depth.empty();
+  const int image = bop_images_;
+  char im_id[16];
+  std::snprintf(im_id, sizeof im_id, "%06d", image);
+  const fs::path scene = folder_ / "bop" / "train" / "000000";
+  nlohmann::ordered_json bop_gt = nlohmann::ordered_json::array(), bop_info = nlohmann::ordered_json::array();
+  const auto link_or_copy = [](const fs::path& from, const fs::path& to) {
+    std::error_code ec;
+    fs::remove(to, ec);
+    fs::create_hard_link(from, to, ec);
+    if (ec) fs::copy_file(from, to, fs::copy_options::overwrite_existing);  // another file system: a copy
+  };
+  if (bop) {
+    for (const char* dir : {"rgb", "depth", "mask", "mask_visib"}) fs::create_directories(scene / dir);
+    link_or_copy(folder_ / frame.rgb, scene / "rgb" / (std::string(im_id) + ".png"));
+    link_or_copy(folder_ / frame.depth, scene / "depth" / (std::string(im_id) + ".png"));
+    const auto& k = frame.intrinsics;
+    if (!bop_dataset_camera_)
+      bop_dataset_camera_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json{
+          {"cx", k.cx}, {"cy", k.cy}, {"depth_scale", 1000.0 / perception::kTumDepthScale}, {"fx", k.fx}, {"fy", k.fy},
+          {"height", k.height}, {"width", k.width}});
+    double r_w2c[9], t_w2c[3];
+    for (int i = 0; i < 3; ++i) {
+      t_w2c[i] = 0;
+      for (int j = 0; j < 3; ++j) r_w2c[3 * i + j] = r[3 * j + i], t_w2c[i] -= r[3 * j + i] * p[j];
+    }
+    (*bop_camera_)[std::to_string(image)] = {{"cam_K", {k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0}},
+                                             {"depth_scale", 1000.0 / perception::kTumDepthScale},
+                                             {"cam_R_w2c", std::vector<double>(r_w2c, r_w2c + 9)},
+                                             {"cam_t_w2c", {1e3 * t_w2c[0], 1e3 * t_w2c[1], 1e3 * t_w2c[2]}}};
+  }
+
   nlohmann::ordered_json objects = nlohmann::ordered_json::array();
   for (const auto& e : instances_.entries) {
     const Seen& s = seen[e.id];
@@ -230,6 +315,32 @@ void FootageLabels::write(const LabelledFrame& frame, const sim::MujocoWorld& wo
     o["t_cam"] = {t_cam[0], t_cam[1], t_cam[2]};
     o["q_cam"] = {q_cam[0], q_cam[1], q_cam[2], q_cam[3]};
     objects.push_back(std::move(o));
+
+    if (bop && full[e.id].pixels > 0) {
+      char gt_name[32];
+      std::snprintf(gt_name, sizeof gt_name, "%s_%06d.png", im_id, static_cast<int>(bop_gt.size()));
+      link_or_copy(folder_ / "mask_full" / (t + "_" + std::to_string(e.id) + ".png"), scene / "mask" / gt_name);
+      perception::Image<std::uint8_t> visib(w, h);
+      long long valid = 0;
+      for (std::size_t i = 0; i < visib.data.size(); ++i)
+        if (mask.data[i] == e.id) visib.data[i] = 255, valid += frame.depth_m->data[i] > 0;
+      perception::write_grey_png(scene / "mask_visib" / gt_name, visib);
+      const Seen& f = full[e.id];
+      bop_gt.push_back({{"cam_R_m2c", std::vector<double>(r_cam, r_cam + 9)},
+                        {"cam_t_m2c", {1e3 * t_cam[0], 1e3 * t_cam[1], 1e3 * t_cam[2]}},
+                        {"obj_id", e.id}});
+      bop_info.push_back({{"bbox_obj", {f.u0, f.v0, f.u1 - f.u0 + 1, f.v1 - f.v0 + 1}},
+                          {"bbox_visib", {s.u0, s.v0, s.u1 - s.u0 + 1, s.v1 - s.v0 + 1}},
+                          {"px_count_all", f.pixels},
+                          {"px_count_valid", valid},
+                          {"px_count_visib", s.pixels},
+                          {"visib_fract", static_cast<double>(s.pixels) / static_cast<double>(f.pixels)}});
+    }
+  }
+  if (bop) {
+    (*bop_gt_)[std::to_string(image)] = std::move(bop_gt);
+    (*bop_gt_info_)[std::to_string(image)] = std::move(bop_info);
+    ++bop_images_;
   }
   nlohmann::ordered_json line;
   line["index"] = frame.index;
@@ -309,6 +420,14 @@ void FootageLabels::close() {
     categories.push_back({{"id", e.id}, {"name", e.name}, {"supercategory", e.world_geom ? "scene" : "body"}});
   coco["categories"] = std::move(categories);
   perception::atomic_write_file(folder_ / "coco_instances.json", coco.dump() + "\n");
+  if (bop_images_ > 0) {
+    const fs::path scene = folder_ / "bop" / "train" / "000000";
+    perception::atomic_write_file(scene / "scene_camera.json", bop_camera_->dump(2) + "\n");
+    perception::atomic_write_file(scene / "scene_gt.json", bop_gt_->dump(2) + "\n");
+    perception::atomic_write_file(scene / "scene_gt_info.json", bop_gt_info_->dump(2) + "\n");
+    perception::atomic_write_file(folder_ / "bop" / "models" / "models_info.json", bop_models_->dump(2) + "\n");
+    perception::atomic_write_file(folder_ / "bop" / "camera.json", bop_dataset_camera_->dump(2) + "\n");
+  }
   if (preview_) {
     preview_->finish();
     std::error_code ec;

@@ -33,6 +33,15 @@ struct Instances {
   explicit Instances(const mjModel& m);
 };
 
+/// BOP's models_info.json entry of an instance, in mm in its frame (the body's, or a world geom's): the
+/// box of its geoms, and as diameter the largest distance between its geoms' bounding spheres (exact for
+/// one sphere, box or capsule; an upper bound otherwise).
+struct ModelInfo {
+  double min[3] = {0, 0, 0}, size[3] = {0, 0, 0};
+  double diameter = 0;
+};
+ModelInfo model_info(const mjModel& m, const Instances::Entry& instance);
+
 /// One frame to label: its colour (as delivered), the truth rendered with it, and its names.
 struct LabelledFrame {
   const perception::ColourImage& colour;
@@ -42,6 +51,7 @@ struct LabelledFrame {
   double timestamp = 0;                   ///< s
   std::string stem;                       ///< file stem of its masks, e.g. the TUM stamp
   std::string rgb, depth;                 ///< its footage files, relative to the folder ("" = none)
+  const perception::DepthImage* depth_m = nullptr;  ///< the delivered depth (m), for BOP's valid pixels; null: none
 };
 
 class FootageLabels {
@@ -69,6 +79,10 @@ class FootageLabels {
   Instances instances_;
   std::vector<std::string> cards_;  // the model's card labels (card_<label> bodies)
   std::unique_ptr<nlohmann::ordered_json> coco_images_, coco_annotations_;  // coco_instances.json, written on close
+  std::unique_ptr<nlohmann::ordered_json> bop_camera_, bop_gt_, bop_gt_info_;  // bop/: frames with depth only
+  std::unique_ptr<nlohmann::ordered_json> bop_models_;          // models_info.json, from the model at construction
+  std::unique_ptr<nlohmann::ordered_json> bop_dataset_camera_;  // camera.json, from the first frame
+  int bop_images_ = 0;
   std::ofstream labels_, trajectory_;
   std::unique_ptr<perception::MjpegAviWriter> preview_;
   double rate_hz_;
