@@ -6,6 +6,7 @@
 add_library(scenarios STATIC
   src/batch/bench_material.cpp
   src/batch/child_process.cpp
+  src/batch/dataset.cpp
   src/batch/sweep.cpp
   src/batch/sweep_run.cpp
   src/batch/sweep_slurm.cpp
@@ -41,6 +42,7 @@ twinrig_warnings(scenarios)
 
 add_executable(twinrig
   src/cli/bench.cpp
+  src/cli/dataset.cpp
   src/cli/main.cpp
   src/cli/merge.cpp
   src/cli/render.cpp

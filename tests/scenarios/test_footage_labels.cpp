@@ -14,6 +14,7 @@
 
 #include "twinrig/perception/image_codec.hpp"
 #include "twinrig/perception/tum_dataset.hpp"
+#include "twinrig/scenarios/dataset.hpp"
 #include "twinrig/scenarios/runner.hpp"
 #include "twinrig/sim/mujoco_world.hpp"
 
@@ -457,4 +458,67 @@ TEST(FootageLabels, BopSceneAgreesWithItsMasksDepthAndPoses) {
     }
   }
   fs::remove_all(out);
+}
+
+TEST(Dataset, ASweepBecomesOneDatasetThatResumesWithoutRedoingRuns) {
+  const fs::path dir = temp("dataset");
+  fs::create_directories(dir);
+  {
+    std::ofstream(dir / "table.yaml") << "name: table_dataset\nscenario: " << (kSource / "scenarios/camera_table.yaml").string()
+                                      << "\nset:\n  duration: 0.2\nseeds: 6\n";
+  }
+  const scenarios::Sweep sweep = scenarios::load_sweep(dir / "table.yaml");
+  scenarios::DatasetOptions o;
+  o.frames = 20;  // three runs of 7 frames
+  o.val_fraction = 0.5;
+  o.sweep.out_dir = dir / "out";
+  o.sweep.jobs = 2;
+  o.sweep.quiet = true;
+  o.sweep.executable = TWINRIG_BINARY;
+  const scenarios::DatasetTally t = scenarios::make_dataset(sweep, o);
+  ASSERT_TRUE(t.assembled);
+  EXPECT_EQ(t.runs, 3u);
+  EXPECT_EQ(t.sweep.executed, 3u);
+  EXPECT_EQ(t.frames, 21u);
+  EXPECT_EQ(t.train_frames + t.val_frames, t.frames);
+
+  const auto manifest = nlohmann::json::parse(read(o.sweep.out_dir / "manifest.json"));
+  ASSERT_EQ(manifest["runs"].size(), 3u);
+  std::size_t images = 0;
+  for (const char* split : {"train", "val"}) {
+    const auto coco = nlohmann::json::parse(read(o.sweep.out_dir / (std::string("coco_") + split + ".json")));
+    std::set<long long> ids;
+    for (const auto& im : coco["images"]) {
+      EXPECT_TRUE(ids.insert(im["id"].get<long long>()).second);
+      EXPECT_TRUE(fs::exists(o.sweep.out_dir / im["file_name"].get<std::string>())) << im["file_name"];
+    }
+    for (const auto& a : coco["annotations"]) EXPECT_TRUE(ids.count(a["image_id"].get<long long>()));
+    images += coco["images"].size();
+  }
+  EXPECT_EQ(images, 21u);
+  for (const auto& r : manifest["runs"]) {
+    const fs::path scene = o.sweep.out_dir / r["bop_scene"].get<std::string>();
+    EXPECT_TRUE(fs::exists(scene / "scene_gt.json")) << scene;
+    EXPECT_EQ(nlohmann::json::parse(read(scene / "scene_gt.json")).size(), r["frames"].get<std::size_t>());
+  }
+  EXPECT_TRUE(fs::exists(o.sweep.out_dir / "preview.png"));
+  EXPECT_TRUE(fs::exists(o.sweep.out_dir / "bop/models/models_info.json"));
+
+  // Again: nothing is run, and the dataset's files come out the same.
+  const std::string manifest_text = read(o.sweep.out_dir / "manifest.json"), train = read(o.sweep.out_dir / "coco_train.json");
+  const scenarios::DatasetTally again = scenarios::make_dataset(sweep, o);
+  EXPECT_EQ(again.sweep.executed, 0u);
+  EXPECT_EQ(again.sweep.resumed, 3u);
+  EXPECT_EQ(read(o.sweep.out_dir / "manifest.json"), manifest_text);
+  EXPECT_EQ(read(o.sweep.out_dir / "coco_train.json"), train);
+
+  // Bad options are errors before anything runs.
+  o.frames = 0;
+  EXPECT_THROW(scenarios::make_dataset(sweep, o), scenarios::ScenarioError);
+  o.frames = 1000;  // more than six runs of 7 frames give
+  EXPECT_THROW(scenarios::make_dataset(sweep, o), scenarios::ScenarioError);
+  o.frames = 5;
+  o.val_fraction = 1.5;
+  EXPECT_THROW(scenarios::make_dataset(sweep, o), scenarios::ScenarioError);
+  fs::remove_all(dir);
 }

@@ -27,6 +27,7 @@ std::unique_ptr<Command> tune_command();    // tune.cpp
 std::unique_ptr<Command> bench_command();   // bench.cpp
 std::unique_ptr<Command> sweep_command();   // sweep.cpp
 std::unique_ptr<Command> merge_command();   // merge.cpp
+std::unique_ptr<Command> dataset_command(); // dataset.cpp
 
 /// What the rig subcommands take from twin scenarios and twin runs in this build (scenario_hooks.cpp).
 ScenarioHooks scenario_hooks();

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   cli::add_rig_commands(app, rig, true);
   add(cli::sweep_command());
   add(cli::merge_command());
+  add(cli::dataset_command());
 
   try {
     app.parse(argc, argv);

@@ -30,16 +30,6 @@ void matrix_to_quaternion(const double r[9], double q[4]) {
   q[0] = s * wxyz[1], q[1] = s * wxyz[2], q[2] = s * wxyz[3], q[3] = s * wxyz[0];
 }
 
-// Stable colour of an instance for the preview.
-void instance_colour(int id, std::uint8_t rgb[3]) {
-  if (id == 0) {
-    rgb[0] = rgb[1] = rgb[2] = 0;
-    return;
-  }
-  const std::uint64_t h = perception::splitmix64(static_cast<std::uint64_t>(id));
-  for (int c = 0; c < 3; ++c) rgb[c] = static_cast<std::uint8_t>(64 + ((h >> (8 * c)) & 0xFF) * 191 / 255);
-}
-
 std::string fixed(double x, int digits) {
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.*f", digits, x);
@@ -75,6 +65,15 @@ std::vector<std::vector<std::uint32_t>> coco_rle(const perception::Image<std::ui
 }
 
 }  // namespace
+
+void instance_colour(int id, std::uint8_t rgb[3]) {
+  if (id == 0) {
+    rgb[0] = rgb[1] = rgb[2] = 0;
+    return;
+  }
+  const std::uint64_t h = perception::splitmix64(static_cast<std::uint64_t>(id));
+  for (int c = 0; c < 3; ++c) rgb[c] = static_cast<std::uint8_t>(64 + ((h >> (8 * c)) & 0xFF) * 191 / 255);
+}
 
 Instances::Instances(const mjModel& m) : of_geom(m.ngeom, 0) {
   if (m.nbody + m.ngeom > 65535) throw std::runtime_error("the model has more than 65535 bodies and geoms: instance ids do not fit a 16-bit mask");

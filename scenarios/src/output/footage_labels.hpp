@@ -33,6 +33,9 @@ struct Instances {
   explicit Instances(const mjModel& m);
 };
 
+/// The colour the previews give instance `id` (0: black), the same in every recording.
+void instance_colour(int id, std::uint8_t rgb[3]);
+
 /// BOP's models_info.json entry of an instance, in mm in its frame (the body's, or a world geom's): the
 /// box of its geoms, and as diameter the largest distance between its geoms' bounding spheres (exact for
 /// one sphere, box or capsule; an upper bound otherwise).
