@@ -165,8 +165,9 @@ FootageLabels::FootageLabels(fs::path folder, const sim::MujocoWorld& world, con
   bop_camera_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::object());
   bop_gt_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::object());
   bop_gt_info_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::object());
-  coco_images_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::array());
-  coco_annotations_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::array());
+  coco_images_.open(folder_ / "coco_images.partial.jsonl", std::ios::trunc);
+  coco_annotations_.open(folder_ / "coco_annotations.partial.jsonl", std::ios::trunc);
+  if (!coco_images_ || !coco_annotations_) throw std::runtime_error(folder_.string() + ": cannot write the COCO scratch files");
   trajectory_ << "# ground truth trajectory of the colour camera (twinrig)\n"
               << "# timestamp tx ty tz qx qy qz qw\n";
 }
@@ -376,23 +377,24 @@ void FootageLabels::write(const LabelledFrame& frame, const sim::MujocoWorld& wo
   if (!task.empty()) line["task"] = task;
 
   // COCO: the frame's image and an annotation per visible instance, the mask as uncompressed RLE.
-  const long long image_id = static_cast<long long>(coco_images_->size()) + 1;
-  coco_images_->push_back({{"id", image_id}, {"file_name", frame.rgb}, {"width", w}, {"height", h},
-                           {"frame_index", frame.index}, {"timestamp", frame.timestamp}});
+  const long long image_id = ++coco_image_count_;
+  coco_images_ << nlohmann::ordered_json{{"id", image_id}, {"file_name", frame.rgb}, {"width", w}, {"height", h},
+                           {"frame_index", frame.index}, {"timestamp", frame.timestamp}}.dump() << '\n';
   const auto rle = coco_rle(mask, seen.size());
   for (const auto& e : instances_.entries) {
     const Seen& s = seen[e.id];
     if (s.pixels == 0) continue;
-    coco_annotations_->push_back({{"id", static_cast<long long>(coco_annotations_->size()) + 1},
+    coco_annotations_ << nlohmann::ordered_json{{"id", ++coco_annotation_count_},
                                   {"image_id", image_id},
                                   {"category_id", e.id},
                                   {"segmentation", {{"size", {h, w}}, {"counts", rle[e.id]}}},
                                   {"area", s.pixels},
                                   {"bbox", {s.u0, s.v0, s.u1 - s.u0 + 1, s.v1 - s.v0 + 1}},
-                                  {"iscrowd", 0}});
+                                  {"iscrowd", 0}}.dump() << '\n';
   }
   labels_ << line.dump() << '\n' << std::flush;
-  if (!labels_ || !trajectory_) throw std::runtime_error(folder_.string() + ": cannot append to labels.jsonl / groundtruth.txt");
+  if (!labels_ || !trajectory_ || !coco_images_ || !coco_annotations_)
+    throw std::runtime_error(folder_.string() + ": cannot append to labels.jsonl / groundtruth.txt / the COCO scratch files");
 
   // Preview: the colour frame beside the colourised mask.
   if (!preview_) preview_ = std::make_unique<perception::MjpegAviWriter>(folder_ / "mask_preview.partial.avi", 2 * w, h, rate_hz_ > 0 ? rate_hz_ : 30.0);
@@ -410,15 +412,35 @@ void FootageLabels::close() {
   closed_ = true;
   labels_.close();
   trajectory_.close();
-  nlohmann::ordered_json coco;
-  coco["info"] = {{"description", "twinrig recording, ground truth of the colour frames (docs/footage.md)"}};
-  coco["images"] = std::move(*coco_images_);
-  coco["annotations"] = std::move(*coco_annotations_);
-  nlohmann::ordered_json categories = nlohmann::ordered_json::array();
-  for (const auto& e : instances_.entries)
-    categories.push_back({{"id", e.id}, {"name", e.name}, {"supercategory", e.world_geom ? "scene" : "body"}});
-  coco["categories"] = std::move(categories);
-  perception::atomic_write_file(folder_ / "coco_instances.json", coco.dump() + "\n");
+  coco_images_.close();
+  coco_annotations_.close();
+  {
+    // {"info": ..., "images": [...], "annotations": [...], "categories": [...]}, streamed from the scratch files.
+    const fs::path part = folder_ / "coco_instances.json.partial", done = folder_ / "coco_instances.json";
+    std::ofstream out(part, std::ios::trunc);
+    const nlohmann::ordered_json info = {{"description", "twinrig recording, ground truth of the colour frames (docs/footage.md)"}};
+    out << "{\"info\":" << info.dump();
+    const auto array = [&](const char* key, const fs::path& lines_file) {
+      out << ",\"" << key << "\":[";
+      std::ifstream in(lines_file);
+      bool first = true;
+      for (std::string line; std::getline(in, line); first = false) out << (first ? "" : ",") << line;
+      out << "]";
+    };
+    array("images", folder_ / "coco_images.partial.jsonl");
+    array("annotations", folder_ / "coco_annotations.partial.jsonl");
+    nlohmann::ordered_json categories = nlohmann::ordered_json::array();
+    for (const auto& e : instances_.entries)
+      categories.push_back({{"id", e.id}, {"name", e.name}, {"supercategory", e.world_geom ? "scene" : "body"}});
+    out << ",\"categories\":" << categories.dump() << "}\n";
+    out.close();
+    if (!out) throw std::runtime_error(done.string() + ": cannot write");
+    std::error_code ec;
+    fs::rename(part, done, ec);
+    if (ec) throw std::runtime_error(done.string() + ": cannot finalise: " + ec.message());
+    fs::remove(folder_ / "coco_images.partial.jsonl", ec);
+    fs::remove(folder_ / "coco_annotations.partial.jsonl", ec);
+  }
   if (bop_images_ > 0) {
     const fs::path scene = folder_ / "bop" / "train" / "000000";
     perception::atomic_write_file(scene / "scene_camera.json", bop_camera_->dump(2) + "\n");

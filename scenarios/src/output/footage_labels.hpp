@@ -81,7 +81,10 @@ class FootageLabels {
   std::filesystem::path folder_;
   Instances instances_;
   std::vector<std::string> cards_;  // the model's card labels (card_<label> bodies)
-  std::unique_ptr<nlohmann::ordered_json> coco_images_, coco_annotations_;  // coco_instances.json, written on close
+  // coco_instances.json's images and annotations, a JSON object per line, streamed to scratch files and
+  // joined on close (a long recording's RLE masks do not fit in memory as JSON).
+  std::ofstream coco_images_, coco_annotations_;
+  long long coco_image_count_ = 0, coco_annotation_count_ = 0;
   std::unique_ptr<nlohmann::ordered_json> bop_camera_, bop_gt_, bop_gt_info_;  // bop/: frames with depth only
   std::unique_ptr<nlohmann::ordered_json> bop_models_;          // models_info.json, from the model at construction
   std::unique_ptr<nlohmann::ordered_json> bop_dataset_camera_;  // camera.json, from the first frame
