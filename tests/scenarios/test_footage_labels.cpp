@@ -312,6 +312,15 @@ TEST(FootageLabels, SqueezeRunsLabelTheObjectsCompressionAndClass) {
     const double c = t["compression_pct"];
     EXPECT_NEAR(c, 100.0 * (1.0 - t["object_length_mm"].get<double>() / t["object_rest_length_mm"].get<double>()), 1e-9);
     most = std::max(most, c);
+    // The object's slices are instances, and the camera sees the object.
+    std::set<int> seen;
+    for (const auto& ob : L["objects"]) seen.insert(ob["id"].get<int>());
+    ASSERT_GE(t["object_instances"].size(), 2u);
+    long long object_pixels = 0;
+    for (const auto& id : t["object_instances"])
+      for (const auto& ob : L["objects"])
+        if (ob["id"] == id) object_pixels += ob["pixels"].get<long long>();
+    EXPECT_GT(object_pixels, 500) << "frame " << L["index"];
   }
   EXPECT_NEAR(labels.front()["task"]["compression_pct"].get<double>(), 0.0, 0.5);
   EXPECT_GT(most, 1.0);  // the hand has squeezed within 2 s

@@ -53,6 +53,8 @@ class Squeeze : public Task {
     labels["compression_pct"] = 100.0 * (rest_length_ - l) / rest_length_;
     if (task_.kind) labels["material"] = std::string(perception::to_string(*task_.kind));
     labels["squeeze_cycle"] = controller_.cycle();
+    // The object's instances (its slices' bodies): the union of their masks is its true outline in the image.
+    labels["object_instances"] = object_.slices();
   }
 
   void before_step(long long step) override {
