@@ -4,9 +4,12 @@
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -530,4 +533,108 @@ TEST(Dataset, ASweepBecomesOneDatasetThatResumesWithoutRedoingRuns) {
   o.val_fraction = 1.5;
   EXPECT_THROW(scenarios::make_dataset(sweep, o), scenarios::ScenarioError);
   fs::remove_all(dir);
+}
+
+namespace {
+
+struct Point2 {
+  double u, v;
+};
+
+// Convex hull (Andrew's monotone chain), counter-clockwise in image coordinates.
+std::vector<Point2> convex_hull(std::vector<Point2> p) {
+  std::sort(p.begin(), p.end(), [](const Point2& a, const Point2& b) { return a.u < b.u || (a.u == b.u && a.v < b.v); });
+  const auto cross = [](const Point2& o, const Point2& a, const Point2& b) { return (a.u - o.u) * (b.v - o.v) - (a.v - o.v) * (b.u - o.u); };
+  std::vector<Point2> h(2 * p.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    while (k >= 2 && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
+    h[k++] = p[i];
+  }
+  for (std::size_t i = p.size() - 1, t = k + 1; i > 0; --i) {
+    while (k >= t && cross(h[k - 2], h[k - 1], p[i - 1]) <= 0) --k;
+    h[k++] = p[i - 1];
+  }
+  h.resize(k - 1);
+  return h;
+}
+
+// Signed distance of (u, v) to a convex polygon's border: negative inside.
+double polygon_distance(const std::vector<Point2>& h, double u, double v) {
+  double outside = -1e30, nearest = 1e30;
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    const Point2 a = h[i], b = h[(i + 1) % h.size()];
+    const double ex = b.u - a.u, ey = b.v - a.v, len = std::hypot(ex, ey);
+    outside = std::max(outside, (ex * (v - a.v) - ey * (u - a.u)) / len * -1.0);  // > 0 on the outer side (CCW)
+    const double t = std::clamp(((u - a.u) * ex + (v - a.v) * ey) / (len * len), 0.0, 1.0);
+    nearest = std::min(nearest, std::hypot(u - (a.u + t * ex), v - (a.v + t * ey)));
+  }
+  return outside > 0 ? nearest : -nearest;
+}
+
+}  // namespace
+
+// The labels' pose of each object and the model's geometry, projected by the intrinsics, give its full
+// mask to within a pixel at the border: the pose, the camera model and the masks agree.
+TEST(FootageLabels, ProjectedPoseAndGeometryGiveTheMaskWithinAPixel) {
+  const fs::path out = temp("roundtrip");
+  const scenarios::Scenario sc = short_table_scenario();
+  const scenarios::Report r = scenarios::run_scenario(sc, {out, true, false, std::nullopt});
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  const perception::CameraIntrinsics& k = sc.camera.intrinsics;
+  sim::MujocoWorld world(kSource / "models/camera_table.xml");
+  const mjModel* m = world.model();
+  const auto L = jsonl(out / "labels.jsonl").back();
+  int checked = 0;
+  for (const auto& o : L["objects"]) {
+    const std::string name = o["name"];
+    if (name != "block" && name != "can" && name != "ball") continue;
+    const int g = mj_name2id(m, mjOBJ_GEOM, name.c_str());
+    ASSERT_GE(g, 0);
+    // Surface points of the geom in its body frame: a box's corners, a cylinder's rims, a sphere's Fibonacci points.
+    std::vector<std::array<double, 3>> local;
+    const mjtNum* s = m->geom_size + 3 * g;
+    if (m->geom_type[g] == mjGEOM_BOX) {
+      for (int c = 0; c < 8; ++c) local.push_back({(c & 1 ? 1 : -1) * s[0], (c & 2 ? 1 : -1) * s[1], (c & 4 ? 1 : -1) * s[2]});
+    } else if (m->geom_type[g] == mjGEOM_CYLINDER) {
+      for (int i = 0; i < 720; ++i)
+        for (double z : {-s[1], s[1]}) local.push_back({s[0] * std::cos(i * M_PI / 360), s[0] * std::sin(i * M_PI / 360), z});
+    } else {
+      for (int i = 0; i < 20000; ++i) {
+        const double z = 1 - 2 * (i + 0.5) / 20000, rho = std::sqrt(1 - z * z), phi = i * M_PI * (3 - std::sqrt(5.0));
+        local.push_back({s[0] * rho * std::cos(phi), s[0] * rho * std::sin(phi), s[0] * z});
+      }
+    }
+    double rg[9], rb[9];
+    mju_quat2Mat(rg, m->geom_quat + 4 * g);
+    const double q[4] = {o["q_cam"][0], o["q_cam"][1], o["q_cam"][2], o["q_cam"][3]};
+    quaternion_matrix(q, rb);
+    std::vector<Point2> image;
+    for (const auto& x : local) {
+      double b[3], c[3];
+      for (int i = 0; i < 3; ++i) b[i] = m->geom_pos[3 * g + i] + rg[3 * i] * x[0] + rg[3 * i + 1] * x[1] + rg[3 * i + 2] * x[2];
+      for (int i = 0; i < 3; ++i) c[i] = o["t_cam"][i].get<double>() + rb[3 * i] * b[0] + rb[3 * i + 1] * b[1] + rb[3 * i + 2] * b[2];
+      image.push_back({k.fx * c[0] / c[2] + k.cx, k.fy * c[1] / c[2] + k.cy});
+    }
+    const std::vector<Point2> hull = convex_hull(image);
+    const perception::DecodedImage full = perception::read_image_file(out / o["mask_full"].get<std::string>());
+    long long off = 0, border = 0;
+    double worst = 0;
+    for (int v = 0; v < full.height; ++v)
+      for (int u = 0; u < full.width; ++u) {
+        const double d = polygon_distance(hull, u, v);  // pixel centres at integer coordinates
+        const bool in_mask = full.samples8[static_cast<std::size_t>(v) * full.width + u] != 0;
+        if (std::abs(d) <= 1.0) ++border;
+        if (in_mask != (d < 0)) {
+          worst = std::max(worst, std::abs(d));
+          off += std::abs(d) > 1.0;
+        }
+      }
+    EXPECT_EQ(off, 0) << name << ": " << off << " pixels disagree by more than 1 px (worst " << worst << " px)";
+    EXPECT_GT(border, 50) << name;
+    std::cout << name << ": " << border << " border pixels, the mask and the projection differ by at most " << worst << " px\n";
+    ++checked;
+  }
+  EXPECT_EQ(checked, 3);
+  fs::remove_all(out);
 }
