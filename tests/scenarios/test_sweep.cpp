@@ -541,7 +541,7 @@ printf '{"passed": true, "metrics": {}, "criteria": [], "labels": {"material.cla
 TEST(Sweep, ShippedSweepsExpandAndValidate) {
   const std::map<std::string, std::size_t> expected = {
       {"manipulator_gains.yaml", 18}, {"camera_noise.yaml", 24}, {"squeeze_lighting.yaml", 60}, {"material.yaml", 80},
-      {"card_recognition.yaml", 10}, {"pick_and_place.yaml", 8}};
+      {"card_recognition.yaml", 10}, {"pick_and_place.yaml", 8}, {"card_dataset.yaml", 48}};
   std::size_t seen = 0;
   for (const auto& f : fs::directory_iterator(kSource / "scenarios" / "sweeps")) {
     if (f.path().extension() != ".yaml") continue;
