@@ -414,7 +414,7 @@ TEST(FootageLabels, BopSceneAgreesWithItsMasksDepthAndPoses) {
   ASSERT_EQ(gt.size(), 7u);
   ASSERT_EQ(cameras.size(), 7u);
   EXPECT_DOUBLE_EQ(models["3"]["diameter"].get<double>(), 100.0);  // the ball: a sphere of radius 50 mm
-  char name[32];
+  char name[64];  // room for any two ints: -Wformat-truncation at -O1
   for (int im = 0; im < 7; ++im) {
     const std::string key = std::to_string(im);
     const auto& cam = cameras[key];

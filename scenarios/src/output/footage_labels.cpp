@@ -317,7 +317,7 @@ void FootageLabels::write(const LabelledFrame& frame, const sim::MujocoWorld& wo
     objects.push_back(std::move(o));
 
     if (bop && full[e.id].pixels > 0) {
-      char gt_name[32];
+      char gt_name[48];
       std::snprintf(gt_name, sizeof gt_name, "%s_%06d.png", im_id, static_cast<int>(bop_gt.size()));
       link_or_copy(folder_ / "mask_full" / (t + "_" + std::to_string(e.id) + ".png"), scene / "mask" / gt_name);
       perception::Image<std::uint8_t> visib(w, h);
