@@ -18,6 +18,7 @@
 #include "twinrig/perception/image_codec.hpp"
 #include "twinrig/perception/tum_dataset.hpp"
 #include "twinrig/scenarios/dataset.hpp"
+#include "run_test_support.hpp"
 #include "twinrig/scenarios/runner.hpp"
 #include "twinrig/sim/mujoco_world.hpp"
 
@@ -26,29 +27,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const fs::path kSource = TWINRIG_SOURCE_DIR;
-
-std::string read(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-fs::path temp(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("twinrig_labels_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  return p;
-}
-
-scenarios::Scenario short_table_scenario() {
-  scenarios::Scenario sc = scenarios::load_scenario(kSource / "scenarios/camera_table.yaml");
-  sc.duration_s = 0.2;  // 7 frames
-  sc.criteria.erase(std::remove_if(sc.criteria.begin(), sc.criteria.end(),
-                                   [](const auto& c) { return c.metric == "frames.scored"; }),
-                    sc.criteria.end());
-  return sc;
-}
+using test::kSource;
+using test::read;
+using test::short_table_scenario;
+fs::path temp(const std::string& name) { return test::temp("labels", name); }
 
 std::vector<nlohmann::json> jsonl(const fs::path& p) {
   std::vector<nlohmann::json> out;

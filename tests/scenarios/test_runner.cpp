@@ -7,6 +7,7 @@
 #include <regex>
 #include <sstream>
 
+#include "run_test_support.hpp"
 #include "twinrig/scenarios/runner.hpp"
 
 using namespace twinrig;
@@ -14,30 +15,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const fs::path kSource = TWINRIG_SOURCE_DIR;
-
-std::string read(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-fs::path temp(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("twinrig_run_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  return p;
-}
-
-// The shipped scenario, shortened to 0.2 s for the test.
-scenarios::Scenario short_table_scenario() {
-  scenarios::Scenario sc = scenarios::load_scenario(kSource / "scenarios/camera_table.yaml");
-  sc.duration_s = 0.2;
-  sc.criteria.erase(std::remove_if(sc.criteria.begin(), sc.criteria.end(),
-                                   [](const auto& c) { return c.metric == "frames.scored"; }),
-                    sc.criteria.end());
-  return sc;
-}
+using test::kSource;
+using test::read;
+using test::short_table_scenario;
+fs::path temp(const std::string& name) { return test::temp("run", name); }
 
 }  // namespace
 

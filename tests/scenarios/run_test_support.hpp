@@ -1,0 +1,42 @@
+#pragma once
+// Helpers of the tests that run scenarios: file text, a scratch folder per test and process, and the
+// camera_table scenario shortened to 0.2 s (7 frames).
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "twinrig/scenarios/scenario.hpp"
+
+namespace twinrig::test {
+
+inline const std::filesystem::path kSource = TWINRIG_SOURCE_DIR;
+
+inline std::string read(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// An emptied folder path under the system temp folder: twinrig_<suite>_<name>_<pid>.
+inline std::filesystem::path temp(const std::string& suite, const std::string& name) {
+  const auto p = std::filesystem::temp_directory_path() / ("twinrig_" + suite + "_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(p);
+  return p;
+}
+
+/// The shipped camera_table scenario, shortened to 0.2 s (7 frames), without its frame-count criterion.
+inline scenarios::Scenario short_table_scenario() {
+  scenarios::Scenario sc = scenarios::load_scenario(kSource / "scenarios/camera_table.yaml");
+  sc.duration_s = 0.2;
+  sc.criteria.erase(std::remove_if(sc.criteria.begin(), sc.criteria.end(),
+                                   [](const auto& c) { return c.metric == "frames.scored"; }),
+                    sc.criteria.end());
+  return sc;
+}
+
+}  // namespace twinrig::test
