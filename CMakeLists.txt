@@ -46,6 +46,8 @@ if(TWINRIG_FUZZ)
   endif()
   # Coverage for libFuzzer in all our code; the harnesses link the fuzzer's main.
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # libFuzzer's convention: code may cap input-driven sizes in fuzz builds (the sweep's run limit).
+  add_compile_definitions(FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -273,6 +273,31 @@ TEST(Sweep, ShardsPartitionTheRuns) {
   fs::remove_all(dir);
 }
 
+// The run limit: a million runs expand (seed-major, every id distinct, each parameter point validated
+// once), one more is an error naming the limit.
+TEST(Sweep, AMillionRunsExpandAndOneMoreIsAnError) {
+  const fs::path dir = scratch("million");
+  const auto sw = scenarios::load_sweep(write_sweep(dir, "grid:\n  task.gains.kp: [200, 300]\nseeds: 500000\n"));
+  ASSERT_EQ(sw.runs.size(), 1000000u);
+  EXPECT_EQ(value_of(sw.runs[0], "task.gains.kp"), "200");
+  EXPECT_EQ(value_of(sw.runs[1], "task.gains.kp"), "300");
+  EXPECT_EQ(sw.runs[1].seed, sw.runs[0].seed);
+  EXPECT_EQ(sw.runs[999999].seed, sw.runs[0].seed + 499999);
+  EXPECT_EQ(sw.runs[999999].point, 1u);
+  std::vector<std::string> ids;
+  ids.reserve(sw.runs.size());
+  for (const auto& r : sw.runs) ids.push_back(r.id);
+  std::sort(ids.begin(), ids.end());
+  EXPECT_EQ(std::adjacent_find(ids.begin(), ids.end()), ids.end()) << "two runs with one id";
+  try {
+    scenarios::load_sweep(write_sweep(dir, "grid:\n  task.gains.kp: [200, 300]\nseeds: 500001\n", "manipulator_tracking.yaml", "over.yaml"));
+    ADD_FAILURE() << "1,000,002 runs accepted";
+  } catch (const scenarios::ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("more than 1000000 runs"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
 // Real runs: a second invocation redoes nothing; a deleted report or outcome is redone; shards merged
 // equal one local run of the whole sweep.
 TEST(Sweep, ResumesAndShardsMergedEqualALocalRun) {

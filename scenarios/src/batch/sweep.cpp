@@ -23,7 +23,13 @@ namespace {
 
 using perception::splitmix64;
 
+#ifdef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
+// libFuzzer's convention for fuzz builds: a lower cap on what grows linearly with a number in the input,
+// so the fuzzer explores the parser instead of million-run expansions (their cost: test_sweep, docs/sweeps.md).
+constexpr std::size_t kMaxRuns = 10000;
+#else
 constexpr std::size_t kMaxRuns = 1000000;
+#endif
 
 // "file:line: key: what" in the style of the scenario parser.
 [[noreturn]] void fail(const std::string& file, const YAML::Node& at, const std::string& key, const std::string& what) {
@@ -374,7 +380,15 @@ void expand_runs(const SweepFile& in, Sweep& sw, const std::map<std::string, Sce
   const std::size_t points = grid_points * per_grid;
   const std::size_t seed_count = sw.seeds.empty() ? 1 : sw.seeds.size();
   if (points > kMaxRuns / seed_count) throw ScenarioError(f + ": the sweep has more than " + std::to_string(kMaxRuns) + " runs");
-  std::set<std::string> ids;
+  // Ids as their 48-bit values, sorted once at the end: a set of strings was most of a million-run
+  // expansion's time.
+  std::vector<std::uint64_t> ids;
+  ids.reserve(points * seed_count);
+  sw.runs.reserve(points * seed_count);
+  std::map<std::string, std::filesystem::path> resolved;
+  for (const auto& b : base_names) resolved.emplace(b, in.resolve(b));
+  std::vector<std::size_t> digit(sw.parameters.size(), 0);
+  std::string identity;
   for (std::size_t s = 0; s < seed_count; ++s)
     for (std::size_t point = 0; point < points; ++point) {
       SweepRun run;
@@ -383,7 +397,7 @@ void expand_runs(const SweepFile& in, Sweep& sw, const std::map<std::string, Sce
       std::size_t g = point / per_grid;
       if (sw.draws > 0) run.draw = point % per_grid;
       // Grid digits, last key fastest.
-      std::vector<std::size_t> digit(sw.parameters.size(), 0);
+      std::fill(digit.begin(), digit.end(), 0);
       for (std::size_t k = sw.parameters.size(); k-- > 0;)
         if (sw.parameters[k].kind == SweepParameter::Kind::kGrid) {
           digit[k] = g % sw.parameters[k].values.size();
@@ -400,27 +414,34 @@ void expand_runs(const SweepFile& in, Sweep& sw, const std::map<std::string, Sce
         else
           run.settings.push_back(p.key + "=" + v);
       }
-      run.scenario = in.resolve(base_name);
+      run.scenario = resolved.at(base_name);
       run.seed = sw.seeds.empty() ? bases.at(base_name).seed : sw.seeds[s];
       // The id: a hash of everything that makes the run what it is.
-      std::string identity = "scenario=" + base_name + "\n";
+      identity = "scenario=" + base_name + "\n";
       for (const auto& st : run.settings) identity += st + "\n";
       if (run.draw) identity += "draw=" + std::to_string(*run.draw) + "\n";
       identity += "seed=" + std::to_string(run.seed);
+      const std::uint64_t id_value = splitmix64(fnv1a(identity)) >> 16;
       char id[32];
-      std::snprintf(id, sizeof id, "%012llx", static_cast<unsigned long long>(splitmix64(fnv1a(identity)) >> 16));
+      std::snprintf(id, sizeof id, "%012llx", static_cast<unsigned long long>(id_value));
       run.id = id;
-      if (!ids.insert(run.id).second) throw ScenarioError(f + ": two runs have the id " + run.id + " (duplicate runs?)");
+      ids.push_back(id_value);
       sw.runs.push_back(std::move(run));
     }
+  std::sort(ids.begin(), ids.end());
+  if (const auto twin = std::adjacent_find(ids.begin(), ids.end()); twin != ids.end()) {
+    char id[32];
+    std::snprintf(id, sizeof id, "%012llx", static_cast<unsigned long long>(*twin));
+    throw ScenarioError(f + ": two runs have the id " + id + " (duplicate runs?)");
+  }
 }
 
 void validate_runs(const std::string& f, const Sweep& sw) {
-  // Runs that differ only in their seed load the same scenario file with the same settings: one load
-  // each (the loader reads nothing else, so the others would give the same answer).
-  std::set<std::pair<std::filesystem::path, std::vector<std::string>>> loaded;
+  // Runs that differ only in their seed load the same scenario file with the same settings, and the
+  // expansion is seed-major: the first seed's runs (up to the next point 0) are every (file, settings)
+  // pair once. The loader reads nothing else, so the other seeds' runs would give the same answer.
   for (const SweepRun& run : sw.runs) {
-    if (!loaded.emplace(run.scenario, run.settings).second) continue;
+    if (run.index > 0 && run.point == 0) break;
     try {
       load_scenario(run.scenario, run.overrides());
     } catch (const ScenarioError& e) {
