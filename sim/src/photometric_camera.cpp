@@ -88,6 +88,8 @@ void validate(const PhotometricConfig& c) {
   need(c.tone_knee > 0 && c.tone_knee <= 1, "tone_knee must be in (0, 1]");
   need(c.tone_knee_slope > 0 && c.tone_knee_slope <= 1, "tone_knee_slope must be in (0, 1]");
   need(c.jpeg_quality >= 1 && c.jpeg_quality <= 100, "jpeg_quality must be in 1..100");
+  need(c.exposure_time_s > 0 && c.exposure_time_s <= 1, "exposure_time_s must be in (0, 1]");
+  need(c.motion_blur_samples >= 2 && c.motion_blur_samples <= 32, "motion_blur_samples must be in 2..32");
 }
 
 namespace {

@@ -75,8 +75,10 @@ RgbdRenderer::RgbdRenderer(MujocoWorld& world, const std::string& camera,
 
 RgbdRenderer::~RgbdRenderer() = default;
 
-void RgbdRenderer::camera_pose(double r[9], double p[3]) const {
-  const mjData* d = world_.data();
+void RgbdRenderer::camera_pose(double r[9], double p[3]) const { camera_pose(*world_.data(), r, p); }
+
+void RgbdRenderer::camera_pose(const mjData& data, double r[9], double p[3]) const {
+  const mjData* d = &data;
   const mjtNum* x = d->cam_xmat + 9 * camera_id_;  // MuJoCo camera: x right, y up, z backward
   for (int i = 0; i < 3; ++i) {
     r[3 * i + 0] = x[3 * i + 0];
@@ -145,16 +147,13 @@ void stretch_scene(mjvScene& scn, const double a[3], const double c[3], double f
 
 }  // namespace
 
-void RgbdRenderer::render(IdealFrame& out, bool with_geom_ids) {
+void RgbdRenderer::prepare_scene(mjData& d, double r[9], double p[3]) {
   Gl& g = *gl_;
-  const mjModel* m = world_.model();
-  mjData* d = world_.mutable_data();
   g.make_current();
-  mjv_updateScene(m, d, &g.option, nullptr, &g.camera, mjCAT_ALL, &g.scene);
+  mjv_updateScene(world_.model(), &d, &g.option, nullptr, &g.camera, mjCAT_ALL, &g.scene);
 
   // Camera frame from the model, with our own frustum (OpenCV pixel-centre convention).
-  double r[9], p[3];
-  camera_pose(r, p);
+  camera_pose(d, r, p);
   const double n = settings_.near_m, f = settings_.far_m;
   const double focal = k_.fy;  // square pixels of this focal length before the column stretch
   for (mjvGLCamera& c : g.scene.camera) {
@@ -178,6 +177,28 @@ void RgbdRenderer::render(IdealFrame& out, bool with_geom_ids) {
   g.scene.flags[mjRND_SKYBOX] = 0;
   g.scene.flags[mjRND_SEGMENT] = 0;
   g.scene.flags[mjRND_IDCOLOR] = 0;
+}
+
+void RgbdRenderer::render_colour(mjData& d, perception::ColourImage& out) {
+  Gl& g = *gl_;
+  double r[9], p[3];
+  prepare_scene(d, r, p);
+  const mjrRect viewport{0, 0, k_.width, k_.height};
+  mjr_render(viewport, &g.scene, &g.con);
+  mjr_readPixels(g.rgb.data(), nullptr, viewport, &g.con);
+  const int w = k_.width, h = k_.height;
+  if (out.width != w || out.height != h || out.channels != 3) out = perception::ColourImage(w, h, 3);
+  for (int v = 0; v < h; ++v)
+    std::copy_n(g.rgb.data() + static_cast<std::size_t>(h - 1 - v) * w * 3, w * 3, out.data.data() + static_cast<std::size_t>(v) * w * 3);
+}
+
+void RgbdRenderer::render(IdealFrame& out, bool with_geom_ids) {
+  Gl& g = *gl_;
+  const mjModel* m = world_.model();
+  mjData* d = world_.mutable_data();
+  double r[9], p[3];
+  prepare_scene(*d, r, p);
+  const double n = settings_.near_m, f = settings_.far_m;
 
   const mjrRect viewport{0, 0, k_.width, k_.height};
   mjr_render(viewport, &g.scene, &g.con);

@@ -63,6 +63,26 @@ BENCHMARK(BM_DeviceFrame)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+// The device frame with motion blur (the Xtion's model, shadows off): `samples` renders of the states of
+// the exposure, i.e. samples - 1 more colour renders. The physics steps between frames are not timed.
+void BM_DeviceFrameMotionBlur(benchmark::State& state) {
+  sim::MujocoWorld world(kModel);
+  auto config = bench::xtion_table1_camera(false, true);
+  config.photometric.motion_blur = true;
+  config.photometric.motion_blur_samples = static_cast<int>(state.range(0));
+  sim::SimulatedRgbdCamera camera(world, config);
+  for (auto _ : state) {
+    state.PauseTiming();  // the physics steps to the next frame, each state recorded by capture_if_due
+    const double due = camera.frames_captured() / config.rate_hz;
+    for (world.step(); world.time() + 0.5 * world.timestep() < due; world.step()) camera.capture_if_due();
+    state.ResumeTiming();
+    camera.capture_if_due();
+    auto f = camera.next();
+    benchmark::DoNotOptimize(f->depth_raw.data.data());
+  }
+}
+BENCHMARK(BM_DeviceFrameMotionBlur)->ArgName("samples")->Arg(5)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 }  // namespace
 
 

@@ -130,6 +130,10 @@ std::vector<BadCase> bad_cases() {
        "camera.photometric.white_balance_gains: element 1 must be > 0"},
       {"photometric_exposure_limits_inverted", replace(v, "  name: xtion\n", "  name: xtion\n  photometric: {exposure_min: 2, exposure_max: 1}\n"),
        "camera.photometric.exposure_max: must not be below exposure_min"},
+      {"motion_blur_samples_out_of_range", replace(v, "  name: xtion\n", "  name: xtion\n  photometric: {preset: xtion, motion_blur: true, motion_blur_samples: 1}\n"),
+       ":7: camera.photometric.motion_blur_samples: value 1 out of range: expected 2..32"},
+      {"exposure_time_not_positive", replace(v, "  name: xtion\n", "  name: xtion\n  photometric: {preset: xtion, exposure_time: 0}\n"),
+       ":7: camera.photometric.exposure_time: value 0 out of range"},
       {"missing_camera_section", replace(replace(replace(replace(replace(replace(v, "camera:\n", ""), "  name: xtion\n", ""), "  fx: 577.55158\n", ""), "  fy: 579.65506\n", ""), "  cx: 317.47191\n", ""), "  cy: 243.0783\n", ""), "task camera_accuracy needs a camera section"},
   };
 }
@@ -197,6 +201,21 @@ TEST(ScenarioFile, DuplicateKeysInAnOverlayNameTheOverlayAndBothLines) {
   }
   fs::remove(scenario);
   fs::remove(overlay);
+}
+
+// The webcams of the gesture tasks render one still state per capture: motion blur there is an error.
+TEST(ScenarioFile, MotionBlurOnAStillWebcamIsAnError) {
+  for (const char* file : {"gesture_counting.yaml", "pick_and_place.yaml"}) {
+    scenarios::ScenarioOverrides o;
+    o.settings = {"task.webcam.photometric.motion_blur=true"};
+    try {
+      scenarios::load_scenario(fs::path(TWINRIG_SOURCE_DIR) / "scenarios" / file, o);
+      ADD_FAILURE() << file << ": no error";
+    } catch (const scenarios::ScenarioError& e) {
+      EXPECT_NE(std::string(e.what()).find("task.webcam.photometric.motion_blur: this camera's renders are still scenes"), std::string::npos)
+          << file << ": " << e.what();
+    }
+  }
 }
 
 TEST(ScenarioFile, CommandLineExitsNonZeroWithOneLine) {

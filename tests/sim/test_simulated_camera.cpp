@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include "test_models.hpp"
@@ -149,4 +150,110 @@ TEST(SimulatedCamera, PhotometricModelChangesOnlyTheDeliveredColour) {
   EXPECT_EQ(modelled.last_truth().colour, plain.last_truth().colour);
   EXPECT_EQ(b->colour, c->colour);                      // same seed, same bytes
   EXPECT_EQ(b->depth_m, a->depth_m);                    // depth untouched
+}
+
+namespace {
+
+// A light grey plate sliding along +x at 3 m/s (no gravity, no contacts) over a grey plane, seen from above
+// by a 160 x 120 camera looking down -z.
+const std::string kSlidingBox =
+    "<mujoco><option gravity='0 0 0' timestep='0.001'/>"
+    "<visual><global offwidth='640' offheight='480'/><headlight specular='0 0 0'/></visual>"
+    "<asset><material name='matte' specular='0' shininess='0' reflectance='0'/></asset><worldbody><light directional='true' pos='0 0 1' dir='0 0 -1' specular='0 0 0'/>"
+    "<geom type='box' size='5 5 0.01' pos='0 0 -1.01' material='matte' rgba='0.1 0.1 0.1 1' contype='0' conaffinity='0'/>"
+    "<body name='slider' pos='-0.1 0 -0.95'><joint name='s' type='slide' axis='1 0 0' damping='0'/>"
+    "<geom type='box' size='0.05 0.05 0.001' material='matte' rgba='0.35 0.35 0.35 1' contype='0' conaffinity='0' mass='1'/></body>"
+    "<camera name='cam' pos='0 0 0' xyaxes='1 0 0 0 1 0'/></worldbody></mujoco>";
+
+// Every photometric effect off but motion blur: the delivered colour is the exposure's mean alone.
+sim::SimulatedCameraConfig motion_blur_camera(bool blur) {
+  sim::SimulatedCameraConfig c;
+  c.camera = "cam";
+  c.intrinsics = {160, 120, 144.0, 144.0, 79.5, 59.5, 0, 0};
+  c.photometric.enabled = true;
+  c.photometric.blur = c.photometric.vignetting = c.photometric.noise = c.photometric.quantise_raw = false;
+  c.photometric.white_balance = c.photometric.bayer = c.photometric.tone_curve = false;
+  c.photometric.motion_blur = blur;
+  c.photometric.exposure_time_s = 1.0 / 30.0;
+  c.photometric.motion_blur_samples = 8;
+  return c;
+}
+
+// Linear light along the middle row.
+std::vector<double> middle_row(const perception::ColourImage& image) {
+  std::vector<double> row;
+  for (int u = 0; u < image.width; ++u) row.push_back(sim::srgb_to_linear(image.at(u, image.height / 2, 1) / 255.0));
+  return row;
+}
+
+// Frame 3 (t = 0.1 s) of the sliding box; its ideal depth at the box's centre pixel, too.
+// `offset` (m) moves the box along its rail (5: out of view); `speed` in m/s.
+perception::RgbdFrame slide_and_capture(bool blur, double& box_depth, int& box_centre_u, double offset = 0, double speed = 3.0) {
+  const auto model = test::write_model("sliding_box", kSlidingBox);
+  sim::MujocoWorld world(model);
+  world.mutable_data()->qpos[0] = offset;
+  world.mutable_data()->qvel[0] = speed;
+  sim::SimulatedRgbdCamera camera(world, motion_blur_camera(blur));
+  std::optional<perception::RgbdFrame> frame;
+  for (int step = 0; step <= 100; ++step) {
+    if (step) world.step();
+    camera.capture_if_due();
+    while (auto f = camera.next()) frame = std::move(f);
+  }
+  fs::remove(model);
+  const double x = world.data()->xpos[3 * world.id(mjOBJ_BODY, "slider")];  // box centre, m (camera at the origin)
+  box_depth = 0.949;                                                         // box top: -0.95 + 0.001
+  box_centre_u = static_cast<int>(std::lround(79.5 + 144.0 * x / box_depth));
+  if (offset == 0) {
+    EXPECT_NEAR(camera.last_truth().depth.at(box_centre_u, 60), box_depth, 1e-3);
+  }
+  return *frame;
+}
+
+}  // namespace
+
+// Motion blur: the box's light is spread behind it over the distance it travelled during the exposure
+// (sampled at 8 instants 1/8 of the exposure apart), and the light is conserved.
+TEST(SimulatedCamera, MotionBlurSpreadsAMovingBoxOverItsTravelDuringTheExposure) {
+  double z = 0;
+  int u0 = 0;
+  const perception::RgbdFrame sharp = slide_and_capture(false, z, u0);
+  const perception::RgbdFrame blurred = slide_and_capture(true, z, u0);
+  ASSERT_EQ(sharp.index, 3);
+  ASSERT_EQ(blurred.index, 3);
+  double z_none = 0;
+  int u_none = 0;
+  const std::vector<double> plane = middle_row(slide_and_capture(false, z_none, u_none, 5.0).colour);
+  std::vector<double> a = middle_row(sharp.colour), b = middle_row(blurred.colour);
+  for (std::size_t u = 0; u < plane.size(); ++u) a[u] -= plane[u], b[u] -= plane[u];  // the box's light alone
+  const double peak = *std::max_element(a.begin(), a.end());
+  ASSERT_GT(peak, 0.05);
+  ASSERT_LT(*std::max_element(sharp.colour.data.begin(), sharp.colour.data.end()), 255) << "no clipping";
+  int partial_sharp = 0, partial_blurred = 0;
+  double light_a = 0, light_b = 0, moment_a = 0, moment_b = 0;
+  for (std::size_t u = 0; u < a.size(); ++u) {
+    partial_sharp += a[u] > 0.05 * peak && a[u] < 0.95 * peak;
+    partial_blurred += b[u] > 0.05 * peak && b[u] < 0.95 * peak;
+    light_a += a[u], light_b += b[u];
+    moment_a += u * a[u], moment_b += u * b[u];
+  }
+  const double travel_px = 144.0 * 3.0 / z * (1.0 / 30.0) * 7.0 / 8.0;  // first to last sample
+  EXPECT_LE(partial_sharp, 2) << "without motion blur the edges are sharp";
+  EXPECT_NEAR(partial_blurred, 2 * travel_px, 4.0) << "both edges ramp over the travel";
+  EXPECT_NEAR(light_b / light_a, 1.0, 0.03) << "the light is conserved";
+  // The centroid sits half the travel behind the box at the capture instant.
+  EXPECT_NEAR(moment_a / light_a - moment_b / light_b, travel_px / 2, 1.0);
+  EXPECT_NEAR(moment_a / light_a, u0, 1.0);
+  // Depth and the ground truth are the capture instant's, with or without motion blur.
+  EXPECT_EQ(sharp.depth_m, blurred.depth_m);
+}
+
+// A still scene is the same with and without motion blur (the mean of equal renders), and a blurred
+// frame's bytes are the same from run to run.
+TEST(SimulatedCamera, MotionBlurLeavesAStillSceneUnchangedAndIsDeterministic) {
+  double z = 0;
+  int u = 0;
+  EXPECT_EQ(slide_and_capture(true, z, u, 0.0, 0.0).colour, slide_and_capture(false, z, u, 0.0, 0.0).colour);
+  EXPECT_EQ(slide_and_capture(true, z, u).colour, slide_and_capture(true, z, u).colour);
+  EXPECT_NE(slide_and_capture(true, z, u).colour, slide_and_capture(false, z, u).colour);
 }

@@ -69,7 +69,7 @@ sim::StructuredLightConfig read_sensor(Section& s, sim::StructuredLightConfig c)
   return c;
 }
 
-sim::PhotometricConfig read_photometric(Section& p) {
+sim::PhotometricConfig read_photometric(Section& p, bool still_scenes) {
   sim::PhotometricConfig c;
   if (p.has("preset")) c = sim::photometric_preset(p.choice("preset", std::nullopt, sim::photometric_preset_names()));
   c.enabled = p.boolean("enabled", true);
@@ -110,6 +110,10 @@ sim::PhotometricConfig read_photometric(Section& p) {
   c.tone_knee_slope = p.number("tone_knee_slope", c.tone_knee_slope, 0.0, 1.0, true);
   c.jpeg = p.boolean("jpeg", c.jpeg);
   c.jpeg_quality = static_cast<int>(p.integer("jpeg_quality", c.jpeg_quality, 1, 100));
+  c.motion_blur = p.boolean("motion_blur", c.motion_blur);
+  if (c.motion_blur && still_scenes) p.fail_key("motion_blur", "this camera's renders are still scenes (one state each): nothing moves during the exposure");
+  c.exposure_time_s = p.number("exposure_time", c.exposure_time_s, 0.0, 1.0, true);
+  c.motion_blur_samples = static_cast<int>(p.integer("motion_blur_samples", c.motion_blur_samples, 2, 32));
   p.finish();
   return c;
 }

@@ -247,7 +247,8 @@ sim::StructuredLightConfig read_sensor(Section& s, sim::StructuredLightConfig c)
 
 /// The photometric colour model of a camera: an optional preset, then any of its keys overridden. A
 /// photometric section switches the model on unless it says `enabled: false`.
-sim::PhotometricConfig read_photometric(Section& p);
+/// `still_scenes`: the camera renders single states (the gesture webcam), so motion blur is an error.
+sim::PhotometricConfig read_photometric(Section& p, bool still_scenes = false);
 
 /// The manipulator keys shared by every task that drives it.
 void read_manipulator_rig(Section& t, const std::filesystem::path& file, double timestep_s, ManipulatorRig& rig);

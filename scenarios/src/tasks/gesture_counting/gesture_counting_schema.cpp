@@ -24,7 +24,7 @@ void read_webcam(Section& cam, GestureCountingTask& task) {
   task.shadows = cam.boolean("shadows", task.shadows);
   if (cam.has("photometric")) {
     Section p = cam.section("photometric");
-    task.photometric = read_photometric(p);
+    task.photometric = read_photometric(p, true);
   }
   cam.finish();
 }

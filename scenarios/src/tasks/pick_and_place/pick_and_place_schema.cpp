@@ -69,7 +69,7 @@ void read(Section& t, SchemaContext& ctx) {
   task.webcam = cam.text("name", task.webcam);
   if (cam.has("photometric")) {
     Section ph = cam.section("photometric");
-    task.webcam_photometric = read_photometric(ph);
+    task.webcam_photometric = read_photometric(ph, true);
   }
   cam.finish();
   read_picks(t, ctx.file, task);

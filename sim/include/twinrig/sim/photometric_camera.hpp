@@ -1,6 +1,6 @@
 #pragma once
 // Photometric model of a colour camera, applied to a rendered 8-bit sRGB frame before perception sees
-// it: optics (blur, vignetting), exposure with an auto-exposure loop, a Bayer sensor with
+// it: optics (blur, vignetting; motion blur is SimulatedRgbdCamera's, which has the scene), exposure with an auto-exposure loop, a Bayer sensor with
 // Poisson-Gaussian noise, the camera's processing (white balance, demosaicing, sRGB encoding, 8-bit
 // quantisation) and transport compression (JPEG). Figures, sources and the check against real
 // frames: docs/camera_model.md, "Photometric colour model".
@@ -34,7 +34,13 @@ struct PhotometricConfig {
   double blur_sigma_px = 0.6;        ///< PSF standard deviation, pixels
   bool vignetting = true;            ///< relative illumination 1 - s (1 - cos^4 theta) off axis
   double vignetting_strength = 0.5;  ///< s in [0, 1]: 1 = the full cos^4 law, 0 = none
-  // Motion blur is not modelled: the renderer gives no per-pixel motion.
+  // Motion blur, applied by SimulatedRgbdCamera (it has the scene): the colour is the mean, in linear
+  // light, of renders of the physics states spread evenly over the exposure, which ends at the capture.
+  // Exposure time = exposure_time_s x the exposure factor (the auto-exposure loop lengthens it in a dim
+  // scene), at most the frame period. Off by default: each sample is one more render.
+  bool motion_blur = false;
+  double exposure_time_s = 1.0 / 60.0;  ///< exposure time at exposure factor 1, s
+  int motion_blur_samples = 5;          ///< renders per frame (2..32), 1 / samples of the exposure apart
 
   // Exposure: signal = scene x exposure x analog_gain. Exposure time changes the light collected;
   // analog gain amplifies signal and noise alike (it divides the electrons per full scale).

@@ -53,6 +53,12 @@ class RgbdRenderer {
   /// IdealFrame::geom_id.
   void render(IdealFrame& out, bool with_geom_ids = false);
 
+  /// Renders the colour alone of another state of the world's model (`d` made with mj_makeData from
+  /// it, its positions computed, e.g. an earlier physics state for motion blur), from the same camera
+  /// with the same intrinsics and settings. Call it before render(): render_geoms_alone() uses the
+  /// last scene drawn.
+  void render_colour(mjData& d, perception::ColourImage& out);
+
   /// After render(): which pixels the given geoms cover when drawn alone (the others and the skins
   /// hidden), from the same camera and state: the full (amodal) mask of an object. 1 = covered.
   void render_geoms_alone(const std::vector<int>& geoms, perception::Image<std::uint8_t>& covered);
@@ -64,6 +70,9 @@ class RgbdRenderer {
 
  private:
   struct Gl;
+  void camera_pose(const mjData& d, double rotation_world_from_cam[9], double position[3]) const;
+  // mjv_updateScene of `d`, then our camera frustum and the fx / fy column stretch; the camera pose out.
+  void prepare_scene(mjData& d, double rotation_world_from_cam[9], double position[3]);
   MujocoWorld& world_;
   int camera_id_;
   perception::CameraIntrinsics k_;
