@@ -113,7 +113,9 @@ int demosaic_code(BayerPattern p, DemosaicMethod m) {
   return cv::COLOR_BayerRGGB2RGB;
 }
 
-const std::array<float, 256>& linear_of_code() {
+}  // namespace
+
+const std::array<float, 256>& linear_of_srgb_code() {
   static const std::array<float, 256> table = [] {
     std::array<float, 256> t{};
     for (int i = 0; i < 256; ++i) t[i] = static_cast<float>(srgb_to_linear(i / 255.0));
@@ -121,8 +123,6 @@ const std::array<float, 256>& linear_of_code() {
   }();
   return table;
 }
-
-}  // namespace
 
 namespace {
 
@@ -237,7 +237,7 @@ void PhotometricCamera::apply(perception::ColourImage& image, std::int64_t frame
 
   // 1. The rendered sRGB frame to linear light.
   b.linear.create(h, w, CV_32FC3);
-  const std::array<float, 256>& lin = linear_of_code();
+  const std::array<float, 256>& lin = linear_of_srgb_code();
   parallel_rows(h, [&](int v) {
     const std::uint8_t* in = image.data.data() + static_cast<std::size_t>(v) * w * 3;
     float* out = b.linear.ptr<float>(v);
@@ -359,8 +359,7 @@ void PhotometricCamera::settle_exposure(const perception::ColourImage& scene, in
   const PhotometricConfig& c = config_;
   if (!c.enabled || !c.auto_exposure || frames <= 0 || scene.empty()) return;
   // Linear luminance (Rec. 709 weights) of every pixel, once; then the loop of apply() on its mean.
-  std::array<float, 256> linear{};
-  for (int i = 0; i < 256; ++i) linear[i] = static_cast<float>(srgb_to_linear(i / 255.0));
+  const std::array<float, 256>& linear = linear_of_srgb_code();
   std::vector<float> y(static_cast<std::size_t>(scene.width) * scene.height);
   for (std::size_t k = 0; k < y.size(); ++k) {
     const std::uint8_t* p = &scene.data[3 * k];

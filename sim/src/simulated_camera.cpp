@@ -12,15 +12,7 @@ namespace twinrig::sim {
 
 namespace {
 
-// sRGB code -> linear light, and linear light in 1/65535 steps -> the nearest sRGB code.
-const std::array<float, 256>& linear_of_srgb() {
-  static const std::array<float, 256> t = [] {
-    std::array<float, 256> a{};
-    for (int i = 0; i < 256; ++i) a[i] = static_cast<float>(srgb_to_linear(i / 255.0));
-    return a;
-  }();
-  return t;
-}
+// Linear light in 1/65535 steps -> the nearest sRGB code.
 const std::vector<std::uint8_t>& srgb_of_linear() {
   static const std::vector<std::uint8_t> t = [] {
     std::vector<std::uint8_t> a(65536);
@@ -78,7 +70,7 @@ void SimulatedRgbdCamera::render_with_motion_blur(bool with_truth, perception::C
   const mjModel* m = world_.model();
   const int n = config_.photometric.motion_blur_samples;
   const double now = world_.time(), exposure = exposure_time();
-  const auto& to_linear = linear_of_srgb();
+  const auto& to_linear = linear_of_srgb_code();
   const auto add = [&](const perception::ColourImage& image) {
     for (std::size_t i = 0; i < image.data.size(); ++i) linear_sum_[i] += to_linear[image.data[i]];
   };

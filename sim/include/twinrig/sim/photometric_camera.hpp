@@ -125,6 +125,8 @@ class PhotometricCamera {
 /// sRGB transfer functions (IEC 61966-2-1) on [0, 1].
 double srgb_to_linear(double encoded);
 double linear_to_srgb(double linear);
+/// srgb_to_linear of each 8-bit code (code / 255), as a table.
+const std::array<float, 256>& linear_of_srgb_code();
 
 /// Noise standard deviation against mean intensity on flat patches of 8-bit images: every block of
 /// `block` x `block` pixels and every channel gives a plane fit (mean and slopes) and the standard
