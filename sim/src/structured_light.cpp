@@ -96,7 +96,7 @@ double raw_code_max_depth() { return raw_table().depth.back(); }
 namespace {
 
 // Round half away from zero without a libm call (the per-pixel loop's hot spot otherwise).
-inline int round_to_int(double x) { return x >= 0 ? static_cast<int>(x + 0.5) : -static_cast<int>(0.5 - x); }
+inline int round_to_int(float x) { return x >= 0 ? static_cast<int>(x + 0.5f) : -static_cast<int>(0.5f - x); }
 
 // Incidence-dependent model terms tabulated over cos(theta) in [0, 1], so the per-pixel loop needs
 // no acos: lateral sigma in pixels and the axial term theta^2 / (pi/2 - theta)^2.
@@ -159,6 +159,22 @@ inline float incidence_cosine(float z, float zl, float zr, float zu, float zd, f
   return valid ? std::min(1.0f, c) : 0.0f;
 }
 
+// The branch-free loops are also compiled for AVX2 and chosen at load time (an ifunc): the same IEEE
+// operations lane by lane (no FMA contraction), so the results are the same bits on any x86-64.
+#if defined(__x86_64__) && defined(__GNUC__)
+#define TWINRIG_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define TWINRIG_VECTOR_CLONES
+#endif
+
+// incidence_cosine of the interior pixels [1, w - 1) of a row with rows above and below.
+TWINRIG_VECTOR_CLONES
+void interior_incidence_cosines(const float* row, const float* up, const float* down, int w, float u0, float ry,
+                                float fx_inv, float fy_inv, float* o) {
+  for (int u = 1; u + 1 < w; ++u)
+    o[u] = incidence_cosine(row[u], row[u - 1], row[u + 1], up[u], down[u], (u - u0) * fx_inv, ry, fx_inv, fy_inv);
+}
+
 // incidence_cosine of every pixel; the borders have no neighbour outside the image.
 void incidence_cosines(const perception::CameraIntrinsics& k, const perception::DepthImage& ideal, std::vector<float>& out) {
   const int w = ideal.width, h = ideal.height;
@@ -183,15 +199,34 @@ void incidence_cosines(const perception::CameraIntrinsics& k, const perception::
       return;
     }
     o[0] = at(0);
-    const float* up = row - w;
-    const float* down = row + w;
-    for (int u = 1; u + 1 < w; ++u)
-      o[u] = incidence_cosine(row[u], row[u - 1], row[u + 1], up[u], down[u], (u - u0) * fx_inv, ry, fx_inv, fy_inv);
+    interior_incidence_cosines(row, row - w, row + w, w, u0, ry, fx_inv, fy_inv, o);
     o[w - 1] = at(w - 1);
   });
 }
 
-// The per-pixel noise, holes and quantisation of one row (apply_structured_light's last pass).
+// Axial noise on the depths z of a row (0: no reading), with the incidence terms r2 and normal draws n2;
+// a depth the noise takes to <= 0 becomes no reading.
+TWINRIG_VECTOR_CLONES
+void add_axial_noise(float* z, const float* r2, const float* n2, int w) {
+  for (int u = 0; u < w; ++u) {
+    const float zu = z[u], d = zu - 0.4f;
+    // max and min rather than tests of zu > 0 and noisy > 0: GCC then vectorises the loop.
+    const float sigma = 0.0012f + 0.0019f * d * d + 0.0001f / std::sqrt(std::max(zu, 1e-30f)) * r2[u];
+    const float noisy = zu + sigma * n2[u];
+    z[u] = std::min(zu, noisy) > 0 ? noisy : 0.0f;
+  }
+}
+
+// The disparity of each depth of a row in steps, fb_over_step / z rounded; 0 where z is no reading.
+TWINRIG_VECTOR_CLONES
+void disparity_steps(const float* z, float fb_over_step, int w, int* n) {
+  for (int u = 0; u < w; ++u) n[u] = z[u] > 0 ? static_cast<int>(fb_over_step / (z[u] > 0 ? z[u] : 1.0f) + 0.5f) : 0;
+}
+
+// The per-pixel noise, holes and quantisation of one row (apply_structured_light's last pass), in single
+// precision and in three passes so that the arithmetic between the gathers vectorises: (1) per pixel, the
+// laterally displaced sample and its holes; (2) the axial noise and the disparity, branch-free over the
+// row; (3) the quantised depth and raw code of each valid pixel.
 struct NoiseRows {
   const float* in;
   float* depth_out;
@@ -206,44 +241,59 @@ struct NoiseRows {
   std::uint64_t key;
   int w, h, max_steps;
   bool lateral, axial, grazing, ranged, quantise;
-  double z_min, z_max, fb_over_step;
-  float cos_max_incidence;
+  float z_min, z_max, fb_over_step, cos_max_incidence;
 
   void operator()(int v) const {
+    // Row scratch, one set per thread: the sample's depth (0: no reading), its axial term and draw.
+    thread_local std::vector<float> zs, ratio, draw2;
+    thread_local std::vector<int> steps;
+    zs.resize(w), ratio.resize(w), draw2.resize(w), steps.resize(w);
+    float* const z = zs.data();
+    float* const r2 = ratio.data();
+    float* const n2 = draw2.data();
+    int* const n = steps.data();
+    const std::size_t row = static_cast<std::size_t>(v) * w;
+
+    // 1. Lateral noise (the device reports the depth of a laterally displaced surface point) and holes.
     for (int u = 0; u < w; ++u) {
-      const std::size_t i = static_cast<std::size_t>(v) * w + u;
+      const std::size_t i = row + u;
+      z[u] = 0.0f, r2[u] = 0.0f, n2[u] = 0.0f;
       if (in[i] <= 0) continue;
       const std::uint64_t bits = counter_bits(key, i, 0);
-      const auto draw = [bits, this](int n) { return static_cast<double>(normals[(bits >> (16 * n)) & 0xFFFF]); };
-
-      // Lateral noise: the device reports the depth of a laterally displaced surface point.
+      const auto draw = [bits, this](int k) { return normals[(bits >> (16 * k)) & 0xFFFF]; };
       std::size_t j = i;
       if (lateral) {
-        const double s = lateral_px[IncidenceTables::index(cosine[i])];
-        const int su = std::clamp(round_to_int(u + s * draw(0)), 0, w - 1);
-        const int sv = std::clamp(round_to_int(v + s * draw(1)), 0, h - 1);
+        const float s = lateral_px[IncidenceTables::index(cosine[i])];
+        const int su = std::clamp(round_to_int(static_cast<float>(u) + s * draw(0)), 0, w - 1);
+        const int sv = std::clamp(round_to_int(static_cast<float>(v) + s * draw(1)), 0, h - 1);
         j = static_cast<std::size_t>(sv) * w + su;
       }
-      double z = in[j];
-      if (z <= 0) continue;
+      const float zj = in[j];
+      if (zj <= 0) continue;
       if (grazing && cosine[j] < cos_max_incidence) continue;
       if (shadow[j]) continue;
-      if (ranged && (z < z_min || z > z_max)) continue;
-      if (axial) {
-        const double sigma = 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4) +
-                             0.0001 / std::sqrt(z) * axial_ratio2[IncidenceTables::index(cosine[j])];
-        z += sigma * draw(2);
-        if (z <= 0) continue;
-      }
+      if (ranged && (zj < z_min || zj > z_max)) continue;
+      z[u] = zj;
+      if (axial) r2[u] = axial_ratio2[IncidenceTables::index(cosine[j])], n2[u] = draw(2);
+    }
+
+    // 2. Axial noise and the disparity in steps, rounded (0 where there is no reading).
+    if (axial) add_axial_noise(z, r2, n2, w);
+    if (quantise) disparity_steps(z, fb_over_step, w, n);
+
+    // 3. The reported depth and raw code.
+    for (int u = 0; u < w; ++u) {
+      const float zu = z[u];
+      if (zu <= 0) continue;
+      const std::size_t i = row + u;
       if (quantise) {
-        const int n = static_cast<int>(fb_over_step / z + 0.5);  // disparity in steps, rounded
-        if (n < 1 || n > max_steps) continue;
-        depth_out[i] = z_of_steps[n];
-        if (raw_out) raw_out[i] = raw_of_steps[n];
+        if (n[u] < 1 || n[u] > max_steps) continue;
+        depth_out[i] = z_of_steps[n[u]];
+        if (raw_out) raw_out[i] = raw_of_steps[n[u]];
         continue;
       }
-      depth_out[i] = static_cast<float>(z);
-      if (raw_out) raw_out[i] = metres_to_raw_code(depth_out[i]);
+      depth_out[i] = zu;
+      if (raw_out) raw_out[i] = metres_to_raw_code(zu);
     }
   }
 };
@@ -317,8 +367,8 @@ void apply_structured_light(const StructuredLightConfig& cfg, const perception::
   rows.max_steps = static_cast<int>(steps.depth.size()) - 1;
   rows.lateral = cfg.lateral_noise, rows.axial = cfg.axial_noise, rows.grazing = cfg.grazing_holes;
   rows.ranged = cfg.range_limits, rows.quantise = quantise;
-  rows.z_min = cfg.min_range_m, rows.z_max = cfg.max_range_m;
-  rows.fb_over_step = fb_over_step;
+  rows.z_min = static_cast<float>(cfg.min_range_m), rows.z_max = static_cast<float>(cfg.max_range_m);
+  rows.fb_over_step = static_cast<float>(fb_over_step);
   rows.cos_max_incidence = cos_max_incidence;
   // A copy per call: its members are then locals the stores to the outputs cannot alias.
   parallel_rows(h, [rows](int v) {
