@@ -17,6 +17,7 @@ add_library(scenarios STATIC
   src/core/task.cpp
   src/core/yaml_paths.cpp
   src/output/footage_labels.cpp
+  src/output/instance_mesh.cpp
   src/output/plot.cpp
   src/output/report.cpp
   src/output/sweep_report.cpp

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -454,6 +455,158 @@ TEST(FootageLabels, BopSceneAgreesWithItsMasksDepthAndPoses) {
   fs::remove_all(out);
 }
 
+namespace {
+
+// A binary little-endian PLY as BOP's toolkit reads it: float x y z nx ny nz, uchar red green blue, faces as
+// uchar-counted int lists. Written from the PLY format, not from the writer.
+struct Ply {
+  std::vector<std::array<float, 6>> vertices;  // x y z nx ny nz
+  std::vector<std::array<int, 3>> faces;
+};
+Ply read_ply(const fs::path& path) {
+  const std::string bytes = read(path);
+  const std::size_t end = bytes.find("end_header\n");
+  EXPECT_NE(end, std::string::npos) << path;
+  std::istringstream header(bytes.substr(0, end));
+  std::string line, properties;
+  std::size_t vertices = 0, faces = 0;
+  std::getline(header, line);
+  EXPECT_EQ(line, "ply");
+  while (std::getline(header, line)) {
+    std::istringstream words(line);
+    std::string word, kind;
+    words >> word;
+    if (word == "format") {
+      EXPECT_EQ(line, "format binary_little_endian 1.0");
+    }
+    if (word == "element") {
+      words >> kind;
+      (kind == "vertex" ? vertices : faces) = std::stoul(line.substr(line.rfind(' ') + 1));
+    }
+    if (word == "property") properties += line.substr(9) + ";";
+  }
+  EXPECT_EQ(properties, "float x;float y;float z;float nx;float ny;float nz;uchar red;uchar green;uchar blue;list uchar int vertex_indices;");
+  Ply ply;
+  const char* p = bytes.data() + end + 11;
+  EXPECT_EQ(bytes.size(), end + 11 + vertices * 27 + faces * 13) << path;
+  for (std::size_t v = 0; v < vertices; ++v, p += 27) {
+    std::array<float, 6> x;
+    std::memcpy(x.data(), p, 24);
+    ply.vertices.push_back(x);
+  }
+  for (std::size_t f = 0; f < faces; ++f, p += 13) {
+    EXPECT_EQ(static_cast<unsigned char>(*p), 3u);
+    std::array<int, 3> t;
+    std::memcpy(t.data(), p + 1, 12);
+    ply.faces.push_back(t);
+  }
+  return ply;
+}
+
+}  // namespace
+
+TEST(FootageLabels, BopObjectModelsAreTheGeomsSurfacesInThePosesFrames) {
+  const fs::path out = temp("bop_models");
+  const scenarios::Scenario sc = short_table_scenario();
+  const scenarios::Report r = scenarios::run_scenario(sc, {out, true, false, std::nullopt});
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  const fs::path models = out / "bop" / "models";
+  const auto info = nlohmann::json::parse(read(models / "models_info.json"));
+  const std::map<int, double> volumes = {{1, 120.0 * 90 * 120}, {2, M_PI * 33 * 33 * 120}, {3, 4.0 / 3 * M_PI * 50 * 50 * 50}};
+  std::map<int, Ply> meshes;
+  char name[64];
+  for (const auto& [key, box] : info.items()) {
+    const int id = std::stoi(key);
+    std::snprintf(name, sizeof name, "obj_%06d.ply", id);
+    ASSERT_TRUE(fs::exists(models / name)) << name;  // camera_table has no infinite plane
+    Ply ply = read_ply(models / name);
+    ASSERT_FALSE(ply.faces.empty()) << name;
+    // The box of models_info.json (mm, the same frame), unit normals, indices in range.
+    double lo[3] = {1e30, 1e30, 1e30}, hi[3] = {-1e30, -1e30, -1e30};
+    for (const auto& v : ply.vertices) {
+      for (int i = 0; i < 3; ++i) lo[i] = std::min<double>(lo[i], v[i]), hi[i] = std::max<double>(hi[i], v[i]);
+      EXPECT_NEAR(std::hypot(v[3], v[4], v[5]), 1.0, 1e-5) << name;
+    }
+    const char* axis[3] = {"x", "y", "z"};
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR(lo[i], box[std::string("min_") + axis[i]].get<double>(), 0.05) << name;
+      EXPECT_NEAR(hi[i] - lo[i], box[std::string("size_") + axis[i]].get<double>(), 0.05) << name;
+    }
+    double volume = 0;  // divergence theorem: positive when the faces wind counter-clockwise seen from outside
+    for (const auto& f : ply.faces) {
+      for (int i : f) ASSERT_TRUE(i >= 0 && i < static_cast<int>(ply.vertices.size())) << name;
+      const auto& a = ply.vertices[f[0]];
+      const auto& b = ply.vertices[f[1]];
+      const auto& c = ply.vertices[f[2]];
+      volume += (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0])) / 6;
+    }
+    if (volumes.count(id)) {
+      EXPECT_NEAR(volume / volumes.at(id), 1.0, 0.01) << name;
+    }
+    if (box["size_z"].get<double>() > 0) {
+      EXPECT_GT(volume, 0) << name;
+    }
+    meshes[id] = std::move(ply);
+  }
+  EXPECT_EQ(meshes.size(), info.size());
+
+  // The last image: each object's mesh placed by cam_R_m2c / cam_t_m2c and projected by cam_K covers its
+  // full mask, pixel centres at integer coordinates, to within the mask's border pixels.
+  const fs::path scene = out / "bop" / "train" / "000000";
+  const auto gt = nlohmann::json::parse(read(scene / "scene_gt.json"));
+  const auto cameras = nlohmann::json::parse(read(scene / "scene_camera.json"));
+  const std::string image = std::to_string(gt.size() - 1);
+  const auto& K = cameras[image]["cam_K"];
+  int checked = 0;
+  for (std::size_t g = 0; g < gt[image].size(); ++g) {
+    const auto& o = gt[image][g];
+    const int id = o["obj_id"];
+    if (!volumes.count(id)) continue;
+    std::snprintf(name, sizeof name, "%06d_%06zu.png", static_cast<int>(gt.size() - 1), g);
+    const perception::DecodedImage full = perception::read_image_file(scene / "mask" / name);
+    const int w = full.width, h = full.height;
+    std::vector<std::array<double, 2>> uv;
+    for (const auto& v : meshes[id].vertices) {
+      double c[3];
+      for (int i = 0; i < 3; ++i)
+        c[i] = o["cam_t_m2c"][i].get<double>() + o["cam_R_m2c"][3 * i].get<double>() * v[0] +
+               o["cam_R_m2c"][3 * i + 1].get<double>() * v[1] + o["cam_R_m2c"][3 * i + 2].get<double>() * v[2];
+      uv.push_back({K[0].get<double>() * c[0] / c[2] + K[2].get<double>(), K[4].get<double>() * c[1] / c[2] + K[5].get<double>()});
+    }
+    std::vector<std::uint8_t> drawn(static_cast<std::size_t>(w) * h, 0);
+    for (const auto& f : meshes[id].faces) {
+      const auto &a = uv[f[0]], &b = uv[f[1]], &c = uv[f[2]];
+      const auto edge = [](const std::array<double, 2>& p, const std::array<double, 2>& q, double x, double y) {
+        return (q[0] - p[0]) * (y - p[1]) - (q[1] - p[1]) * (x - p[0]);
+      };
+      const int u0 = std::max(0, static_cast<int>(std::floor(std::min({a[0], b[0], c[0]})))), u1 = std::min(w - 1, static_cast<int>(std::ceil(std::max({a[0], b[0], c[0]}))));
+      const int v0 = std::max(0, static_cast<int>(std::floor(std::min({a[1], b[1], c[1]})))), v1 = std::min(h - 1, static_cast<int>(std::ceil(std::max({a[1], b[1], c[1]}))));
+      for (int v = v0; v <= v1; ++v)
+        for (int u = u0; u <= u1; ++u) {
+          const double e0 = edge(a, b, u, v), e1 = edge(b, c, u, v), e2 = edge(c, a, u, v);
+          if ((e0 >= 0 && e1 >= 0 && e2 >= 0) || (e0 <= 0 && e1 <= 0 && e2 <= 0)) drawn[static_cast<std::size_t>(v) * w + u] = 1;
+        }
+    }
+    long long inside = 0, off = 0;
+    for (int v = 1; v + 1 < h; ++v)
+      for (int u = 1; u + 1 < w; ++u) {
+        const std::size_t i = static_cast<std::size_t>(v) * w + u;
+        const bool in_mask = full.samples8[i] != 0;
+        inside += in_mask;
+        if (in_mask == (drawn[i] != 0)) continue;
+        bool border = false;  // the projection has both values in the pixel's 3x3 neighbourhood
+        for (int dv = -1; dv <= 1; ++dv)
+          for (int du = -1; du <= 1; ++du) border |= (drawn[i + dv * w + du] != 0) != (drawn[i] != 0);
+        off += !border;
+      }
+    EXPECT_GT(inside, 200) << "obj " << id;
+    EXPECT_EQ(off, 0) << "obj " << id << ": " << off << " pixels of the mask and the projected mesh differ beyond its border";
+    ++checked;
+  }
+  EXPECT_EQ(checked, 3);
+  fs::remove_all(out);
+}
+
 TEST(Dataset, ASweepBecomesOneDatasetThatResumesWithoutRedoingRuns) {
   const fs::path dir = temp("dataset");
   fs::create_directories(dir);
@@ -497,6 +650,7 @@ TEST(Dataset, ASweepBecomesOneDatasetThatResumesWithoutRedoingRuns) {
   }
   EXPECT_TRUE(fs::exists(o.sweep.out_dir / "preview.png"));
   EXPECT_TRUE(fs::exists(o.sweep.out_dir / "bop/models/models_info.json"));
+  EXPECT_EQ(read(o.sweep.out_dir / "bop/models/obj_000003.ply"), read(o.sweep.out_dir / "runs" / manifest["runs"][0]["id"].get<std::string>() / "bop/models/obj_000003.ply"));
 
   // Again: nothing is run, and the dataset's files come out the same.
   const std::string manifest_text = read(o.sweep.out_dir / "manifest.json"), train = read(o.sweep.out_dir / "coco_train.json");

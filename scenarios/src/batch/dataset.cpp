@@ -111,6 +111,10 @@ DatasetTally make_dataset(const Sweep& sweep, const DatasetOptions& options) {
     relative_link(run / "bop" / "train" / "000000", out / "bop" / split / scene);
     if (!fs::exists(out / "bop" / "models" / "models_info.json")) {
       fs::create_directories(out / "bop" / "models");
+      // The object models (models_info.json last: its presence marks the folder complete).
+      for (const fs::directory_entry& f : fs::directory_iterator(run / "bop" / "models"))
+        if (f.path().extension() == ".ply")
+          fs::copy_file(f.path(), out / "bop" / "models" / f.path().filename(), fs::copy_options::overwrite_existing);
       fs::copy_file(run / "bop" / "models" / "models_info.json", out / "bop" / "models" / "models_info.json", fs::copy_options::overwrite_existing);
       fs::copy_file(run / "bop" / "camera.json", out / "bop" / "camera.json", fs::copy_options::overwrite_existing);
     }

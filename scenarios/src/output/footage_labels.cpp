@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "instance_mesh.hpp"
 #include "twinrig/perception/atomic_file.hpp"
 #include "twinrig/perception/image_io.hpp"
 #include "twinrig/perception/random.hpp"
@@ -156,11 +157,17 @@ FootageLabels::FootageLabels(fs::path folder, const sim::MujocoWorld& world, con
   trajectory_.open(folder_ / "groundtruth.txt", std::ios::trunc);
   if (!labels_ || !trajectory_) throw std::runtime_error(folder_.string() + ": cannot write labels.jsonl / groundtruth.txt");
   bop_models_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::object());
+  const fs::path models = folder_ / "bop" / "models";
+  fs::create_directories(models, ec);
+  if (ec) throw std::runtime_error(models.string() + ": cannot create: " + ec.message());
   for (const auto& e : instances_.entries) {
     if (e.skinned) continue;
     const ModelInfo i = model_info(*world.model(), e);
     (*bop_models_)[std::to_string(e.id)] = {{"diameter", i.diameter}, {"min_x", i.min[0]}, {"min_y", i.min[1]}, {"min_z", i.min[2]},
                                             {"size_x", i.size[0]},    {"size_y", i.size[1]}, {"size_z", i.size[2]}};
+    // Its surface for BOP's pose-error metrics (none for an infinite plane).
+    const TriangleMesh mesh = instance_mesh(*world.model(), e);
+    if (!mesh.faces.empty()) perception::atomic_write_file(models / bop_model_file(e.id), ply_bytes(mesh));
   }
   bop_camera_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::object());
   bop_gt_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::object());
