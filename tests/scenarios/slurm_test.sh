@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# A real Slurm test of `twinrig sweep --slurm`: installs Debian's slurm-wlm, munge and jq when missing,
-# starts a private single-node cluster on localhost (munged with a generated key, slurmctld and slurmd
-# with a generated slurm.conf, everything in a temporary folder, ports of its own), submits a small
-# sweep as a job array, waits, merges, and checks that the merged runs equal a local run of the same
-# sweep exactly. Stops the daemons it started on exit, also on failure. Every wait has a timeout.
+# A real Slurm test of `twinrig sweep --slurm` and `twinrig dataset --slurm`: installs Debian's slurm-wlm,
+# munge and jq when missing, starts a private single-node cluster on localhost (munged with a generated
+# key, slurmctld and slurmd with a generated slurm.conf, everything in a temporary folder, ports of its
+# own), submits a small sweep as a job array, waits, merges, and checks that the merged runs equal a local
+# run of the same sweep exactly; then a small dataset as an array and its assembly job, checked against the
+# same dataset made locally. Stops the daemons it started on exit, also on failure. Every wait has a timeout.
 # Usage: slurm_test.sh <twinrig binary> <source dir>        Exit 77 (skipped): no root to install.
 set -euo pipefail
 twinrig=$(readlink -f "$1")
@@ -35,7 +36,7 @@ cleanup() {
     kill -9 "$pid" 2>/dev/null || true
   done
   if [ $status -ne 0 ]; then
-    for f in "$tmp"/*.log "$tmp"/slurm_out/slurm/*.log; do [ -f "$f" ] && { echo "--- $f"; tail -n 20 "$f"; }; done >&2
+    for f in "$tmp"/*.log "$tmp"/slurm_out/slurm/*.log "$tmp"/slurm_dataset/slurm/*.log; do [ -f "$f" ] && { echo "--- $f"; tail -n 20 "$f"; }; done >&2
   fi
   rm -rf "$tmp"
   exit $status
@@ -135,4 +136,29 @@ grep -q "<svg" "$tmp/slurm_out/report.html"
 jq -r --arg wall "$(awk -v a="$start" -v b="$end" 'BEGIN { printf "%.1f", b - a }')" '"slurm_test: array wall \($wall) s; per task: " +
   ([.timing.slurm.tasks[] | "task \(.task) started \(.start_after_submit_s | . * 100 | round / 100) s after submit, wall \(.task_wall_s | . * 100 | round / 100) s, runs \(.run_wall_s | . * 100 | round / 100) s"] | join("; "))' \
   "$tmp/slurm_out/summary.json" >&2
-say "PASS: merged Slurm array equals the local sweep"
+say "merged Slurm array equals the local sweep"
+
+# 5. A dataset on Slurm: 3 camera_table runs of 7 frames recorded by a 2-task array, then the assembly job
+# (after the array) makes the dataset; it equals the same dataset made locally.
+cat >"$tmp/dataset.yaml" <<EOF
+name: slurm_dataset
+scenario: $src/scenarios/camera_table.yaml
+set:
+  duration: 0.2
+seeds: 4
+timeout: 120
+EOF
+timeout 300 "$twinrig" dataset "$tmp/dataset.yaml" --frames 20 --val-fraction 0.5 --jobs 2 --out "$tmp/local_dataset" --quiet >/dev/null
+timeout 600 "$twinrig" dataset "$tmp/dataset.yaml" --frames 20 --val-fraction 0.5 --slurm --array-tasks 2 --jobs 1 --wait --wait-timeout 300 \
+  --out "$tmp/slurm_dataset" >"$tmp/dataset_submit.out"
+cat "$tmp/dataset_submit.out" >&2
+[ "$(jq '.frames' "$tmp/slurm_dataset/manifest.json")" = 21 ] || { say "expected 21 frames in the Slurm dataset's manifest"; exit 1; }
+[ "$(jq -r '.assemble_job_id' "$tmp/slurm_dataset/slurm/submit.json")" != null ] || { say "no assembly job in submit.json"; exit 1; }
+[ -f "$tmp/slurm_dataset/slurm/task_0.log" ] && [ -f "$tmp/slurm_dataset/slurm/task_1.log" ] && [ -f "$tmp/slurm_dataset/slurm/assemble.log" ] ||
+  { say "the array tasks' or the assembly's log is missing"; exit 1; }
+runs_of() { jq -S '[.runs[] | {id, seed, split, bop_scene, frames, parameters}]' "$1/manifest.json"; }
+diff <(runs_of "$tmp/local_dataset") <(runs_of "$tmp/slurm_dataset") >&2 || { say "the Slurm dataset's runs differ from the local one's"; exit 1; }
+for f in coco_train.json coco_val.json bop/models/models_info.json bop/models/obj_000003.ply; do
+  cmp -s "$tmp/local_dataset/$f" "$tmp/slurm_dataset/$f" || { say "$f differs between the Slurm and the local dataset"; exit 1; }
+done
+say "PASS: merged Slurm array equals the local sweep; the Slurm dataset equals the local one"

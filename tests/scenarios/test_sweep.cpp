@@ -19,6 +19,7 @@
 #include <sstream>
 
 #include "batch/bench_material.hpp"
+#include "twinrig/scenarios/dataset.hpp"
 #include "twinrig/scenarios/sweep.hpp"
 
 using namespace twinrig;
@@ -501,6 +502,50 @@ TEST(Sweep, SlurmScriptRunsOneShardPerArrayTask) {
   EXPECT_EQ(scenarios::submit_sweep_to_slurm(sw, o, s), 1);
   s.array_tasks = 0;
   EXPECT_THROW(scenarios::slurm_script(sw, o, s), std::invalid_argument);
+  fs::remove_all(dir);
+}
+
+// A dataset on Slurm: an array whose task i records shard i/N, and an assembly job without --shard.
+TEST(Dataset, SlurmScriptsRecordOneShardPerTaskThenAssemble) {
+  const fs::path dir = scratch("dataset_slurm");
+  const auto sw = scenarios::load_sweep(write_sweep(dir, "set:\n  duration: 0.2\nseeds: 6\n", "camera_table.yaml"));
+  scenarios::DatasetOptions d;
+  d.frames = 20;  // 3 runs of 7 frames
+  d.val_fraction = 0.123456789;
+  d.sweep.out_dir = dir / "out dir";
+  d.sweep.executable = TWINRIG_BINARY;
+  d.sweep.timeout_s = 60;
+  scenarios::SlurmOptions s;
+  s.array_tasks = 2;
+  s.jobs_per_task = 2;
+  s.time_limit = "00:10:00";
+  const scenarios::DatasetSlurmScripts x = scenarios::dataset_slurm_scripts(sw, d, s);
+  const std::string common = " --frames 20 --val-fraction 0.123456789 --out '" + (dir / "out dir").string() + "' --jobs 2 --quiet";
+  for (const std::string& line : std::vector<std::string>{"#SBATCH --array=0-1\n", "#SBATCH --cpus-per-task=2\n", "#SBATCH --time=00:10:00\n",
+                                                          "3 runs for 20 frames", common + " --shard \"${SLURM_ARRAY_TASK_ID}/2\" --timeout 60\n"})
+    EXPECT_NE(x.array.find(line), std::string::npos) << line << "\n" << x.array;
+  EXPECT_NE(x.assemble.find(common + " --timeout 60\n"), std::string::npos) << x.assemble;
+  EXPECT_EQ(x.assemble.find("--array"), std::string::npos);
+  EXPECT_EQ(x.assemble.find("--shard"), std::string::npos);
+  EXPECT_NE(x.assemble.find("#SBATCH --output=" + (dir / "out dir" / "slurm" / "assemble.log").string() + "\n"), std::string::npos);
+  // --no-submit writes both; no sbatch: an error, exit status 1; bad frames or tasks: thrown before anything is written.
+  s.submit = false;
+  EXPECT_EQ(scenarios::submit_dataset_to_slurm(sw, d, s), 0);
+  EXPECT_EQ(read_text(d.sweep.out_dir / "slurm" / "dataset.sbatch"), x.array);
+  EXPECT_EQ(read_text(d.sweep.out_dir / "slurm" / "assemble.sbatch"), x.assemble);
+  s.submit = true;
+  s.sbatch = dir / "no_sbatch_here";
+  EXPECT_EQ(scenarios::submit_dataset_to_slurm(sw, d, s), 1);
+  d.frames = 43;  // six runs give 42
+  EXPECT_THROW(scenarios::dataset_slurm_scripts(sw, d, s), scenarios::ScenarioError);
+  d.frames = 20;
+  s.array_tasks = 0;
+  EXPECT_THROW(scenarios::dataset_slurm_scripts(sw, d, s), std::invalid_argument);
+  // The command line: --slurm excludes --shard, its options need it.
+  const Cli c = run_cli("dataset " + (dir / "sweep.yaml").string() + " --frames 20 --out " + (dir / "o").string() + " --slurm --shard 0/2", dir);
+  EXPECT_NE(c.status, 0);
+  const Cli n = run_cli("dataset " + (dir / "sweep.yaml").string() + " --frames 20 --out " + (dir / "o").string() + " --array-tasks 2", dir);
+  EXPECT_NE(n.status, 0);
   fs::remove_all(dir);
 }
 

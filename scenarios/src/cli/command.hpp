@@ -9,6 +9,10 @@
 
 #include "rig_commands.hpp"
 
+namespace twinrig::scenarios {
+struct SlurmOptions;
+}
+
 namespace twinrig::cli {
 
 class Command {
@@ -28,6 +32,11 @@ std::unique_ptr<Command> bench_command();   // bench.cpp
 std::unique_ptr<Command> sweep_command();   // sweep.cpp
 std::unique_ptr<Command> merge_command();   // merge.cpp
 std::unique_ptr<Command> dataset_command(); // dataset.cpp
+
+/// --slurm and the options that need it (sweep.cpp), for the subcommands that submit job arrays;
+/// `wait_help` says what --wait does after the jobs. Returns the --slurm flag.
+CLI::Option* add_slurm_options(CLI::App& app, bool& slurm, scenarios::SlurmOptions& options, bool& no_submit,
+                               const std::string& wait_help);
 
 /// What the rig subcommands take from twin scenarios and twin runs in this build (scenario_hooks.cpp).
 ScenarioHooks scenario_hooks();

@@ -24,17 +24,7 @@ class Sweep : public Command {
     sweep->add_flag("--quiet", c_.options.quiet, "no progress lines");
     sweep->add_flag("--list,--dry-run", c_.list, "print the expansion (validated) and run nothing");
     sweep->add_flag("--check", c_.check, "exit status 1 when a run did not pass");
-    CLI::Option* slurm = sweep->add_flag("--slurm", c_.slurm, "submit a Slurm job array (sbatch) of --array-tasks shards");
-    scenarios::SlurmOptions& s = c_.slurm_options;
-    for (CLI::Option* o : {sweep->add_option("--array-tasks", s.array_tasks, "with --slurm: tasks of the array (default 1)"),
-                           sweep->add_flag("--wait", s.wait, "with --slurm: wait for the array (squeue polls), then merge"),
-                           sweep->add_option("--wait-timeout", s.wait_timeout_s, "with --wait: give up waiting after this many s (default 30 days)"),
-                           sweep->add_option("--partition", s.partition, "with --slurm: sbatch --partition"),
-                           sweep->add_option("--time-limit", s.time_limit, "with --slurm: sbatch --time per task, e.g. 02:00:00"),
-                           sweep->add_option("--sbatch-arg", s.sbatch_args, "with --slurm: one more #SBATCH option (repeatable), e.g. --account=x"),
-                           sweep->add_flag("--no-submit", no_submit_, "with --slurm: write the sbatch script and stop")})
-      o->needs(slurm);
-    slurm->excludes("--shard")->excludes("--list");
+    add_slurm_options(*sweep, c_.slurm, c_.slurm_options, no_submit_, "then merge")->excludes("--shard")->excludes("--list");
     return sweep;
   }
 
@@ -88,6 +78,19 @@ class Sweep : public Command {
 };
 
 }  // namespace
+
+CLI::Option* add_slurm_options(CLI::App& app, bool& slurm, scenarios::SlurmOptions& s, bool& no_submit, const std::string& wait_help) {
+  CLI::Option* flag = app.add_flag("--slurm", slurm, "submit a Slurm job array (sbatch) of --array-tasks shards");
+  for (CLI::Option* o : {app.add_option("--array-tasks", s.array_tasks, "with --slurm: tasks of the array (default 1)"),
+                         app.add_flag("--wait", s.wait, "with --slurm: wait for the jobs (squeue polls), " + wait_help),
+                         app.add_option("--wait-timeout", s.wait_timeout_s, "with --wait: give up waiting after this many s (default 30 days)"),
+                         app.add_option("--partition", s.partition, "with --slurm: sbatch --partition"),
+                         app.add_option("--time-limit", s.time_limit, "with --slurm: sbatch --time per task, e.g. 02:00:00"),
+                         app.add_option("--sbatch-arg", s.sbatch_args, "with --slurm: one more #SBATCH option (repeatable), e.g. --account=x"),
+                         app.add_flag("--no-submit", no_submit, "with --slurm: write the sbatch script(s) and stop")})
+    o->needs(flag);
+  return flag;
+}
 
 std::unique_ptr<Command> sweep_command() { return std::make_unique<Sweep>(); }
 

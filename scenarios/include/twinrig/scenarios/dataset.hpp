@@ -4,6 +4,7 @@
 // and a preview mosaic. Runs go through the sweep engine (resumable, shardable). Layout: docs/footage.md.
 #include <cstddef>
 #include <filesystem>
+#include <string>
 
 #include "twinrig/scenarios/sweep.hpp"
 
@@ -33,5 +34,20 @@ Sweep dataset_runs(const Sweep& sweep, long long frames);
 /// dataset in options.sweep.out_dir. @throws ScenarioError for bad options (as dataset_runs, and
 /// val_fraction outside [0, 1]), std::runtime_error when the folder cannot be written.
 DatasetTally make_dataset(const Sweep& sweep, const DatasetOptions& options);
+
+/// The two sbatch scripts of a dataset on Slurm (writes nothing): the array, whose task i records shard
+/// i/N (`twinrig dataset ... --shard i/N`), and the assembly (the same command without --shard, which
+/// records any run a task left unfinished and assembles). @throws as dataset_runs, and
+/// std::invalid_argument for bad array_tasks / jobs_per_task.
+struct DatasetSlurmScripts {
+  std::string array, assemble;
+};
+DatasetSlurmScripts dataset_slurm_scripts(const Sweep& sweep, const DatasetOptions& options, const SlurmOptions& slurm);
+
+/// Writes <out>/slurm/dataset.sbatch and assemble.sbatch, submits the array and then the assembly after
+/// it (--dependency=afterany), records <out>/slurm/submit.json (both job ids) and, with `wait`, polls
+/// squeue until both have left. @returns 0 when submitted (with wait: assembled), 1 when sbatch failed,
+/// the wait timed out or the assembly wrote no manifest.
+int submit_dataset_to_slurm(const Sweep& sweep, const DatasetOptions& options, const SlurmOptions& slurm);
 
 }  // namespace twinrig::scenarios
