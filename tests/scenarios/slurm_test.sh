@@ -36,7 +36,7 @@ cleanup() {
     kill -9 "$pid" 2>/dev/null || true
   done
   if [ $status -ne 0 ]; then
-    for f in "$tmp"/*.log "$tmp"/slurm_out/slurm/*.log "$tmp"/slurm_dataset/slurm/*.log; do [ -f "$f" ] && { echo "--- $f"; tail -n 20 "$f"; }; done >&2
+    for f in "$tmp"/*.log "$tmp"/slurm_out/slurm/*.log "$tmp"/slurm\ dataset/slurm/*.log; do [ -f "$f" ] && { echo "--- $f"; tail -n 20 "$f"; }; done >&2
   fi
   rm -rf "$tmp"
   exit $status
@@ -139,7 +139,8 @@ jq -r --arg wall "$(awk -v a="$start" -v b="$end" 'BEGIN { printf "%.1f", b - a 
 say "merged Slurm array equals the local sweep"
 
 # 5. A dataset on Slurm: 3 camera_table runs of 7 frames recorded by a 2-task array, then the assembly job
-# (after the array) makes the dataset; it equals the same dataset made locally.
+# (after the array) makes the dataset, in a folder with a space in its name; it equals the same dataset made
+# locally.
 cat >"$tmp/dataset.yaml" <<EOF
 name: slurm_dataset
 scenario: $src/scenarios/camera_table.yaml
@@ -150,15 +151,15 @@ timeout: 120
 EOF
 timeout 300 "$twinrig" dataset "$tmp/dataset.yaml" --frames 20 --val-fraction 0.5 --jobs 2 --out "$tmp/local_dataset" --quiet >/dev/null
 timeout 600 "$twinrig" dataset "$tmp/dataset.yaml" --frames 20 --val-fraction 0.5 --slurm --array-tasks 2 --jobs 1 --wait --wait-timeout 300 \
-  --out "$tmp/slurm_dataset" >"$tmp/dataset_submit.out"
+  --out "$tmp/slurm dataset" >"$tmp/dataset_submit.out"
 cat "$tmp/dataset_submit.out" >&2
-[ "$(jq '.frames' "$tmp/slurm_dataset/manifest.json")" = 21 ] || { say "expected 21 frames in the Slurm dataset's manifest"; exit 1; }
-[ "$(jq -r '.assemble_job_id' "$tmp/slurm_dataset/slurm/submit.json")" != null ] || { say "no assembly job in submit.json"; exit 1; }
-[ -f "$tmp/slurm_dataset/slurm/task_0.log" ] && [ -f "$tmp/slurm_dataset/slurm/task_1.log" ] && [ -f "$tmp/slurm_dataset/slurm/assemble.log" ] ||
+[ "$(jq '.frames' "$tmp/slurm dataset/manifest.json")" = 21 ] || { say "expected 21 frames in the Slurm dataset's manifest"; exit 1; }
+[ "$(jq -r '.assemble_job_id' "$tmp/slurm dataset/slurm/submit.json")" != null ] || { say "no assembly job in submit.json"; exit 1; }
+[ -f "$tmp/slurm dataset/slurm/task_0.log" ] && [ -f "$tmp/slurm dataset/slurm/task_1.log" ] && [ -f "$tmp/slurm dataset/slurm/assemble.log" ] ||
   { say "the array tasks' or the assembly's log is missing"; exit 1; }
 runs_of() { jq -S '[.runs[] | {id, seed, split, bop_scene, frames, parameters}]' "$1/manifest.json"; }
-diff <(runs_of "$tmp/local_dataset") <(runs_of "$tmp/slurm_dataset") >&2 || { say "the Slurm dataset's runs differ from the local one's"; exit 1; }
+diff <(runs_of "$tmp/local_dataset") <(runs_of "$tmp/slurm dataset") >&2 || { say "the Slurm dataset's runs differ from the local one's"; exit 1; }
 for f in coco_train.json coco_val.json bop/models/models_info.json bop/models/obj_000003.ply; do
-  cmp -s "$tmp/local_dataset/$f" "$tmp/slurm_dataset/$f" || { say "$f differs between the Slurm and the local dataset"; exit 1; }
+  cmp -s "$tmp/local_dataset/$f" "$tmp/slurm dataset/$f" || { say "$f differs between the Slurm and the local dataset"; exit 1; }
 done
 say "PASS: merged Slurm array equals the local sweep; the Slurm dataset equals the local one"

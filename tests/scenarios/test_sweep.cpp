@@ -527,7 +527,8 @@ TEST(Dataset, SlurmScriptsRecordOneShardPerTaskThenAssemble) {
   EXPECT_NE(x.assemble.find(common + " --timeout 60\n"), std::string::npos) << x.assemble;
   EXPECT_EQ(x.assemble.find("--array"), std::string::npos);
   EXPECT_EQ(x.assemble.find("--shard"), std::string::npos);
-  EXPECT_NE(x.assemble.find("#SBATCH --output=" + (dir / "out dir" / "slurm" / "assemble.log").string() + "\n"), std::string::npos);
+  // A folder with a space: the log path in double quotes (sbatch splits directives at spaces otherwise).
+  EXPECT_NE(x.assemble.find("#SBATCH --output=\"" + (dir / "out dir" / "slurm" / "assemble.log").string() + "\"\n"), std::string::npos);
   // --no-submit writes both; no sbatch: an error, exit status 1; bad frames or tasks: thrown before anything is written.
   s.submit = false;
   EXPECT_EQ(scenarios::submit_dataset_to_slurm(sw, d, s), 0);
@@ -539,6 +540,9 @@ TEST(Dataset, SlurmScriptsRecordOneShardPerTaskThenAssemble) {
   d.frames = 43;  // six runs give 42
   EXPECT_THROW(scenarios::dataset_slurm_scripts(sw, d, s), scenarios::ScenarioError);
   d.frames = 20;
+  d.sweep.out_dir = dir / "out\"dir";
+  EXPECT_THROW(scenarios::dataset_slurm_scripts(sw, d, s), std::invalid_argument);
+  d.sweep.out_dir = dir / "out dir";
   s.array_tasks = 0;
   EXPECT_THROW(scenarios::dataset_slurm_scripts(sw, d, s), std::invalid_argument);
   // The command line: --slurm excludes --shard, its options need it.

@@ -65,6 +65,10 @@ fs::path executable(const SweepOptions& o) { return o.executable.empty() ? this_
 // logging to <log_name>.log), then `exec` of the command, run from the current directory.
 std::string sbatch_script(const std::string& comment, const std::string& job_name, const fs::path& out, int array_tasks,
                           const std::string& log_name, const SlurmOptions& s, const std::string& command) {
+  // sbatch splits a directive at white space unless it is in double quotes, which it does not escape.
+  const std::string log = (out / "slurm" / (array_tasks > 0 ? "task_%a.log" : log_name + ".log")).string();
+  if (log.find_first_of("\"\n") != std::string::npos)
+    throw std::invalid_argument(out.string() + ": a Slurm job's folder cannot have a double quote or a newline in its path");
   std::ostringstream x;
   x << "#!/bin/bash\n"
     << "# " << comment << "\n"
@@ -72,7 +76,7 @@ std::string sbatch_script(const std::string& comment, const std::string& job_nam
   if (array_tasks > 0) x << "#SBATCH --array=0-" << array_tasks - 1 << "\n";
   x << "#SBATCH --ntasks=1\n"
     << "#SBATCH --cpus-per-task=" << s.jobs_per_task << "\n"
-    << "#SBATCH --output=" << (out / "slurm" / (array_tasks > 0 ? "task_%a.log" : log_name + ".log")).string() << "\n";
+    << "#SBATCH --output=\"" << log << "\"\n";
   if (!s.partition.empty()) x << "#SBATCH --partition=" << s.partition << "\n";
   if (!s.time_limit.empty()) x << "#SBATCH --time=" << s.time_limit << "\n";
   for (const auto& a : s.sbatch_args) x << "#SBATCH " << a << "\n";
