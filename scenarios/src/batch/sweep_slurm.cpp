@@ -50,10 +50,6 @@ fs::path find_program(const fs::path& name) {
   return {};
 }
 
-}  // namespace
-
-namespace {
-
 void check(const SlurmOptions& s) {
   if (s.array_tasks < 1 || s.array_tasks > 100000) throw std::invalid_argument("--array-tasks " + std::to_string(s.array_tasks) + ": expected 1..100000");
   if (s.jobs_per_task < 1 || s.jobs_per_task > 1024) throw std::invalid_argument("--jobs " + std::to_string(s.jobs_per_task) + ": expected 1..1024 per array task");
