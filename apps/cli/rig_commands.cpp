@@ -193,7 +193,7 @@ int validate_command(const RigCommands& c, const ScenarioHooks& hooks) {
   const fs::path out = c.out.empty() ? fs::path("renders") / "validate" / (c.task + "_" + c.validate_folder.filename().string()) : c.out;
   apps::ClassificationReport r;
   if (c.task == "gestures") {
-    r = apps::validate_gestures(c.validate_folder, params.gesture, c.masks ? out / "masks" : fs::path());
+    r = apps::validate_gestures(c.validate_folder, params.gesture, c.masks ? out / "masks" : fs::path(), c.background);
   } else {
     if (c.database.empty()) throw std::runtime_error("validate --task cards: --database DIR (the card faces, <label>.png) is required");
     // A printed deck's inks differ from any database's: darkest_channel unless a scenario or --grey says.
@@ -202,7 +202,20 @@ int validate_command(const RigCommands& c, const ScenarioHooks& hooks) {
     r = apps::validate_cards(c.validate_folder, c.database, params.database, params.recognition);
   }
   std::optional<apps::ClassificationReport> twin;
-  if (c.twin) twin = hooks.twin_run(c.validate_scenario, c.task, out / "twin");
+  ScenarioRef twin_scenario = c.validate_scenario;
+  if (c.match) {
+    // The twin under the folder's conditions, measured from its images alone (docs/validation.md).
+    if (c.task != "gestures") throw std::runtime_error("validate --match: only --task gestures measures a folder's conditions");
+    if (!c.twin) throw std::runtime_error("validate --match: the matched twin runs with --twin");
+    const apps::HandSetConditions conditions = apps::measure_hand_conditions(c.validate_folder, params.gesture, c.background);
+    std::cout << apps::format_conditions(conditions) << "  matched twin:";
+    for (const std::string& s : hooks.gesture_match(conditions)) {
+      twin_scenario.settings.push_back(s);
+      std::cout << " --set " << s;
+    }
+    std::cout << "\n";
+  }
+  if (c.twin) twin = hooks.twin_run(twin_scenario, c.task, out / "twin");
   std::cout << apps::format_report(r, twin ? &*twin : nullptr, c.worst);
   if (apps::write_miss_mosaic(r, c.validate_folder, out / "misses.png")) std::cout << "  mosaic of the misses -> " << (out / "misses.png").string() << "\n";
   return 0;
@@ -257,6 +270,8 @@ void add_rig_commands(CLI::App& app, RigCommands& c, bool with_scenarios) {
     v->add_option("--scenario", c.validate_scenario.file, "take the perception parameters from this twin scenario (gesture_counting or card_recognition)")
         ->check(CLI::ExistingFile);
     v->add_flag("--twin", c.twin, "with --scenario: also run that twin scenario and print its rates beside the real ones");
+    v->add_flag("--match", c.match, "gestures, with --twin: measure the folder's conditions from its images (size, wall, skin, hand "
+                                    "scale) and run the twin under them");
     v->add_option("--overlay", c.validate_scenario.overlays, "with --scenario: YAML merged over it (repeatable)");
     v->add_option("--set", c.validate_scenario.settings, "with --scenario: key.path=value (repeatable), e.g. task.perception.intensity_min=0.02");
   }
@@ -264,6 +279,8 @@ void add_rig_commands(CLI::App& app, RigCommands& c, bool with_scenarios) {
                                    "without --scenario) or luma")
       ->check(CLI::IsMember({"luma", "darkest_channel"}));
   v->add_flag("--masks", c.masks, "gestures: write the masks of every miss to <out>/masks/");
+  v->add_option("--background", c.background, "gestures: the fixed camera's frame of the empty scene (the photos' size)")
+      ->check(CLI::ExistingFile);
   v->add_option("--worst", c.worst, "misses listed (default 10)")->check(CLI::NonNegativeNumber);
 }
 

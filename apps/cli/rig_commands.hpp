@@ -41,6 +41,8 @@ struct ScenarioHooks {
   std::function<ValidationParams(const ScenarioRef&, const std::string& task)> validation_params;
   /// Runs the twin scenario into `out` and returns its per-class outcome for `task`.
   std::function<apps::ClassificationReport(const ScenarioRef&, const std::string& task, const std::filesystem::path& out)> twin_run;
+  /// The gesture_counting scenario's settings (key=value) that reproduce a hand set's measured conditions.
+  std::function<std::vector<std::string>(const apps::HandSetConditions&)> gesture_match;
 };
 
 /// The options of the rig subcommands, filled by CLI11.
@@ -77,7 +79,8 @@ struct RigCommands {
   double baseline_m = 0.075;
   int worst = 10;
   std::string grey;  // cards: grey conversion (luma, darkest_channel); empty: darkest_channel, or the scenario's
-  bool masks = false, twin = false;
+  bool masks = false, twin = false, match = false;
+  std::filesystem::path background;  ///< validate --background: the empty scene
   ScenarioRef validate_scenario;
 };
 

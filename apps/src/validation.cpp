@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <iomanip>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -164,18 +165,26 @@ void write_gesture_masks(const perception::ColourImage& rgb, const perception::G
 
 }  // namespace
 
-ClassificationReport validate_gestures(const fs::path& folder, const perception::GestureParams& params, const fs::path& masks_dir) {
+ClassificationReport validate_gestures(const fs::path& folder, const perception::GestureParams& params, const fs::path& masks_dir,
+                                       const fs::path& background) {
   perception::GestureParams p = params;
   if (!masks_dir.empty()) p.keep_debug = true;
   ClassificationReport report;
   report.task = "gestures";
   report.source = folder.string();
+  std::optional<perception::ColourImage> empty_scene;
+  if (!background.empty()) empty_scene = read_photo(background);
   for (const LabelledFile& row : read_labels_csv(folder)) {
-    if (row.label != kNoAnswer && !(is_number(row.label) && std::stoi(row.label) <= 5))
+    if (row.label != kNoAnswer && !(row.label.size() == 1 && is_number(row.label) && row.label[0] <= '5'))
       throw DatasetError((folder / "labels.csv").string() + ":" + std::to_string(row.line) + ": count '" + row.label +
                          "': expected 0-5 or 'none'");
     const perception::ColourImage photo = read_photo(folder / row.file);
-    const perception::GestureResult g = perception::count_fingers(photo, p);
+    const bool same_size = empty_scene && empty_scene->width == photo.width && empty_scene->height == photo.height;
+    if (empty_scene && !same_size)
+      throw DatasetError((folder / row.file).string() + ": " + std::to_string(photo.width) + "x" + std::to_string(photo.height) +
+                         ", the background frame " + background.string() + " is " + std::to_string(empty_scene->width) + "x" +
+                         std::to_string(empty_scene->height));
+    const perception::GestureResult g = perception::count_fingers(photo, p, same_size ? &*empty_scene : nullptr);
     ValidationCase c{row.file, row.label, g.hand_found ? std::to_string(g.fingers) : kNoAnswer, {}};
     if (!masks_dir.empty() && !c.correct()) write_gesture_masks(photo, g, masks_dir / (fs::path(row.file).stem().string() + ".png"));
     if (g.hand_found)
@@ -186,11 +195,113 @@ ClassificationReport validate_gestures(const fs::path& folder, const perception:
         const double fw = g.hand_width_px / 4.0;
         if (f.area_px < 0.3 * fw * fw) continue;  // specks
         c.detail += std::string(" [") + (f.counted ? "+" : "-") + " area " + fixed(f.area_px / (fw * fw), 2) + " reach " +
-                    fixed(f.reach_px / g.palm_radius_px, 2) + " out " + fixed(f.protrusion_px / fw, 2) + (f.wrist_side ? " wrist" : "") + (f.touches_border ? " border" : "") + "]";
+                    fixed(f.reach_px / g.palm_radius_px, 2) + " out " + fixed(f.protrusion_px / fw, 2) + (f.tips > 1 ? " tips " + std::to_string(f.tips) : "") + (f.wrist_side ? " wrist" : "") +
+                    (f.touches_border ? " border" : "") + "]";
       }
     report.cases.push_back(std::move(c));
   }
   return report;
+}
+
+namespace {
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(std::lround(q * (v.size() - 1)))];
+}
+
+}  // namespace
+
+HandSetConditions measure_hand_conditions(const fs::path& folder, const perception::GestureParams& params, const fs::path& background,
+                                          int min_hands) {
+  perception::GestureParams p = params;
+  p.keep_debug = true;  // the hand mask, to keep the wall's pixels apart from the hand's
+  HandSetConditions c;
+  c.source = folder.string();
+  std::optional<perception::ColourImage> empty_scene;
+  if (!background.empty()) empty_scene = read_photo(background);
+  std::map<std::pair<int, int>, int> sizes;
+  std::vector<double> wall[3], spread, radius;
+  std::vector<std::pair<double, std::array<double, 3>>> skins;  // (saturation, mean colour)
+  int at_border = 0;
+  for (const LabelledFile& row : read_labels_csv(folder)) {
+    const perception::ColourImage photo = read_photo(folder / row.file);
+    ++c.photos;
+    ++sizes[{photo.width, photo.height}];
+    const bool same_size = empty_scene && empty_scene->width == photo.width && empty_scene->height == photo.height;
+    const perception::GestureResult g = perception::count_fingers(photo, p, same_size ? &*empty_scene : nullptr);
+    if (!g.hand_found) continue;
+    ++c.hands;
+    radius.push_back(g.palm_radius_px / std::min(photo.width, photo.height));
+    // The hand's mean colour, and whether its skin reaches the border.
+    const int w = photo.width, h = photo.height;
+    std::array<double, 3> sum{};
+    long long n = 0;
+    bool border = false;
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        if (!g.hand_mask.at(u, v)) continue;
+        for (int k = 0; k < 3; ++k) sum[k] += photo.at(u, v, k);
+        ++n;
+        border = border || u == 0 || v == 0 || u == w - 1 || v == h - 1;
+      }
+    at_border += border;
+    std::array<double, 3> mean{};
+    for (int k = 0; k < 3; ++k) mean[k] = sum[k] / static_cast<double>(std::max(1LL, n));
+    const perception::Hsi hsi = perception::rgb_to_hsi(mean[0] / 255, mean[1] / 255, mean[2] / 255);
+    skins.emplace_back(hsi.s, mean);
+    // The wall: the border ring (3 % of the shorter side) outside the hand, or the background frame.
+    const perception::ColourImage& scene = same_size ? *empty_scene : photo;
+    const int ring = std::max(1, static_cast<int>(std::lround(0.03 * std::min(w, h))));
+    std::vector<double> grey;
+    std::array<double, 3> wsum{};
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        if ((u >= ring && u < w - ring && v >= ring && v < h - ring) || (!same_size && g.hand_mask.at(u, v))) continue;
+        for (int k = 0; k < 3; ++k) wsum[k] += scene.at(u, v, k);
+        grey.push_back((scene.at(u, v, 0) + scene.at(u, v, 1) + scene.at(u, v, 2)) / 3.0);
+      }
+    if (grey.empty()) continue;
+    for (int k = 0; k < 3; ++k) wall[k].push_back(wsum[k] / static_cast<double>(grey.size()));
+    spread.push_back(0.5 * (percentile(grey, 0.84) - percentile(grey, 0.16)));
+  }
+  if (c.hands < min_hands)
+    throw DatasetError(folder.string() + ": too small to measure its conditions (--match): " + std::to_string(c.hands) + " of " +
+                       std::to_string(c.photos) + " photos show a hand, at least " + std::to_string(min_hands) + " needed");
+  const auto common = std::max_element(sizes.begin(), sizes.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+  c.width = common->first.first, c.height = common->first.second;
+  for (int k = 0; k < 3; ++k) c.wall_srgb[k] = percentile(wall[k], 0.5);
+  c.wall_spread = percentile(spread, 0.5);
+  std::sort(skins.begin(), skins.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  const double qs[3] = {0.1, 0.5, 0.9};
+  for (int i = 0; i < 3; ++i) {
+    const auto& s = skins[static_cast<std::size_t>(std::lround(qs[i] * (skins.size() - 1)))];
+    c.skin_saturation[i] = s.first, c.skin_srgb[i] = s.second;
+    c.palm_radius[i] = percentile(radius, qs[i]);
+  }
+  c.skin_at_border = static_cast<double>(at_border) / c.hands;
+  return c;
+}
+
+std::string format_conditions(const HandSetConditions& c) {
+  std::ostringstream s;
+  const auto colour = [&](const std::array<double, 3>& x) {
+    s << "(" << fixed(x[0], 0) << ", " << fixed(x[1], 0) << ", " << fixed(x[2], 0) << ")";
+  };
+  s << "conditions of " << c.source << " (measured on " << c.hands << " of " << c.photos << " photos, from the images alone)\n";
+  s << "  image " << c.width << "x" << c.height << "; wall sRGB ";
+  colour(c.wall_srgb);
+  s << ", spread " << fixed(c.wall_spread, 1) << " levels\n  skin sRGB ";
+  for (int i = 0; i < 3; ++i) {
+    colour(c.skin_srgb[i]);
+    s << (i < 2 ? " / " : "");
+  }
+  s << " (saturation p10 / p50 / p90 " << fixed(c.skin_saturation[0], 3) << " / " << fixed(c.skin_saturation[1], 3) << " / "
+    << fixed(c.skin_saturation[2], 3) << ")\n  palm radius / shorter side p10 / p50 / p90 " << fixed(c.palm_radius[0], 3) << " / "
+    << fixed(c.palm_radius[1], 3) << " / " << fixed(c.palm_radius[2], 3) << "; skin reaching the border "
+    << fixed(100 * c.skin_at_border, 0) << " %\n";
+  return s.str();
 }
 
 std::string rank_name(const std::string& label) {

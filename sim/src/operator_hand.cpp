@@ -13,6 +13,8 @@ constexpr double kFingerCurled[3] = {1.50, 1.65, 1.10};
 // Thumb: swing about the palm normal (+ away from the fingers), then two flexions.
 constexpr double kThumbExtended[3] = {0.87, 0.10, 0.10};
 constexpr double kThumbFolded[3] = {-0.61, 0.50, 1.20};
+// The thumb folded over the curled fingers: swung less far across, bent less at its base, more at its tip.
+constexpr double kThumbOverFingers[3] = {-0.30, 0.95, 0.70};
 // Where hide() parks the hand: far below everything.
 constexpr double kParkingDepthM = -50.0;
 // Nails: this share of the skin colour, the rest a light pink (linear RGB).
@@ -140,7 +142,7 @@ void OperatorHand::show(int fingers_extended, const OperatorHandPose& pose, cons
   pose_ = pose;
   shown_ = fingers_extended;
   // Joint targets: thumb first, then index, middle, ring, little (joint_names() order).
-  for (int i = 0; i < 3; ++i) target_[i] = ext[0] ? kThumbExtended[i] : kThumbFolded[i];
+  for (int i = 0; i < 3; ++i) target_[i] = ext[0] ? kThumbExtended[i] : style.thumb_over_fingers ? kThumbOverFingers[i] : kThumbFolded[i];
   if (ext[0]) target_[0] += style.thumb_swing_rad;
   for (int f = 0; f < 4; ++f) {
     const double half = 0.5 * style.spread * finger_abduction_[f];

@@ -27,8 +27,11 @@ std::optional<perception::ColourImage> SimulatedWebcam::capture() {
 }
 
 SimulatedCardOperator::SimulatedCardOperator(MujocoWorld& world, std::string webcam, std::vector<std::string> wanted,
-                                             std::vector<CardPose> layout, std::uint64_t seed)
-    : world_(world), webcam_(std::move(webcam)), wanted_(std::move(wanted)), layout_(std::move(layout)), hand_(world), rng_(seed) {
+                                             std::vector<CardPose> layout, std::uint64_t seed, std::vector<int> first_showings)
+    : world_(world), webcam_(std::move(webcam)), wanted_(std::move(wanted)), first_showings_(std::move(first_showings)),
+      layout_(std::move(layout)), hand_(world), rng_(seed) {
+  for (int k : first_showings_)
+    if (k < -1 || k > 5) throw std::invalid_argument("SimulatedCardOperator: a first showing must be -1 or 0..5 fingers");
   place_cards(world_, {});
   hand_.hide();
 }
@@ -41,6 +44,7 @@ void SimulatedCardOperator::ask_for_card(const std::vector<std::string>& numbere
   const auto it = std::find(numbered_labels.begin(), numbered_labels.end(), r.wanted);
   if (!r.wanted.empty() && it != numbered_labels.end() && it - numbered_labels.begin() < 5)
     r.fingers_shown = static_cast<int>(it - numbered_labels.begin()) + 1;
+  if (requests_.size() < first_showings_.size()) r.first_showing = first_showings_[requests_.size()];
   requests_.push_back(r);
   raise_hand(requests_.back());
 }
@@ -57,7 +61,7 @@ void SimulatedCardOperator::raise_hand(Request& r) {
   const double up = -0.04 + 0.02 * rng_.uniform(-1.0, 1.0), roll = 0.3 * rng_.uniform(-1.0, 1.0);
   const OperatorHandPose pose = hand_facing_camera(world_, webcam_, distance, right, up, roll);
   if (r.times_shown++ == 0) r.skin = rng_.below(kSkinTones.size());
-  hand_.show(r.fingers_shown, pose, kSkinTones[r.skin]);
+  hand_.show(r.times_shown == 1 && r.first_showing >= 0 ? r.first_showing : r.fingers_shown, pose, kSkinTones[r.skin]);
 }
 
 void SimulatedCardOperator::end_request() { hand_.hide(); }

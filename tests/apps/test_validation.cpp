@@ -104,6 +104,10 @@ TEST(Validation, GestureReportCountsRatesConfusionAndMisses) {
 
   write(d / "labels.csv", "file,count\nhand_1.png,seven\n");
   EXPECT_THROW(apps::validate_gestures(d), apps::DatasetError);
+  write(d / "labels.csv", "file,count\nhand_1.png,99999999999\n");  // too large for an int: a dataset error too
+  EXPECT_THROW(apps::validate_gestures(d), apps::DatasetError);
+  write(d / "labels.csv", "file,count\nhand_1.png,1\n");
+  EXPECT_THROW(apps::validate_gestures(d, {}, {}, d / "missing_background.png"), apps::DatasetError);
   fs::remove_all(d);
 }
 
@@ -127,14 +131,22 @@ TEST(Validation, DepthStepsOfAQuantisedRampFollowTheFocalLength) {
 }
 
 // The real sets: the targets of the sim-to-real work (docs/validation.md).
-TEST(RealData, FingerCountingOnHandsPlainWall) {
-  const fs::path set = kReal / "hands_plain_wall";
+// One parameter set (the defaults) on every shared hand set: >= 90 % each, every count >= 80 %.
+void expect_finger_counting_holds(const fs::path& set, const fs::path& background = {}) {
   if (!fs::exists(set / "labels.csv")) GTEST_SKIP() << set << " is absent: real hand photos not checked";
-  const apps::ClassificationReport r = apps::validate_gestures(set);
+  const apps::ClassificationReport r = apps::validate_gestures(set, {}, {}, background);
   std::cout << apps::format_report(r, nullptr, 20);
   EXPECT_GE(r.overall_rate(), 0.90);
   for (const auto& c : r.classes()) EXPECT_GE(r.rate(c), 0.80) << "count " << c;
 }
+
+TEST(RealData, FingerCountingOnHandsPlainWall) { expect_finger_counting_holds(kReal / "hands_plain_wall"); }
+
+TEST(RealData, FingerCountingOnHandsPlainWallWithItsBackgroundFrame) {
+  expect_finger_counting_holds(kReal / "hands_plain_wall", kReal / "hands_plain_wall" / "background.jpg");
+}
+
+TEST(RealData, FingerCountingOnHandsManyPeople) { expect_finger_counting_holds(kReal / "hands_many_people"); }
 
 // Card rank on the real photos: CardRecognition.RealPhotosRankRateWithTheEnglishPattern (perception tests).
 

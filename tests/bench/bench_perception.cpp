@@ -133,12 +133,12 @@ void BM_CountFingers(benchmark::State& state) {
 }
 BENCHMARK(BM_CountFingers)->Unit(benchmark::kMillisecond);
 
-// The skin mask alone (eq. 8 and 9 on every pixel).
-void BM_SkinMask(benchmark::State& state) {
+// The paper's skin test alone (eq. 8 and 9 on every pixel of the full frame).
+void BM_HsiSkinMask(benchmark::State& state) {
   const ColourImage img = hand_frame();
-  for (auto _ : state) benchmark::DoNotOptimize(skin_mask(img));
+  for (auto _ : state) benchmark::DoNotOptimize(hsi_skin_mask(img));
 }
-BENCHMARK(BM_SkinMask)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_HsiSkinMask)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

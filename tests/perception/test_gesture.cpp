@@ -156,8 +156,8 @@ TEST(SkinMask, EqualsEq8AndEq9PixelByPixel) {
            {0.4, 0.6, 180}, {0.45, 0.46, 180}, {0.05, 0.3, 0}, {0.7, 0.99, 0}, {0.0, 1.0, 180}, {0.5, 0.52, 90}}) {
     GestureParams p;
     p.hue_min = lo, p.hue_max = hi, p.hue_offset_deg = offset;
-    p.smoothing_sigma_px = 0;  // the test is per pixel
-    const Image<std::uint8_t> m = skin_mask(img, p);
+    p.smoothing_sigma = 0;  // the test is per pixel
+    const Image<std::uint8_t> m = hsi_skin_mask(img, p);
     int mismatches = 0, skin = 0;
     for (int v = 0; v < img.height; ++v)
       for (int u = 0; u < img.width; ++u) {
@@ -206,8 +206,9 @@ TEST(FingerCount, AnySubsetOfFingersCounts) {
   }
 }
 
-TEST(FingerCount, ForearmIsNotAFingerAndWithoutTheBorderRuleItWouldBe) {
-  // A forearm no wider than a finger leaves through the image border; the border rule drops it.
+TEST(FingerCount, ForearmIsNotAFingerAndWithoutTheWristRuleItWouldBe) {
+  // A forearm no wider than a finger leaves through the image border; the wrist-side rule drops it, and
+  // so does the border rule on its own.
   cv::Mat m = cv::Mat::zeros(kH, kW, CV_8UC1);
   cv::circle(m, cv::Point(320, 200), 40, 255, cv::FILLED);
   bar(m, cv::Point2d(320, 200), cv::Point2d(0, 1), 1000, 16);
@@ -215,10 +216,74 @@ TEST(FingerCount, ForearmIsNotAFingerAndWithoutTheBorderRuleItWouldBe) {
   std::copy(m.data, m.data + kW * kH, mask.data.begin());
   GestureParams p;
   EXPECT_EQ(count_fingers_in_mask(mask, p).fingers, 0);
-  p.ignore_border_components = false;
-  EXPECT_EQ(count_fingers_in_mask(mask, p).fingers, 0) << "the wrist-side rule alone also drops it";
   p.wrist_side_deg = 0;
   EXPECT_EQ(count_fingers_in_mask(mask, p).fingers, 1);
+  p.ignore_border_components = true;
+  EXPECT_EQ(count_fingers_in_mask(mask, p).fingers, 0) << "the border rule alone also drops it";
+}
+
+TEST(FingerCount, AFingerCutByTheBorderAwayFromTheWristCounts) {
+  // A hand filling the frame: the forearm leaves at the bottom, the index finger is cut by the top border.
+  cv::Mat m = cv::Mat::zeros(kH, kW, CV_8UC1);
+  const cv::Point2d c(320, 200);
+  cv::circle(m, cv::Point(320, 200), 60, 255, cv::FILLED);
+  bar(m, c, cv::Point2d(0, 1), 1000, 80);                        // forearm
+  bar(m, c, cv::Point2d(0, -1), 400, 27);                        // index, through the top border
+  bar(m, c, cv::Point2d(std::sin(0.6), -std::cos(0.6)), 170, 27);  // middle, inside the image
+  Image<std::uint8_t> mask(kW, kH, 1, 0);
+  std::copy(m.data, m.data + kW * kH, mask.data.begin());
+  GestureParams p;
+  const GestureResult r = count_fingers_in_mask(mask, p);
+  EXPECT_EQ(r.fingers, 2);
+  EXPECT_NEAR(r.forearm_direction.y(), 1.0, 0.02) << "the forearm's run of border pixels, not the finger's";
+  p.ignore_border_components = true;
+  EXPECT_EQ(count_fingers_in_mask(mask, p).fingers, 1);
+}
+
+TEST(FingerCount, FingersHeldTogetherCountByTheirTips) {
+  // Index and middle side by side, overlapping at the knuckles and 4 degrees apart, so that they part
+  // a little beyond the palm: one component of F_R with two tips.
+  for (double radius : {20.0, 45.0}) {
+    cv::Mat m = cv::Mat::zeros(kH, kW, CV_8UC1);
+    const cv::Point2d c(320, 300);
+    cv::circle(m, cv::Point(320, 300), static_cast<int>(radius), 255, cv::FILLED);
+    bar(m, c, cv::Point2d(0, 1), 1000, 1.3 * radius);
+    const double width = 0.45 * radius;
+    for (double side : {-1.0, 1.0}) {
+      const double a = side * 2.0 * std::numbers::pi / 180.0;
+      bar(m, c + cv::Point2d(side * 0.4 * width, 0), cv::Point2d(std::sin(a), -std::cos(a)), 3.0 * radius, width);
+    }
+    Image<std::uint8_t> mask(kW, kH, 1, 0);
+    std::copy(m.data, m.data + kW * kH, mask.data.begin());
+    GestureParams p;
+    const GestureResult r = count_fingers_in_mask(mask, p);
+    EXPECT_EQ(r.fingers, 2) << radius;
+    int components = 0;
+    for (const auto& f : r.candidates) components += f.counted;
+    EXPECT_EQ(components, 1) << "the two fingers are one component of F_R";
+    p.split_min_tip = 0;
+    EXPECT_EQ(count_fingers_in_mask(mask, p).fingers, 1) << radius;
+  }
+}
+
+TEST(FingerCount, SizesAreRelativeToTheImageAndTheHand) {
+  // The same hands in a 100 x 75 crop as in 640 x 480: every size is a fraction of the image or of the
+  // palm, so the count holds (an area filter of 1500 px would reject the whole hand here).
+  for (int k = 0; k <= 5; ++k) {
+    SyntheticHand s;
+    s.radius = 60;
+    s.fingers = natural(k);
+    s.knuckles = k == 0;
+    const Image<std::uint8_t> big = draw(s);
+    cv::Mat small;
+    cv::resize(cv::Mat(kH, kW, CV_8UC1, const_cast<std::uint8_t*>(big.data.data())), small, cv::Size(100, 75), 0, 0, cv::INTER_AREA);
+    Image<std::uint8_t> mask(100, 75, 1, 0);
+    for (int i = 0; i < 100 * 75; ++i) mask.data[i] = small.data[i] >= 128 ? 255 : 0;
+    const GestureResult r = count_fingers_in_mask(mask);
+    ASSERT_TRUE(r.hand_found) << k;
+    EXPECT_LT(r.hand_area_px, 1500);
+    EXPECT_EQ(r.fingers, k);
+  }
 }
 
 TEST(FingerCount, ForearmPiecesOnTheWristSideAreNotFingers) {
@@ -245,6 +310,7 @@ TEST(FingerCount, ForearmPiecesOnTheWristSideAreNotFingers) {
   for (const auto& f : r.candidates) wrist += f.wrist_side && !f.touches_border && f.area_px > 100;
   EXPECT_EQ(wrist, 1) << "the forearm piece between the palm and the gap";
   p.wrist_side_deg = 0;
+  p.ignore_border_components = true;
   EXPECT_EQ(count_fingers_in_mask(mask, p).fingers, 4);
 }
 
@@ -320,7 +386,86 @@ TEST(AreaFilter, RemovesSmallSkinColouredBlobsAndKeepsTheHand) {
     }
     EXPECT_EQ(r.hand_mask.at(320, 240), 255);
     // Without the filter threshold the largest component is still the hand: no blob outweighs it.
-    p.min_hand_area_px = 1;
+    p.min_hand_area = 1e-6;
     EXPECT_EQ(count_fingers(rgb, p).fingers, 3);
   }
+}
+
+namespace {
+
+// A colour image of `mask`: `inside(u, v)` colours the hand, the rest is `wall`; per-pixel noise of
+// `noise` levels (uniform, deterministic) on every channel.
+template <class Colour>
+ColourImage paint(const Image<std::uint8_t>& mask, Colour inside, std::array<int, 3> wall, int noise) {
+  ColourImage rgb(mask.width, mask.height, 3);
+  std::uint32_t x = 2463534242u;
+  for (int v = 0; v < mask.height; ++v)
+    for (int u = 0; u < mask.width; ++u) {
+      const std::array<int, 3> c = mask.at(u, v) ? inside(u, v) : wall;
+      for (int k = 0; k < 3; ++k) {
+        x ^= x << 13, x ^= x >> 17, x ^= x << 5;
+        const int n = noise ? static_cast<int>(x % (2 * noise + 1)) - noise : 0;
+        rgb.at(u, v, k) = static_cast<std::uint8_t>(std::clamp(c[k] + n, 0, 255));
+      }
+    }
+  return rgb;
+}
+
+}  // namespace
+
+TEST(SkinMask, LightUnsaturatedSkinBeforeABrightWallIsFoundFromTheImagesOwnStatistics) {
+  // The palm and forearm pass eq. 9 (S = 0.15); the fingers, lit more, are lighter and less saturated
+  // (S = 0.095 < 0.1): under sensor noise only scattered pixels of them pass the paper's test. Refined
+  // from the palm's own colours against the white wall's, the fingers are skin.
+  SyntheticHand s;
+  s.radius = 45;
+  s.fingers = natural(3);
+  const Image<std::uint8_t> hand = draw(s);
+  const auto colour = [&](int u, int v) {
+    const double d = std::hypot(u - s.centre.x, v - s.centre.y);
+    return d < 1.3 * s.radius || v > s.centre.y ? std::array<int, 3>{205, 165, 145} : std::array<int, 3>{222, 195, 180};
+  };
+  const ColourImage rgb = paint(hand, colour, {240, 242, 246}, 8);
+  GestureParams p;
+  p.smoothing_sigma = 0;
+  p.adapt_skin = false;
+  const GestureResult paper = count_fingers(rgb, p);
+  EXPECT_LT(paper.fingers, 3) << "the paper's test alone loses fingers";
+  p.adapt_skin = true;
+  EXPECT_EQ(count_fingers(rgb, p).fingers, 3);
+  p.keep_debug = true;
+  p.working_size = 0;  // the masks at full resolution, pixel for pixel
+  const GestureResult r = count_fingers(rgb, p);
+  EXPECT_TRUE(r.skin_adapted);
+  EXPECT_EQ(r.fingers, 3);
+  int wrong = 0;
+  for (std::size_t i = 0; i < hand.data.size(); ++i) wrong += (r.skin_mask.data[i] != 0) != (hand.data[i] != 0);
+  EXPECT_LT(wrong, static_cast<int>(0.02 * std::count(hand.data.begin(), hand.data.end(), 255)));
+}
+
+TEST(FingerCount, TheWristAboveASleeveIsNotAFinger) {
+  // Two fingers, the bare wrist, then a navy sleeve to the bottom border: the skin does not reach the
+  // border, so only the foreground (the sleeve is unlike the wall) tells where the arm leaves the image.
+  SyntheticHand s;
+  s.radius = 45;
+  s.fingers = natural(2);
+  s.forearm = false;
+  Image<std::uint8_t> hand = draw(s);
+  cv::Mat m(kH, kW, CV_8UC1, hand.data.data());
+  bar(m, s.centre, cv::Point2d(0, 1), 2.4 * s.radius, 0.8 * s.radius);          // the wrist
+  cv::Mat sleeve = cv::Mat::zeros(kH, kW, CV_8UC1);
+  bar(sleeve, s.centre + cv::Point2d(0, 2.4 * s.radius), cv::Point2d(0, 1), 1000, 1.6 * s.radius);
+  Image<std::uint8_t> arm(kW, kH, 1, 0);
+  std::copy(sleeve.data, sleeve.data + kW * kH, arm.data.begin());
+  for (std::size_t i = 0; i < arm.data.size(); ++i) arm.data[i] = arm.data[i] || hand.data[i] ? 255 : 0;
+  const auto colour = [&](int u, int v) { return hand.at(u, v) ? std::array<int, 3>{170, 110, 80} : std::array<int, 3>{30, 40, 90}; };
+  const ColourImage rgb = paint(arm, colour, {120, 125, 118}, 3);
+  GestureParams p;
+  const GestureResult r = count_fingers(rgb, p);
+  EXPECT_TRUE(r.skin_adapted);
+  EXPECT_TRUE(r.forearm_found);
+  EXPECT_NEAR(r.forearm_direction.y(), 1.0, 0.02);
+  EXPECT_EQ(r.fingers, 2);
+  p.adapt_skin = false;  // no foreground: the hand does not reach the border and the wrist counts
+  EXPECT_EQ(count_fingers(rgb, p).fingers, 3);
 }

@@ -52,37 +52,46 @@ TEST(GestureCounting, TwentyFourRendersAllCountedRight) {
   EXPECT_FALSE(r.passed()) << "24 renders are below the file's gesture.renders >= 200 criterion";
 }
 
-TEST(GestureCounting, TheRealisticWebcamMissesSomeAsARealOneDoes) {
-  // The shipped webcam model (exposure loop, noise, MJPEG): the same 48 renders as through the ideal
-  // camera, now with the real kinds of miss, at the rig's targets (>= 90 % on 240 renders, seeds 1-3).
-  // The skinned hand's hard poses (back of the hand, a little finger close to the area threshold) can
-  // miss through the ideal camera too (47 of these 48), so the ideal camera is near perfect, not perfect.
+TEST(GestureCounting, TheRealisticWebcamMeetsTheRigsTarget) {
+  // The shipped webcam model (exposure loop, noise, MJPEG) and an ideal camera on the same 48 renders:
+  // both at the rig's target (>= 90 %). Bounds from the target, not from today's count.
   const auto ideal = run(48, 2, "ideal48"), real = run(48, 2, "real48", false, true);
   ASSERT_TRUE(ideal.error.empty()) << ideal.error;
   ASSERT_TRUE(real.error.empty()) << real.error;
-  EXPECT_GE(ideal.metrics.at("gesture.accuracy"), 0.95);
-  EXPECT_LT(real.metrics.at("gesture.accuracy"), 1.0);
-  EXPECT_LE(real.metrics.at("gesture.accuracy"), ideal.metrics.at("gesture.accuracy"));
-  EXPECT_GE(real.metrics.at("gesture.accuracy"), 0.8);
+  EXPECT_EQ(real.metrics.at("gesture.renders"), 48);
+  EXPECT_GE(ideal.metrics.at("gesture.accuracy"), 0.9);
+  EXPECT_GE(real.metrics.at("gesture.accuracy"), 0.9);
 }
 
 TEST(GestureCounting, DistractorsAreSeenAndRejected) {
-  // Without webcam noise the only skin components besides the hand are the distractor discs: each one
-  // shown must appear (a few may overlap one another) and be rejected by the area filter.
-  scenarios::ScenarioOverrides o;
-  o.settings = {"task.renders=12", "duration=0.12", "task.colour_noise=0", "task.mosaic.tiles=0",
-                "task.webcam.photometric.enabled=false"};
-  const auto sc = scenarios::load_scenario(kScenario, o);
-  const fs::path out = fs::temp_directory_path() / ("twinrig_gesture_distractors_" + std::to_string(::getpid()));
-  const auto r = scenarios::run_scenario(sc, {out, false, false, 5});
-  fs::remove_all(out);
-  ASSERT_TRUE(r.error.empty()) << r.error;
-  const double shown = r.metrics.at("gesture.distractors_shown"), rejected = r.metrics.at("gesture.components_rejected");
+  // Without webcam noise the only skin components besides the hand are the distractor discs: under the
+  // paper's skin test each one shown must appear (a few may overlap one another) and be rejected by the
+  // area filter. The skin test refined from the hand's own colours sees fewer (discs of another tone are
+  // not this hand's skin) and counts as well.
+  const auto distractors = [](bool adapt) {
+    scenarios::ScenarioOverrides o;
+    o.settings = {"task.renders=12", "duration=0.12", "task.colour_noise=0", "task.mosaic.tiles=0",
+                  "task.webcam.photometric.enabled=false"};
+    // The paper's test at full resolution (its components are the discs'); the shipped counter as it is.
+    if (!adapt) o.settings.insert(o.settings.end(), {"task.perception.adapt_skin=false", "task.perception.working_size=0"});
+    const auto sc = scenarios::load_scenario(kScenario, o);
+    const fs::path out = fs::temp_directory_path() / ("twinrig_gesture_distractors_" + std::to_string(::getpid()));
+    const auto r = scenarios::run_scenario(sc, {out, false, false, 5});
+    fs::remove_all(out);
+    return r;
+  };
+  const auto paper = distractors(false), adapted = distractors(true);
+  ASSERT_TRUE(paper.error.empty()) << paper.error;
+  ASSERT_TRUE(adapted.error.empty()) << adapted.error;
+  const double shown = paper.metrics.at("gesture.distractors_shown"), rejected = paper.metrics.at("gesture.components_rejected");
   EXPECT_GT(shown, 12);
   EXPECT_GE(rejected, 0.8 * shown);
   EXPECT_LE(rejected, shown);
-  // The distractors cost no count; the skinned hand's hard poses may (11 of these 12 through an ideal camera).
-  EXPECT_GE(r.metrics.at("gesture.accuracy"), 0.9);
+  EXPECT_EQ(adapted.metrics.at("gesture.distractors_shown"), shown);
+  EXPECT_LE(adapted.metrics.at("gesture.components_rejected"), rejected);
+  // The distractors cost no count (the skinned hand's hard poses may: at most one of these 12).
+  EXPECT_GE(paper.metrics.at("gesture.accuracy"), 11.0 / 12.0);
+  EXPECT_GE(adapted.metrics.at("gesture.accuracy"), 11.0 / 12.0);
 }
 
 TEST(GestureCounting, SameSeedSameMetrics) {
@@ -98,7 +107,7 @@ TEST(GestureCounting, BadKeysAreClearErrors) {
   EXPECT_NE(load_error({"task.backgrounds=[[0.5, 0.4, 1.5]]"}).find("components must be numbers in [0, 1]"), std::string::npos);
   EXPECT_NE(load_error({"task.randomise.distance_max=0.2"}).find("task.randomise.distance_max: must not be below distance_min"),
             std::string::npos);
-  EXPECT_NE(load_error({"task.randomise.spread_max=0.5"}).find("task.randomise.spread_max: must not be below spread_min"),
+  EXPECT_NE(load_error({"task.randomise.spread_max=0.3"}).find("task.randomise.spread_max: must not be below spread_min"),
             std::string::npos);
   EXPECT_NE(load_error({"task.randomise.thumb_swing_max_deg=-10"}).find("task.randomise.thumb_swing_max_deg: must not be below"),
             std::string::npos);

@@ -40,17 +40,32 @@ TEST(PickAndPlaceScenario, CalibratesRecognisesCountsPicksAndPlaces) {
   EXPECT_LT(m.at("placement.error_mm.max"), 3.0);
   EXPECT_TRUE(fs::exists(out / "cards_labelled.png"));
   EXPECT_TRUE(fs::exists(out / "gesture_1.png"));
-  // Seed 1's second wish (three fingers) reads 5 at its first showing through the webcam model: a count
-  // that names no numbered card, so the program asks again and reads 3 (gesture_2_2.png).
-  EXPECT_EQ(m.at("gesture.asked_again"), 1);
+  fs::remove_all(out);
+}
+
+namespace {
+// The paper's two wishes, the second shown first as a fist (a slip the program must ask again about).
+const std::string kSecondWishSlips = "task.picks=[{card: KD, place: [-0.12, 0.15]}, {card: JS, place: [-0.15, -0.10], first_showing: 0}]";
+}  // namespace
+
+TEST(PickAndPlaceScenario, ACountThatNamesNoCardIsAskedAgain) {
+  const fs::path out = fs::temp_directory_path() / ("twinrig_pick_and_place_again_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  const auto sc = scenarios::load_scenario(kScenario, {{}, {kSecondWishSlips}});
+  const auto r = scenarios::run_scenario(sc, {out, false, false, std::nullopt});
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  EXPECT_TRUE(r.passed());
+  // The fist counts 0, which names no card: the program asks again and reads the number (gesture_2_2.png).
+  EXPECT_GE(r.metrics.at("gesture.asked_again"), 1);
   EXPECT_TRUE(fs::exists(out / "gesture_2_2.png"));
+  EXPECT_EQ(r.metrics.at("picks.held"), 2);
   fs::remove_all(out);
 }
 
 TEST(PickAndPlaceScenario, WithoutAskingAgainTheMisreadWishIsLost) {
   const fs::path out = fs::temp_directory_path() / ("twinrig_pick_and_place_once_" + std::to_string(::getpid()));
   fs::remove_all(out);
-  const auto sc = scenarios::load_scenario(kScenario, {{}, {"task.gesture_attempts=1"}});
+  const auto sc = scenarios::load_scenario(kScenario, {{}, {"task.gesture_attempts=1", kSecondWishSlips}});
   const auto r = scenarios::run_scenario(sc, {out, false, false, std::nullopt});
   ASSERT_TRUE(r.error.empty()) << r.error;
   EXPECT_FALSE(r.passed());
@@ -92,7 +107,7 @@ TEST(PickAndPlaceScenario, CardsCommandReadsTheRecordedSurveyAndAGesture) {
   EXPECT_TRUE(fs::exists(out / "cards" / "cards_labelled.png"));
   // A gesture image: the count and the card it names (exit 0), or "no numbered card" (exit 1).
   const auto [text, status] = shell(bin + " cards " + (out / "run").string() + " --scenario " + kScenario.string() +
-                                    " --frame 140 --webcam-file " + (out / "run" / "gesture_2_2.png").string() + " --out " + (out / "cards").string());
+                                    " --frame 140 --webcam-file " + (out / "run" / "gesture_2.png").string() + " --out " + (out / "cards").string());
   EXPECT_NE(text.find("counted "), std::string::npos) << text;
   EXPECT_TRUE(status == 0 || status == 1) << text;
   EXPECT_TRUE(fs::exists(out / "cards" / "gesture_1.png"));
@@ -104,6 +119,7 @@ TEST(PickAndPlaceScenario, CardsCommandReadsTheRecordedSurveyAndAGesture) {
 
 TEST(PickAndPlaceScenario, BadTaskKeysNameTheKey) {
   EXPECT_NE(error_of({"task.picks=[{card: QC, place: [0, 0]}]"}).find("not in cards_on_table"), std::string::npos);
+  EXPECT_NE(error_of({"task.picks=[{card: KD, place: [0, 0], first_showing: 7}]"}).find("first_showing"), std::string::npos);
   EXPECT_NE(error_of({"task.calibration.poses=[[0, 0, -0.3]]"}).find("calibration.poses"), std::string::npos);
   EXPECT_NE(error_of({"task.card_database=nowhere"}).find("task.card_database"), std::string::npos);
   EXPECT_NE(error_of({"task.cards_on_table=[KH, KH]"}).find("listed twice"), std::string::npos);

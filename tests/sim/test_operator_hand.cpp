@@ -86,6 +86,31 @@ TEST(OperatorHand, PoseHoldsWhilePhysicsStepsAndRenderCountsK) {
   EXPECT_FALSE(perception::count_fingers(f.colour).hand_found);
 }
 
+TEST(OperatorHand, TheFoldedThumbLiesAcrossThePalmOrOverTheCurledFingers) {
+  // The two folds of a thumb that is not shown: its tip in another place (over the curled fingers it is
+  // farther up the hand, towards the fingers), and either way no finger.
+  sim::MujocoWorld world(kModels / "gesture_stage.xml");
+  sim::OperatorHand hand(world);
+  sim::RgbdRenderer renderer(world, "webcam", webcam());
+  const int thumb_tip = world.id(mjOBJ_BODY, "operator_thumb_2"), palm = world.id(mjOBJ_BODY, "operator_hand");
+  for (int k : {0, 1, 3}) {
+    std::array<Eigen::Vector3d, 2> tip;
+    for (bool over : {false, true}) {
+      sim::OperatorHandStyle style;
+      style.thumb_over_fingers = over;
+      hand.show(k, sim::hand_facing_camera(world, "webcam", 0.45, 0.0, -0.02, 0.1), {0.65, 0.45, 0.32}, style);
+      const mjData* d = world.data();
+      const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> r_palm(d->xmat + 9 * palm);
+      tip[over] = r_palm.transpose() * (Eigen::Vector3d(d->xpos + 3 * thumb_tip) - Eigen::Vector3d(d->xpos + 3 * palm));
+      sim::IdealFrame f;
+      renderer.render(f);
+      EXPECT_EQ(perception::count_fingers(f.colour).fingers, k) << "k " << k << (over ? ", thumb over the fingers" : ", thumb across the palm");
+    }
+    EXPECT_GT((tip[1] - tip[0]).norm(), 0.01) << "k " << k;
+    EXPECT_GT(tip[1].z(), tip[0].z()) << "over the fingers, the tip is farther along the hand";
+  }
+}
+
 TEST(OperatorHand, IncludedInAnotherSceneTouchesNothing) {
   // A scene in degrees with a falling box right through the hand: no contact, pose kept.
   const auto dir = std::filesystem::temp_directory_path() / ("twinrig_operator_hand_" + std::to_string(::getpid()));

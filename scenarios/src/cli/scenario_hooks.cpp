@@ -1,7 +1,9 @@
 // What the rig subcommands (apps/cli: characterise, validate) take from twin scenarios and twin runs.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include "cli/command.hpp"
 #include "twinrig/scenarios/runner.hpp"
@@ -38,7 +40,50 @@ apps::ClassificationReport twin_report(const scenarios::Report& run, const std::
   return r;
 }
 
-// What the rig subcommands take from twin scenarios in this build.
+// The twin's palm half-width as the counter measures it (distance-transform maximum x distance / focal
+// length, 0.043-0.048 m over the scenario's renders): turns a measured palm radius into a distance.
+constexpr double kTwinPalmRadiusM = 0.045;
+constexpr double kWebcamFx640 = 554.0;
+constexpr double kPlainWallSpread = 8.0;  // levels: a border brighter or darker than this within a photo is not a plain wall  // the scenario's webcam at 640 px: 60 deg across
+
+std::string number(double v) {
+  std::ostringstream s;
+  s.precision(4);
+  s << v;
+  return s.str();
+}
+
+// sRGB (0-255) to linear albedo (0-1), clamped to what a painted or skin surface reflects.
+std::string linear_colour(const std::array<double, 3>& srgb) {
+  std::string out = "[";
+  for (int k = 0; k < 3; ++k) {
+    const double c = srgb[k] / 255.0;
+    const double lin = c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
+    out += (k ? ", " : "") + number(std::clamp(lin, 0.02, 0.95));
+  }
+  return out + "]";
+}
+
+// The gesture_counting settings for a hand set's conditions: the webcam at the photos' size with the
+// scenario's field of view, distances that give the measured palm radii, the measured wall (plain, as a
+// painted wall) and skin, the share of bare arms and hands cut by the border; no distractors before a
+// plain wall.
+std::vector<std::string> gesture_match_settings(const apps::HandSetConditions& c) {
+  const double fx = kWebcamFx640 * c.width / 640.0, shorter = std::min(c.width, c.height);
+  const auto distance = [&](double radius_fraction) { return std::clamp(fx * kTwinPalmRadiusM / (radius_fraction * shorter), 0.1, 3.0); };
+  std::vector<std::string> s = {"task.webcam.width=" + std::to_string(c.width), "task.webcam.height=" + std::to_string(c.height),
+                                "task.webcam.fx=" + number(fx), "task.webcam.fy=" + number(fx),
+                                "task.randomise.distance_min=" + number(distance(c.palm_radius[2])),
+                                "task.randomise.distance_max=" + number(distance(c.palm_radius[0])),
+                                "task.wall_colours=[" + linear_colour(c.wall_srgb) + "]", "task.randomise.wall_probability=1",
+                                "task.skin_tones=[" + linear_colour(c.skin_srgb[0]) + ", " + linear_colour(c.skin_srgb[1]) + ", " +
+                                    linear_colour(c.skin_srgb[2]) + "]",
+                                "task.randomise.bare_arm_probability=" + number(c.skin_at_border),
+                                "task.randomise.cut_probability=" + number(c.skin_at_border)};
+  if (c.wall_spread < kPlainWallSpread) s.push_back("task.randomise.distractors_max=0");
+  return s;
+}
+
 }  // namespace
 
 ScenarioHooks scenario_hooks() {
@@ -80,6 +125,7 @@ ScenarioHooks scenario_hooks() {
     if (!run.error.empty()) throw std::runtime_error("the twin run failed: " + run.error);
     return twin_report(run, task, out);
   };
+  h.gesture_match = gesture_match_settings;
   return h;
 }
 

@@ -5,6 +5,7 @@
 // The same report type is filled from twin runs, so that twin and real print side by side.
 // No OpenCV in this header.
 #include <filesystem>
+#include <array>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -66,10 +67,43 @@ struct ClassificationReport {
 /// Finger counting (count_fingers) on every photo of a hand folder: labels are the finger count
 /// (0-5) or "none" for a frame without a hand; the answer is the count, or "none" when no hand was found.
 /// With `masks_dir`, writes for every miss <masks_dir>/<file>.png: the photo beside the skin mask, the
-/// hand (grey), the palm R_p2 (blue) and the components of F_R (green counted, red not).
-/// @throws DatasetError for an unreadable labels.csv or image.
+/// hand (grey), the palm R_p2 (blue) and the components of F_R (green counted, red not). With
+/// `background`, that image (the fixed camera's empty scene) is the background frame of every photo.
+/// @throws DatasetError for an unreadable labels.csv or image, or a photo of another size than the background.
 ClassificationReport validate_gestures(const std::filesystem::path& folder, const perception::GestureParams& params = {},
-                                       const std::filesystem::path& masks_dir = {});
+                                       const std::filesystem::path& masks_dir = {}, const std::filesystem::path& background = {});
+
+/// The conditions of a hand set, measured from its images alone (never its labels or rates): what the twin
+/// must reproduce to predict the counter on that set (`twinrig validate --match`, docs/validation.md).
+struct HandSetConditions {
+  std::string source;
+  int width = 0, height = 0;       ///< the photos' size, px (the most common one)
+  int photos = 0;                  ///< listed photos read
+  int hands = 0;                   ///< of them, with a hand found (the ones measured)
+  /// The wall: median sRGB colour (0-255) of the image borders outside the hand, or of the background
+  /// frame; the spread of the border's brightness within a photo (median over photos, 8-bit levels):
+  /// a plain wall is a few levels, clutter tens.
+  std::array<double, 3> wall_srgb{};
+  double wall_spread = 0;
+  /// The skin: the hands' mean sRGB colours at the 10th, 50th and 90th percentile of their saturation
+  /// (S of eq. 8), and those saturations.
+  std::array<std::array<double, 3>, 3> skin_srgb{};
+  std::array<double, 3> skin_saturation{};
+  /// The hand's scale: palm radius (distance-transform maximum) over the shorter image side, 10th / 50th
+  /// / 90th percentile.
+  std::array<double, 3> palm_radius{};
+  double skin_at_border = 0;       ///< share of hands whose skin reaches the image border (a bare arm or wrist cut by it)
+};
+
+/// Measures a hand folder's conditions with the counter's own segmentation. Every photo listed in
+/// labels.csv is read (the labels are not). `background`: the fixed camera's empty scene, if any.
+/// @throws DatasetError naming the folder when fewer than `min_hands` photos show a hand (too small to
+/// measure), or for an unreadable labels.csv or image.
+HandSetConditions measure_hand_conditions(const std::filesystem::path& folder, const perception::GestureParams& params = {},
+                                          const std::filesystem::path& background = {}, int min_hands = 10);
+
+/// The conditions as lines of text (for the report).
+std::string format_conditions(const HandSetConditions& c);
 
 /// Card recognition (recognise_cards) on every photo of a card folder against the faces in `database`
 /// (every <label>.png there, label = rank letter + suit letter). Labels name the rank (king, queen, jack,

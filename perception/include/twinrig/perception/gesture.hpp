@@ -44,15 +44,30 @@ struct GestureParams {
   double dark_intensity = 0.12;
   /// Not in the paper: pixels darker than this intensity (0..1) have no reliable hue and are not skin.
   double intensity_min = 0.01;
-  /// Not in the paper: the image is smoothed by a Gaussian of this standard deviation (px; 0 = off)
-  /// before the skin test, so that sensor noise and JPEG blocks do not scatter the hue of dim skin.
-  double smoothing_sigma_px = 1.5;
-  /// Not in the paper: the skin mask is closed (dilated, then eroded) by a disc of this radius (px;
-  /// 0 = off) before the area filter, joining the pieces of a hand that shading or creases split.
-  int closing_radius_px = 0;
+  /// Not in the paper: count_fingers() first reduces the image by an integer factor (area averaging)
+  /// until its shorter side is at most this many pixels (0 = never). Every size in the count is a
+  /// fraction of the image or of the hand, so the count does not depend on the resolution, and a 640x480
+  /// frame costs a quarter; the result is reported in the input image's pixels.
+  int working_size = 240;
+  /// Not in the paper: the image is smoothed by a Gaussian of this standard deviation, as a fraction of
+  /// the image's shorter side (0 = off; 0.003125 is 1.5 px of a 640x480 webcam), before the skin test, so
+  /// that sensor noise and JPEG blocks do not scatter the hue of dim skin.
+  double smoothing_sigma = 0.003125;
+  /// Not in the paper: the skin test adapts to the image. Eq. 9 gives a seed; the largest seed component's
+  /// colours (log-chromaticity and log-intensity) and the image border's colours (the wall, or a background
+  /// frame's pixels where one is given) are each fitted by a Gaussian, and a pixel is skin when it is closer
+  /// to the skin's than to the background's (quadratic discriminant) and within `skin_gate` (squared
+  /// Mahalanobis distance) of the skin's. Light, unsaturated skin before a bright wall and dim skin in a
+  /// dark room are both found from their own statistics (docs/gesture.md).
+  bool adapt_skin = true;
+  double skin_gate = 16.0;             ///< squared Mahalanobis distance to the skin's Gaussian (3 dof)
+  int adapt_iterations = 2;            ///< refits of the skin's Gaussian on the refined hand
+  /// Width of the image border ring whose pixels model the background, as a fraction of the shorter side.
+  double border_ring = 0.03;
 
-  // Area filter (eq. 10): skin components smaller than this are noise; the hand is the largest of the rest.
-  int min_hand_area_px = 1500;
+  // Area filter (eq. 10): skin components smaller than this fraction of the image are noise; the hand is
+  // the largest of the rest (0.0049: 1500 px of a 640x480 frame).
+  double min_hand_area = 0.0049;
   /// Holes inside the hand component (specular spots, shadows) are filled before the distance transform.
   bool fill_holes = true;
 
@@ -76,9 +91,14 @@ struct GestureParams {
   /// It must stick out of the palm region R_p2 by at least this many finger widths W / 4 (its farthest
   /// pixel's distance from R_p2; 0 = off): independent of the finger's length relative to the palm.
   double finger_min_protrusion = 1.2;
-  /// Components touching the image border are the wrist and forearm (they leave the frame) and are
-  /// not counted.
-  bool ignore_border_components = true;
+  /// Fingers held together merge into one component of F_R above the palm. A component counts as many
+  /// fingers as it has tips: the most pieces it falls into when cut at growing distances from R_p2 (steps
+  /// of a quarter finger width), each piece reaching at least `split_min_tip` finger widths beyond the cut
+  /// and covering at least split_min_tip / 2 (W / 4)^2. 0 = off (a component is one finger).
+  double split_min_tip = 0.6;
+  /// Components touching the image border are not counted at all (the forearm leaves the frame). Off:
+  /// a finger cut by the border counts unless it lies on the wrist side (a hand filling the frame).
+  bool ignore_border_components = false;
   /// Wrist side: where the hand leaves the image (the mean of its pixels on the image border) is the
   /// forearm's direction from the palm centre; components whose centroid lies within this angle (deg) of
   /// it are pieces of the wrist or forearm, not fingers (the thumb sits at 90 deg or more). 0: off; the
@@ -97,6 +117,7 @@ struct FingerCandidate {
   bool touches_border = false;
   bool wrist_side = false;         ///< centroid within wrist_side_deg of the forearm's direction
   bool counted = false;            ///< passed the finger rule
+  int tips = 1;                    ///< fingers it holds (split_min_tip); counted components add this many
 };
 
 /// The outcome of counting the fingers of one image.
@@ -110,6 +131,7 @@ struct GestureResult {
   double hand_width_px = 0.0;                 ///< 2 x palm_radius_px (paper Fig. 9)
   double structuring_diameter_px = 0.0;       ///< of the eroding disc S
   int hand_area_px = 0;                       ///< area of the hand component (eq. 10), after hole filling
+  bool skin_adapted = false;                  ///< the skin test was refined from the image (adapt_skin)
   int skin_components = 0;                    ///< components of the skin mask
   int rejected_components = 0;                ///< of them, removed by the area filter (or not the largest)
   std::vector<FingerCandidate> candidates;    ///< components of F_R
@@ -120,16 +142,38 @@ struct GestureResult {
   Image<std::uint8_t> finger_mask;            ///< F_R
 };
 
-/// The skin mask of eq. 9 (255 skin, 0 not) of an 8-bit RGB image. @throws std::invalid_argument if
-/// the image is not 3-channel.
-Image<std::uint8_t> skin_mask(const ColourImage& rgb, const GestureParams& p = {});
+/// Eq. 9 alone (after the smoothing) on every pixel of an 8-bit RGB image: 255 skin, 0 not. The paper's
+/// test, the seed of skin_mask(). @throws std::invalid_argument if the image is not 3-channel.
+Image<std::uint8_t> hsi_skin_mask(const ColourImage& rgb, const GestureParams& p = {});
+
+/// The skin and what is not background in one image (segment_skin()).
+struct SkinSegmentation {
+  Image<std::uint8_t> skin;        ///< 255 skin, 0 not
+  /// 255 where the pixel is unlike the background (the hand, a sleeve, an arm), 0 where it is like it;
+  /// empty when the skin test did not adapt. Where it meets the image border the arm enters the frame.
+  Image<std::uint8_t> foreground;
+  bool adapted = false;            ///< the skin test was refined from the image (adapt_skin)
+};
+
+/// The skin mask the count uses: hsi_skin_mask(), refined from the image's own statistics when
+/// `adapt_skin` (see GestureParams). `background`, when given, is the same camera's frame of the empty
+/// scene (same size): its pixels model the background instead of the image border.
+/// @throws std::invalid_argument for a non-RGB image or a background of another size.
+SkinSegmentation segment_skin(const ColourImage& rgb, const GestureParams& p = {}, const ColourImage* background = nullptr);
+
+/// segment_skin(...).skin.
+Image<std::uint8_t> skin_mask(const ColourImage& rgb, const GestureParams& p = {}, const ColourImage* background = nullptr);
 
 /// Counts the fingers of a binary mask (non-zero = skin): area filter, distance transform, opening
-/// with the sized disc, F_R, the finger rule. @throws std::invalid_argument for a multi-channel image.
-GestureResult count_fingers_in_mask(const Image<std::uint8_t>& mask, const GestureParams& p = {});
+/// with the sized disc, F_R, the finger rule. `foreground`, when given (same size, non-zero = not
+/// background), tells where the arm leaves the image even when a sleeve covers it: the forearm's
+/// direction is taken from the border pixels of the foreground region that holds the hand.
+/// @throws std::invalid_argument for a multi-channel image or a foreground of another size.
+GestureResult count_fingers_in_mask(const Image<std::uint8_t>& mask, const GestureParams& p = {},
+                                    const Image<std::uint8_t>* foreground = nullptr);
 
-/// skin_mask() followed by count_fingers_in_mask(). @throws std::invalid_argument for a non-RGB image.
-GestureResult count_fingers(const ColourImage& rgb, const GestureParams& p = {});
+/// segment_skin() followed by count_fingers_in_mask(). @throws std::invalid_argument for a non-RGB image.
+GestureResult count_fingers(const ColourImage& rgb, const GestureParams& p = {}, const ColourImage* background = nullptr);
 
 /// Checks the parameters. @throws std::invalid_argument naming the field that is out of range.
 void validate(const GestureParams& p);

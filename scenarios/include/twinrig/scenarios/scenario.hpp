@@ -88,6 +88,10 @@ struct PickAndPlaceTask {
   /// operator reads the label numbers perception drew on the recognised cards (Fig. 18) and shows that
   /// many fingers.
   std::vector<std::string> wanted;
+  /// Per wish, what the operator shows first (picks[i].first_showing): that many fingers, before the
+  /// wanted card's number at the showings after it; -1 = the number from the start. A slip (a fist while
+  /// the hand comes up) that the program must ask again about, whatever the counter's accuracy.
+  std::vector<int> first_showings;
   /// Cards laid on the table at random from the seed (labels of model bodies card_<label>); the rest
   /// stay where the model parks them.
   std::vector<std::string> cards_on_table;
@@ -139,6 +143,11 @@ struct GestureRandomisation {
   double thumb_swing_min_deg = 0.0, thumb_swing_max_deg = 0.0;  ///< added to the extended thumb's swing
   double wall_probability = 0.0;  ///< share of renders with a painted-wall backdrop (a colour of wall_colours, texture gesture_wall)
   double back_probability = 0.0;  ///< share of renders showing the back of the hand (turned 180 deg about the fingers)
+  double bare_arm_probability = 0.0;  ///< share of renders with a bare forearm (the sleeve in the skin's colour)
+  /// Share of renders where a border cuts the hand: the palm anywhere across and low in the image, the
+  /// wrist and palm into the bottom border, the fingertips still in view.
+  double cut_probability = 0.0;
+  double thumb_over_fingers_probability = 0.0;  ///< share of folded thumbs over the curled fingers, not across the palm
 };
 
 /// The gesture_counting task: the parallel-manipulator paper's finger counting (sec. 4) on webcam

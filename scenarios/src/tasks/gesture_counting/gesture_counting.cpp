@@ -48,6 +48,9 @@ struct Render {
   bool back = false;           // the back of the hand faces the webcam
   bool wall = false;           // the backdrop is a painted wall
   double spread = 1.0, thumb_swing_deg = 0.0;
+  bool bare_arm = false;       // no sleeve: the forearm's skin to the image border
+  bool cut = false;            // placed anywhere in the image, so that a border may cut the hand
+  bool thumb_over_fingers = false;
 };
 
 sim::RenderSettings render_settings(const Scenario& sc) {
@@ -59,6 +62,7 @@ sim::RenderSettings render_settings(const Scenario& sc) {
 
 constexpr double kLabelPreviewRate = 2.0;      // renders per second in gesture_renders/mask_preview.avi
 constexpr int kSettleFrames = 10;             // auto-exposure frames watched per render
+constexpr double kCutReach = 0.45;            // a cut hand's palm centre: this share of the half-image across, twice it down
 constexpr double kFingertipReachM = 0.17;     // palm centre to the middle fingertip (0.127 m), pitched towards the webcam, a margin
 
 class GestureCounting : public Task {
@@ -68,7 +72,8 @@ class GestureCounting : public Task {
         renderer_(world, task_.camera, task_.intrinsics, render_settings(sc)), booth_(world, task_.camera, task_.intrinsics),
         photometric_(task_.photometric, sc.seed), rng_(sc.seed),
         style_rng_(sc.seed ^ 0x7e1d5a3bu),
-        sleeve_rng_(sc.seed ^ 0x5133e7e5u) {
+        sleeve_rng_(sc.seed ^ 0x5133e7e5u),
+        variation_rng_(sc.seed ^ 0x2c9277b5u) {
     if (task_.randomise.wall_probability > 0 && !booth_.has_wall_texture())
       throw ScenarioError(sc.file.string() + ": task.randomise.wall_probability: the model has no texture 'gesture_wall'");
     if (booth_.distractors() < task_.randomise.distractors_max)
@@ -165,12 +170,12 @@ class GestureCounting : public Task {
     // Every render as a CSV row, and the mosaic.
     std::ostringstream csv;
     csv << "render,true_k,counted,hand_found,tone,distance_m,roll_deg,palm_radius_px,distractors,rejected_components,back,spread,"
-           "thumb_swing_deg,wall\n";
+           "thumb_swing_deg,wall,bare_arm,cut,thumb_over_fingers\n";
     for (int i = 0; i < n; ++i) {
       const Render& r = results_[i];
       csv << i << "," << r.truth << "," << r.counted << "," << r.hand_found << "," << r.tone << "," << r.distance_m << ","
           << r.roll_deg << "," << r.palm_radius_px << "," << r.distractors << "," << r.rejected << "," << r.back << "," << r.spread
-          << "," << r.thumb_swing_deg << "," << r.wall << "\n";
+          << "," << r.thumb_swing_deg << "," << r.wall << "," << r.bare_arm << "," << r.cut << "," << r.thumb_over_fingers << "\n";
     }
     perception::atomic_write_file(out / "gesture_renders.csv", csv.str());
     outputs["gesture_renders"] = "gesture_renders.csv";
@@ -213,19 +218,31 @@ class GestureCounting : public Task {
     const double up = std::min(-0.25 * half_height + uniform(-g.offset_m, g.offset_m),
                                half_height - kFingertipReachM * std::cos(r.roll_deg * kDeg));
     const double pitch = uniform(-g.pitch_deg, g.pitch_deg), yaw = uniform(-g.yaw_deg, g.yaw_deg);
+    // Conditions the real sets differ in (a stream of its own, every draw made at every render): a bare
+    // forearm, a hand anywhere in the image (a border may cut it), a thumb over the curled fingers.
+    r.bare_arm = variation_rng_.uniform(0.0, 1.0) < g.bare_arm_probability;
+    r.cut = variation_rng_.uniform(0.0, 1.0) < g.cut_probability;
+    r.thumb_over_fingers = variation_rng_.uniform(0.0, 1.0) < g.thumb_over_fingers_probability;
+    // A cut hand: anywhere across, low in the image (the wrist and palm into the bottom border), the
+    // fingertips still in view as the operator keeps them.
+    const double cut_right = variation_rng_.uniform(-kCutReach, kCutReach), cut_up = variation_rng_.uniform(-2.0 * kCutReach, 0.0);
     // The hand's own variation (spread, thumb, which side faces the webcam): a stream of its own.
     sim::OperatorHandStyle style;
     style.spread = style_rng_.uniform(g.spread_min, g.spread_max);
     style.thumb_swing_rad = style_rng_.uniform(g.thumb_swing_min_deg, g.thumb_swing_max_deg) * kDeg;
     r.back = style_rng_.uniform(0.0, 1.0) < g.back_probability;
+    style.thumb_over_fingers = r.thumb_over_fingers;
     r.spread = style.spread, r.thumb_swing_deg = style.thumb_swing_rad / kDeg;
     // The back of the hand: turned half a turn about the fingers (the last turn of hand_facing_camera).
-    const sim::OperatorHandPose hp = sim::hand_facing_camera(world_, task_.camera, r.distance_m, right, up, r.roll_deg * kDeg,
+    const double half_width = r.distance_m * 0.5 * task_.intrinsics.width / task_.intrinsics.fx;
+    const sim::OperatorHandPose hp = sim::hand_facing_camera(world_, task_.camera, r.distance_m, r.cut ? cut_right * half_width : right,
+                                                             r.cut ? std::min(cut_up * half_height, up) : up, r.roll_deg * kDeg,
                                                              pitch * kDeg, (yaw + (r.back ? 180.0 : 0.0)) * kDeg);
     hand_.show(r.truth, hp, task_.skin_tones[r.tone], style);
-    if (!task_.sleeve_colours.empty())
-      hand_.set_sleeve_colour(
-          task_.sleeve_colours[sleeve_rng_.below(task_.sleeve_colours.size())]);
+    if (!task_.sleeve_colours.empty()) {
+      const auto& sleeve = task_.sleeve_colours[sleeve_rng_.below(task_.sleeve_colours.size())];
+      hand_.set_sleeve_colour(r.bare_arm ? task_.skin_tones[r.tone] : sleeve);
+    }
 
     // Backdrop colour and texture; lights.
     const auto& bg = task_.backgrounds[rng_.below(task_.backgrounds.size())];
@@ -297,6 +314,9 @@ class GestureCounting : public Task {
                                       {"distractors", r.distractors},
                                       {"spread", r.spread},
                                       {"thumb_swing_deg", r.thumb_swing_deg},
+                                      {"bare_arm", r.bare_arm},
+                                      {"cut_by_border_allowed", r.cut},
+                                      {"thumb_over_fingers", r.thumb_over_fingers},
                                       {"pose_error_rad", r.pose_error_rad}};
       const std::string stem = std::string(name).substr(0, std::strlen(name) - 4);
       labels_->write({frame.colour, frame, task_.intrinsics, i, world_.time(), stem, name, ""}, world_, renderer_, truth);
@@ -347,6 +367,7 @@ class GestureCounting : public Task {
   perception::SplitMix64 rng_;
   perception::SplitMix64 style_rng_;    // the hand's spread, thumb swing and side: likewise
   perception::SplitMix64 sleeve_rng_;   // the sleeve's colour: a stream of its own, so the other draws stay as they were
+  perception::SplitMix64 variation_rng_;  // bare arm, cut hand, thumb over the fingers: likewise
   std::vector<int> truths_, tones_;
   std::vector<double> noise_table_;
   Render results_pending_;

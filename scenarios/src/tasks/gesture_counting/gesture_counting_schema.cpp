@@ -52,6 +52,9 @@ void read_randomise(Section& r, GestureRandomisation& g) {
   if (g.thumb_swing_max_deg < g.thumb_swing_min_deg) r.fail_key("thumb_swing_max_deg", "must not be below thumb_swing_min_deg");
   g.back_probability = r.number("back_probability", g.back_probability, 0.0, 1.0);
   g.wall_probability = r.number("wall_probability", g.wall_probability, 0.0, 1.0);
+  g.bare_arm_probability = r.number("bare_arm_probability", g.bare_arm_probability, 0.0, 1.0);
+  g.cut_probability = r.number("cut_probability", g.cut_probability, 0.0, 1.0);
+  g.thumb_over_fingers_probability = r.number("thumb_over_fingers_probability", g.thumb_over_fingers_probability, 0.0, 1.0);
   r.finish();
 }
 
@@ -66,15 +69,20 @@ void read_perception(Section& p, perception::GestureParams& g) {
   if (g.saturation_max <= g.saturation_min) p.fail_key("saturation_max", "must exceed saturation_min");
   g.intensity_min = p.number("intensity_min", g.intensity_min, 0.0, 0.99);
   g.dark_intensity = p.number("dark_intensity", g.dark_intensity, 0.0, 0.99);
-  g.smoothing_sigma_px = p.number("smoothing_sigma", g.smoothing_sigma_px, 0.0, 20.0);
-  g.closing_radius_px = static_cast<int>(p.integer("closing_radius", g.closing_radius_px, 0, 50));
-  g.min_hand_area_px = static_cast<int>(p.integer("min_hand_area", g.min_hand_area_px, 1, 100000000));
+  g.smoothing_sigma = p.number("smoothing_sigma", g.smoothing_sigma, 0.0, 0.05);
+  g.working_size = static_cast<int>(p.integer("working_size", g.working_size, 0, 100000));
+  g.adapt_skin = p.boolean("adapt_skin", g.adapt_skin);
+  g.skin_gate = p.number("skin_gate", g.skin_gate, 0.0, 1000.0, true);
+  g.adapt_iterations = static_cast<int>(p.integer("adapt_iterations", g.adapt_iterations, 1, 10));
+  g.border_ring = p.number("border_ring", g.border_ring, 0.0, 0.25, true);
+  g.min_hand_area = p.number("min_hand_area", g.min_hand_area, 0.0, 0.5, true);
   g.fill_holes = p.boolean("fill_holes", g.fill_holes);
   g.structuring_factor = p.number("structuring_factor", g.structuring_factor, 0.0, 8.0, true);
   g.dilation_factor = p.number("dilation_factor", g.dilation_factor, 0.5, 3.0);
   g.finger_min_area = p.number("finger_min_area", g.finger_min_area, 0.0, 100.0);
   g.finger_min_reach = p.number("finger_min_reach", g.finger_min_reach, 0.0, 20.0);
   g.finger_min_protrusion = p.number("finger_min_protrusion", g.finger_min_protrusion, 0.0, 20.0);
+  g.split_min_tip = p.number("split_min_tip", g.split_min_tip, 0.0, 10.0);
   g.ignore_border_components = p.boolean("ignore_border_components", g.ignore_border_components);
   g.wrist_side_deg = p.number("wrist_side_deg", g.wrist_side_deg, 0.0, 180.0);
   p.finish();

@@ -220,7 +220,8 @@ class PickAndPlace : public Task {
         webcam_(world, sc.pick_and_place.webcam, perception::CameraIntrinsics{640, 480, 554.0, 554.0, 319.5, 239.5, 0.0, 0.0},
                 webcam_settings(sc.renderer), sc.pick_and_place.webcam_photometric, perception::splitmix64(sc.seed ^ kWebcamStream)),
         person_(world, sc.pick_and_place.webcam, sc.pick_and_place.wanted,
-                sim::random_card_layout(sc.pick_and_place.cards_on_table, sim::CardLayoutParams{}, sc.seed), sc.seed),
+                sim::random_card_layout(sc.pick_and_place.cards_on_table, sim::CardLayoutParams{}, sc.seed), sc.seed,
+                sc.pick_and_place.first_showings),
         program_(make_program()), scorer_(sc, world, suction_, params_.table_z_m) {
     control_every_ = std::max(1LL, std::llround(1.0 / (params_.control_rate_hz * world.timestep())));
     manipulator_.place_at(program_->geometry(), vec(params_.park));

@@ -35,6 +35,7 @@ void read_picks(Section& t, const std::filesystem::path& file, PickAndPlaceTask&
     if (std::find(task.cards_on_table.begin(), task.cards_on_table.end(), card) == task.cards_on_table.end())
       one.fail_key("card", "card '" + card + "' is not in cards_on_table");
     task.wanted.push_back(card);
+    task.first_showings.push_back(one.has("first_showing") ? static_cast<int>(one.integer("first_showing", std::nullopt, 0, 5)) : -1);
     task.program.places.push_back(one.point2("place", 2.0));
     one.finish();
   }

@@ -48,6 +48,8 @@ struct OperatorHandStyle {
   double spread = 1.0;
   /// Added to the extended thumb's swing away from the fingers (rad, + wider). [-0.5, 0.5].
   double thumb_swing_rad = 0.0;
+  /// A folded thumb lies over the curled fingers (a fist's thumb) instead of across the palm.
+  bool thumb_over_fingers = false;
 };
 
 /// Drives the hand. The hinges are stiff joint springs whose rest angles are the commanded pose, so the

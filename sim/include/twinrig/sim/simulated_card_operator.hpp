@@ -39,10 +39,12 @@ class SimulatedWebcam : public perception::ColourCamera {
 /// among the numbered cards or beyond five), in a pose and skin tone drawn from the seed.
 class SimulatedCardOperator : public control::CardOperatorIO {
  public:
-  /// `wanted`: the card wanted at each request, in order; `layout`: where the cards go on the table.
-  /// Puts every card on the shelf and hides the hand. @throws ModelError for a missing hand or camera.
+  /// `wanted`: the card wanted at each request, in order; `layout`: where the cards go on the table;
+  /// `first_showings`: per request, the fingers shown at its first showing (a slip), -1 or absent = the
+  /// wanted card's number. Puts every card on the shelf and hides the hand. @throws ModelError for a
+  /// missing hand or camera.
   SimulatedCardOperator(MujocoWorld& world, std::string webcam, std::vector<std::string> wanted, std::vector<CardPose> layout,
-                        std::uint64_t seed);
+                        std::uint64_t seed, std::vector<int> first_showings = {});
 
   void lay_out_cards() override;
   void ask_for_card(const std::vector<std::string>& numbered_labels) override;
@@ -53,7 +55,8 @@ class SimulatedCardOperator : public control::CardOperatorIO {
   /// What the operator did at each request (for the scorer).
   struct Request {
     std::string wanted;      ///< "" once the operator has no more wishes
-    int fingers_shown = 0;
+    int fingers_shown = 0;   ///< the wanted card's number (0: a fist, not offered)
+    int first_showing = -1;  ///< fingers shown at the first showing instead (a slip), -1 none
     int times_shown = 0;     ///< 1 + the times the program asked again
     std::size_t skin = 0;    ///< index of the skin tone (kept when asked again)
   };
@@ -63,6 +66,7 @@ class SimulatedCardOperator : public control::CardOperatorIO {
   MujocoWorld& world_;
   std::string webcam_;
   std::vector<std::string> wanted_;
+  std::vector<int> first_showings_;
   std::vector<CardPose> layout_;
   OperatorHand hand_;
   perception::SplitMix64 rng_;
