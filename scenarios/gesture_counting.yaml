@@ -39,7 +39,7 @@ task:
     distractors_max: 6
     distractor_radius_min: 0.015
     distractor_radius_max: 0.045
-    spread_min: 0.4            # fingers held together (0.4) to the real set's widest (1.2: neighbours 16-32 deg apart)
+    spread_min: 0.5            # fingers held together (8-9 deg apart, 0.5) to the real set's widest (1.2: neighbours 16-32 deg apart)
     spread_max: 1.2
     thumb_swing_min_deg: -5    # the thumb: real 48-76 deg from the index (median 66)
     thumb_swing_max_deg: 15

@@ -222,7 +222,7 @@ HandSetConditions measure_hand_conditions(const fs::path& folder, const percepti
   std::optional<perception::ColourImage> empty_scene;
   if (!background.empty()) empty_scene = read_photo(background);
   std::map<std::pair<int, int>, int> sizes;
-  std::vector<double> wall[3], spread, radius;
+  std::vector<double> wall[3], spread, radius, height, across;
   std::vector<std::pair<double, std::array<double, 3>>> skins;  // (saturation, mean colour)
   int at_border = 0;
   for (const LabelledFile& row : read_labels_csv(folder)) {
@@ -234,6 +234,8 @@ HandSetConditions measure_hand_conditions(const fs::path& folder, const percepti
     if (!g.hand_found) continue;
     ++c.hands;
     radius.push_back(g.palm_radius_px / std::min(photo.width, photo.height));
+    height.push_back(((photo.height - 1) / 2.0 - g.palm_centre_px.y()) / (photo.height / 2.0));
+    across.push_back(std::abs(g.palm_centre_px.x() - (photo.width - 1) / 2.0) / (photo.width / 2.0));
     // The hand's mean colour, and whether its skin reaches the border.
     const int w = photo.width, h = photo.height;
     std::array<double, 3> sum{};
@@ -281,6 +283,7 @@ HandSetConditions measure_hand_conditions(const fs::path& folder, const percepti
     c.palm_radius[i] = percentile(radius, qs[i]);
   }
   c.skin_at_border = static_cast<double>(at_border) / c.hands;
+  c.palm_height = percentile(height, 0.5), c.palm_across = percentile(across, 0.9);
   return c;
 }
 
@@ -300,7 +303,8 @@ std::string format_conditions(const HandSetConditions& c) {
   s << " (saturation p10 / p50 / p90 " << fixed(c.skin_saturation[0], 3) << " / " << fixed(c.skin_saturation[1], 3) << " / "
     << fixed(c.skin_saturation[2], 3) << ")\n  palm radius / shorter side p10 / p50 / p90 " << fixed(c.palm_radius[0], 3) << " / "
     << fixed(c.palm_radius[1], 3) << " / " << fixed(c.palm_radius[2], 3) << "; skin reaching the border "
-    << fixed(100 * c.skin_at_border, 0) << " %\n";
+    << fixed(100 * c.skin_at_border, 0) << " %\n  palm centre: median height " << fixed(c.palm_height, 2)
+    << " of the half-image (+ up), across within " << fixed(c.palm_across, 2) << " of it (p90)\n";
   return s.str();
 }
 
@@ -361,6 +365,16 @@ std::string format_report(const ClassificationReport& real, const Classification
   }
   row("all", static_cast<int>(real.cases.size()), real.correct_count(), twin, twin ? static_cast<int>(twin->cases.size()) : 0,
       twin ? twin->correct_count() : 0);
+  if (twin) {
+    // Over the classes both have, the figure to compare (the twin shows k = 0, a real set may not).
+    int n = 0, ok = 0, tn = 0, tok = 0;
+    for (const auto& c : classes)
+      if (real.count(c) && twin->count(c)) {
+        n += real.count(c), ok += static_cast<int>(std::lround(real.rate(c) * real.count(c)));
+        tn += twin->count(c), tok += static_cast<int>(std::lround(twin->rate(c) * twin->count(c)));
+      }
+    row("both", n, ok, twin, tn, tok);
+  }
   o << "  wrong answers (another class named): " << real.wrong_count() << (twin ? ", twin " + std::to_string(twin->wrong_count()) : "") << "\n";
 
   // Confusion matrix of the real set: rows truth, columns answer.

@@ -20,6 +20,7 @@ constexpr double kParkingDepthM = -50.0;
 // Nails: this share of the skin colour, the rest a light pink (linear RGB).
 constexpr double kNailSkinShare = 0.55;
 constexpr double kNailPink[3] = {0.95, 0.80, 0.78};
+constexpr double kNailFullLightSkin = 0.65;  // skin whose brightest channel is at least this has nails of the full pink
 
 void check_colour(const std::array<double, 3>& rgb, const char* what) {
   for (double c : rgb)
@@ -162,9 +163,13 @@ void OperatorHand::show(int fingers_extended, const OperatorHandPose& pose, cons
   for (int k = 0; k < 3; ++k) rgba[k] = skin_rgb[k] / texture_mean_[k], peak = std::max(peak, rgba[k]);
   for (int k = 0; k < 3; ++k) m->mat_rgba[4 * material_ + k] = static_cast<float>(rgba[k] / peak);
   m->mat_rgba[4 * material_ + 3] = 1.0f;
+  // The nails' pink scales down with skin darker than a medium tone (a dark albedo also stands for a dim
+  // room, where the nails are as dim as the skin around them).
+  const double nail_light = std::min(1.0, std::max({skin_rgb[0], skin_rgb[1], skin_rgb[2]}) / kNailFullLightSkin);
   if (nail_material_ >= 0)
     for (int k = 0; k < 3; ++k)
-      m->mat_rgba[4 * nail_material_ + k] = static_cast<float>(kNailSkinShare * skin_rgb[k] + (1.0 - kNailSkinShare) * kNailPink[k]);
+      m->mat_rgba[4 * nail_material_ + k] =
+          static_cast<float>(kNailSkinShare * skin_rgb[k] + (1.0 - kNailSkinShare) * kNailPink[k] * nail_light);
   // Positions of bodies, geoms, cameras and lights for a render right away.
   mj_kinematics(m, d);
   mj_comPos(m, d);

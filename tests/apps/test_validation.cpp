@@ -101,6 +101,7 @@ TEST(Validation, GestureReportCountsRatesConfusionAndMisses) {
   const std::string text = apps::format_report(r, &r);
   EXPECT_NE(text.find("wrong.png: 4 -> 2"), std::string::npos) << text;
   EXPECT_NE(text.find("6/7"), std::string::npos) << text;
+  EXPECT_NE(text.find("both"), std::string::npos) << text;
 
   write(d / "labels.csv", "file,count\nhand_1.png,seven\n");
   EXPECT_THROW(apps::validate_gestures(d), apps::DatasetError);
@@ -108,6 +109,45 @@ TEST(Validation, GestureReportCountsRatesConfusionAndMisses) {
   EXPECT_THROW(apps::validate_gestures(d), apps::DatasetError);
   write(d / "labels.csv", "file,count\nhand_1.png,1\n");
   EXPECT_THROW(apps::validate_gestures(d, {}, {}, d / "missing_background.png"), apps::DatasetError);
+  fs::remove_all(d);
+}
+
+TEST(Validation, HandSetConditionsAreMeasuredFromTheImagesAlone) {
+  // Twelve synthetic photos: the wall, the skin, the palm's size and place and the forearm at the border
+  // come back as drawn; the labels (all wrong here) play no part.
+  const fs::path d = temp_folder("conditions");
+  std::string csv = "file,count\n";
+  for (int i = 0; i < 12; ++i) {
+    write_hand(d / ("h" + std::to_string(i) + ".png"), i % 6);
+    csv += "h" + std::to_string(i) + ".png,5\n";
+  }
+  write(d / "labels.csv", csv);
+  const apps::HandSetConditions c = apps::measure_hand_conditions(d);
+  EXPECT_EQ(c.width, 640);
+  EXPECT_EQ(c.height, 480);
+  EXPECT_EQ(c.photos, 12);
+  EXPECT_EQ(c.hands, 12);
+  EXPECT_NEAR(c.wall_srgb[0], 100, 2);  // RGB of the BGR (105, 110, 100)
+  EXPECT_NEAR(c.wall_srgb[1], 110, 2);
+  EXPECT_NEAR(c.wall_srgb[2], 105, 2);
+  EXPECT_LT(c.wall_spread, 2);
+  for (const auto& skin : c.skin_srgb) {
+    EXPECT_NEAR(skin[0], 200, 6);
+    EXPECT_NEAR(skin[2], 120, 6);
+  }
+  EXPECT_NEAR(c.palm_radius[1], 60.0 / 480, 0.01);
+  EXPECT_DOUBLE_EQ(c.skin_at_border, 1.0);
+  EXPECT_NEAR(c.palm_height, -30.5 / 240, 0.03);  // the palm 30 px below the centre
+  EXPECT_LT(c.palm_across, 0.02);
+  EXPECT_NE(apps::format_conditions(c).find("image 640x480"), std::string::npos);
+  // Too few hands to measure: an error naming the folder.
+  write(d / "labels.csv", "file,count\nh0.png,1\nh1.png,2\n");
+  try {
+    apps::measure_hand_conditions(d);
+    ADD_FAILURE() << "no error";
+  } catch (const apps::DatasetError& e) {
+    EXPECT_NE(std::string(e.what()).find(d.string() + ": too small to measure"), std::string::npos) << e.what();
+  }
   fs::remove_all(d);
 }
 

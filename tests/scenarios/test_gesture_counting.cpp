@@ -2,10 +2,14 @@
 // gives the same metrics, the mosaic is written, and bad task keys are clear errors.
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
 #include "load_error.hpp"
+#include "run_test_support.hpp"
+#include "twinrig/perception/image_io.hpp"
 #include "twinrig/scenarios/runner.hpp"
 
 using namespace twinrig;
@@ -120,4 +124,60 @@ TEST(GestureCounting, BadKeysAreClearErrors) {
   // More distractors than the model has: found at load, naming the key.
   EXPECT_NE(load_error({"task.randomise.distractors_max=40"}).find("task.randomise.distractors_max: 40 distractors asked for but the model has 6"),
             std::string::npos);
+}
+
+namespace {
+// A labelled folder of `n` synthetic hand photos (a palm disc, k finger bars, a forearm to the bottom).
+std::filesystem::path hand_folder(const std::string& name, int n) {
+  const fs::path d = test::temp("gesture", name);
+  fs::create_directories(d);
+  std::ofstream csv(d / "labels.csv");
+  csv << "file,count\n";
+  for (int i = 0; i < n; ++i) {
+    const int k = i % 6;
+    perception::ColourImage img(320, 240, 3);
+    for (int v = 0; v < 240; ++v)
+      for (int u = 0; u < 320; ++u) {
+        bool skin = std::hypot(u - 160, v - 150) <= 30 || (u >= 140 && u < 180 && v >= 160);  // palm, forearm
+        for (int f = 0; f < k; ++f) {
+          const double a = (-150 + 30 * f) * 3.14159265358979 / 180, t = (u - 160) * std::cos(a) + (v - 150) * std::sin(a);
+          skin = skin || (t >= 0 && t <= 75 && std::abs(-(u - 160) * std::sin(a) + (v - 150) * std::cos(a)) <= 6.5);
+        }
+        const std::array<int, 3> c = skin ? std::array<int, 3>{200, 150, 120} : std::array<int, 3>{210, 205, 200};
+        for (int ch = 0; ch < 3; ++ch) img.at(u, v, ch) = static_cast<std::uint8_t>(c[ch]);
+      }
+    perception::write_colour_png(d / ("h" + std::to_string(i) + ".png"), img);
+    csv << "h" << i << ".png," << k << "\n";
+  }
+  return d;
+}
+}  // namespace
+
+// `twinrig validate --twin --match`: the folder's conditions measured, the twin run under them (a short
+// run here), both printed; bad input is one line and exit 2.
+TEST(GestureCounting, ValidateRunsTheTwinMatchedToAFolder) {
+  const std::string bin = std::string(TWINRIG_BINARY) + " validate ";
+  const std::string scenario = " --task gestures --scenario " + kScenario.string();
+  const fs::path d = hand_folder("match", 12), out = test::temp("gesture", "match_out");
+  const auto [text, status] = test::shell(bin + d.string() + scenario + " --twin --match --out " + out.string() +
+                                          " --set task.renders=12 --set duration=0.12");
+  EXPECT_EQ(status, 0) << text;
+  EXPECT_NE(text.find("conditions of " + d.string()), std::string::npos) << text;
+  EXPECT_NE(text.find("image 320x240"), std::string::npos) << text;
+  EXPECT_NE(text.find("--set task.webcam.width=320"), std::string::npos) << text;
+  EXPECT_NE(text.find("both"), std::string::npos) << text;
+  EXPECT_TRUE(fs::exists(out / "twin" / "report.json"));
+  // Bad input: --match without --twin, a folder too small to measure, a folder without labels.csv.
+  const auto [no_twin, s1] = test::shell(bin + d.string() + scenario + " --match --out " + out.string());
+  EXPECT_EQ(s1, 2) << no_twin;
+  EXPECT_NE(no_twin.find("--twin"), std::string::npos) << no_twin;
+  const fs::path small = hand_folder("match_small", 3);
+  const auto [too_small, s2] = test::shell(bin + small.string() + scenario + " --twin --match --out " + out.string());
+  EXPECT_EQ(s2, 2) << too_small;
+  EXPECT_NE(too_small.find(small.string() + ": too small to measure"), std::string::npos) << too_small;
+  fs::remove(small / "labels.csv");
+  const auto [no_labels, s3] = test::shell(bin + small.string() + scenario + " --out " + out.string());
+  EXPECT_EQ(s3, 2) << no_labels;
+  EXPECT_NE(no_labels.find((small / "labels.csv").string()), std::string::npos) << no_labels;
+  for (const auto& f : {d, small, out}) fs::remove_all(f);
 }

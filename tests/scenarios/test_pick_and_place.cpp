@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 
 #include "load_error.hpp"
+#include "run_test_support.hpp"
 #include "twinrig/scenarios/runner.hpp"
 #include "twinrig/scenarios/scenario.hpp"
 
@@ -75,17 +76,7 @@ TEST(PickAndPlaceScenario, WithoutAskingAgainTheMisreadWishIsLost) {
   fs::remove_all(out);
 }
 
-namespace {
-// Output and exit status of a shell command.
-std::pair<std::string, int> shell(const std::string& cmd) {
-  std::string out;
-  FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
-  char buf[512];
-  while (p && std::fgets(buf, sizeof buf, p)) out += buf;
-  const int status = p ? ::pclose(p) : -1;
-  return {out, WIFEXITED(status) ? WEXITSTATUS(status) : -1};
-}
-}  // namespace
+using test::shell;
 
 // `twinrig cards` on a recorded twin run's Xtion footage and one of its webcam views: the program's
 // survey and finger count without the manipulator, as on a real rig's cameras.

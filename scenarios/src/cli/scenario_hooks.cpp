@@ -44,7 +44,7 @@ apps::ClassificationReport twin_report(const scenarios::Report& run, const std::
 // length, 0.043-0.048 m over the scenario's renders): turns a measured palm radius into a distance.
 constexpr double kTwinPalmRadiusM = 0.045;
 constexpr double kWebcamFx640 = 554.0;
-constexpr double kPlainWallSpread = 8.0;  // levels: a border brighter or darker than this within a photo is not a plain wall  // the scenario's webcam at 640 px: 60 deg across
+constexpr double kPlainWallSpread = 30.0;  // levels: a border spread wider than this within a photo is clutter, not a wall  // the scenario's webcam at 640 px: 60 deg across
 
 std::string number(double v) {
   std::ostringstream s;
@@ -65,12 +65,13 @@ std::string linear_colour(const std::array<double, 3>& srgb) {
 }
 
 // The gesture_counting settings for a hand set's conditions: the webcam at the photos' size with the
-// scenario's field of view, distances that give the measured palm radii, the measured wall (plain, as a
-// painted wall) and skin, the share of bare arms and hands cut by the border; no distractors before a
-// plain wall.
+// scenario's field of view, distances that give the measured palm radii, the palm where it is in the
+// photos, the measured wall (plain, as a painted wall, little jitter) and skin, the share of bare arms;
+// no distractors before a plain wall.
 std::vector<std::string> gesture_match_settings(const apps::HandSetConditions& c) {
   const double fx = kWebcamFx640 * c.width / 640.0, shorter = std::min(c.width, c.height);
   const auto distance = [&](double radius_fraction) { return std::clamp(fx * kTwinPalmRadiusM / (radius_fraction * shorter), 0.1, 3.0); };
+  const double half_width_m = distance(c.palm_radius[1]) * 0.5 * c.width / fx;  // at the median distance
   std::vector<std::string> s = {"task.webcam.width=" + std::to_string(c.width), "task.webcam.height=" + std::to_string(c.height),
                                 "task.webcam.fx=" + number(fx), "task.webcam.fy=" + number(fx),
                                 "task.randomise.distance_min=" + number(distance(c.palm_radius[2])),
@@ -79,7 +80,10 @@ std::vector<std::string> gesture_match_settings(const apps::HandSetConditions& c
                                 "task.skin_tones=[" + linear_colour(c.skin_srgb[0]) + ", " + linear_colour(c.skin_srgb[1]) + ", " +
                                     linear_colour(c.skin_srgb[2]) + "]",
                                 "task.randomise.bare_arm_probability=" + number(c.skin_at_border),
-                                "task.randomise.cut_probability=" + number(c.skin_at_border)};
+                                "task.randomise.cut_probability=0",  // the measured placement already cuts what it cuts
+                                "task.randomise.palm_height=" + number(c.palm_height),
+                                "task.randomise.offset=" + number(std::min(0.3, c.palm_across * half_width_m)),
+                                "task.randomise.background_jitter=0.02"};
   if (c.wall_spread < kPlainWallSpread) s.push_back("task.randomise.distractors_max=0");
   return s;
 }

@@ -93,6 +93,9 @@ struct HandSetConditions {
   /// / 90th percentile.
   std::array<double, 3> palm_radius{};
   double skin_at_border = 0;       ///< share of hands whose skin reaches the image border (a bare arm or wrist cut by it)
+  /// Where the palm centre is: its median height over the half-image (+ up from the centre) and the 90th
+  /// percentile of its distance across from the centre over the half-image.
+  double palm_height = 0, palm_across = 0;
 };
 
 /// Measures a hand folder's conditions with the counter's own segmentation. Every photo listed in
@@ -117,7 +120,7 @@ ClassificationReport validate_cards(const std::filesystem::path& folder, const s
 std::string rank_name(const std::string& label);
 
 /// Prints the per-class table, the confusion matrix and up to `worst` misses. With `twin`, prints the
-/// twin's rate beside each real rate (classes of either).
+/// twin's rate beside each real rate (classes of either) and both rates over the classes both have ("both").
 std::string format_report(const ClassificationReport& real, const ClassificationReport* twin = nullptr, int worst = 10);
 
 /// Writes a PNG mosaic of the misses (each tile the photo scaled to `tile_width` px with its truth and

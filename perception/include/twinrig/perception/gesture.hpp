@@ -76,8 +76,9 @@ struct GestureParams {
   /// "erode the fingers completely"), so > 1; 2 keeps fingers up to twice the nominal width out of R_p1.
   double structuring_factor = 2.0;
   /// Diameter of the dilating disc over that of the eroding one: 1 is the paper's "same structuring
-  /// element"; a little more makes R_p2 cover the palm's rounded corners.
-  double dilation_factor = 1.15;
+  /// element" (chosen on both real hand sets together, docs/gesture.md); more makes R_p2 cover the
+  /// palm's rounded corners.
+  double dilation_factor = 1.0;
 
   // The finger rule on the components of F_R (docs/gesture.md).
   /// A finger's area must be at least this many (W / 4)^2: an extended finger sticks out of R_p2 by more

@@ -131,12 +131,15 @@ struct SqueezeTask {
 struct GestureRandomisation {
   double distance_min_m = 0.40, distance_max_m = 0.80;  ///< palm centre in front of the webcam
   double offset_m = 0.05;        ///< palm centre shifted up to this along each image axis
+  /// The palm centre's height in the image, a fraction of the half-image (+ up): below the centre, so that
+  /// the fingers stay in the image (and never higher than keeps the fingertips in view).
+  double palm_height = -0.25;
   double roll_deg = 35.0;        ///< turn about the viewing axis, uniform in [-roll, roll]
   double pitch_deg = 15.0;       ///< fingertips towards / away from the camera
   double yaw_deg = 20.0;         ///< turn about the fingers' axis
   double light = 0.3;            ///< every light's intensity times a factor in [1 - light, 1]
   double texture_probability = 0.5;  ///< share of renders with the checker-textured backdrop
-  double background_jitter = 0.04;   ///< added to each backdrop colour component, uniform in [-j, j]
+  double background_jitter = 0.04;   ///< added to each flat backdrop colour component, uniform in [-j, j]; a wall's times 1 + 2 U[-j, j]
   int distractors_max = 6;       ///< skin-coloured discs on the backdrop, 0..max per render
   double distractor_radius_min_m = 0.015, distractor_radius_max_m = 0.045;
   double spread_min = 1.0, spread_max = 1.0;   ///< factor on the fingers' modelled spread (sim::OperatorHandStyle)
@@ -144,8 +147,8 @@ struct GestureRandomisation {
   double wall_probability = 0.0;  ///< share of renders with a painted-wall backdrop (a colour of wall_colours, texture gesture_wall)
   double back_probability = 0.0;  ///< share of renders showing the back of the hand (turned 180 deg about the fingers)
   double bare_arm_probability = 0.0;  ///< share of renders with a bare forearm (the sleeve in the skin's colour)
-  /// Share of renders where a border cuts the hand: the palm anywhere across and low in the image, the
-  /// wrist and palm into the bottom border, the fingertips still in view.
+  /// Share of renders where a border cuts the hand: the palm low in the image, the wrist and palm into
+  /// the bottom border, the fingertips still in view.
   double cut_probability = 0.0;
   double thumb_over_fingers_probability = 0.0;  ///< share of folded thumbs over the curled fingers, not across the palm
 };

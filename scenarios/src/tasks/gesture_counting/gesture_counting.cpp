@@ -62,7 +62,7 @@ sim::RenderSettings render_settings(const Scenario& sc) {
 
 constexpr double kLabelPreviewRate = 2.0;      // renders per second in gesture_renders/mask_preview.avi
 constexpr int kSettleFrames = 10;             // auto-exposure frames watched per render
-constexpr double kCutReach = 0.45;            // a cut hand's palm centre: this share of the half-image across, twice it down
+constexpr double kCutLow = 0.9;               // a cut hand's palm centre down to this share of the half-image below the centre
 constexpr double kFingertipReachM = 0.17;     // palm centre to the middle fingertip (0.127 m), pitched towards the webcam, a margin
 
 class GestureCounting : public Task {
@@ -215,7 +215,7 @@ class GestureCounting : public Task {
     const double right = uniform(-g.offset_m, g.offset_m);
     // Near the webcam the operator keeps the fingertips in view (as in the real photos): the palm no higher
     // than kFingertipReachM (palm centre to fingertips, with a margin) below the image's top edge.
-    const double up = std::min(-0.25 * half_height + uniform(-g.offset_m, g.offset_m),
+    const double up = std::min(g.palm_height * half_height + uniform(-g.offset_m, g.offset_m),
                                half_height - kFingertipReachM * std::cos(r.roll_deg * kDeg));
     const double pitch = uniform(-g.pitch_deg, g.pitch_deg), yaw = uniform(-g.yaw_deg, g.yaw_deg);
     // Conditions the real sets differ in (a stream of its own, every draw made at every render): a bare
@@ -223,9 +223,9 @@ class GestureCounting : public Task {
     r.bare_arm = variation_rng_.uniform(0.0, 1.0) < g.bare_arm_probability;
     r.cut = variation_rng_.uniform(0.0, 1.0) < g.cut_probability;
     r.thumb_over_fingers = variation_rng_.uniform(0.0, 1.0) < g.thumb_over_fingers_probability;
-    // A cut hand: anywhere across, low in the image (the wrist and palm into the bottom border), the
-    // fingertips still in view as the operator keeps them.
-    const double cut_right = variation_rng_.uniform(-kCutReach, kCutReach), cut_up = variation_rng_.uniform(-2.0 * kCutReach, 0.0);
+    // A cut hand: low in the image (the wrist and palm into the bottom border), the fingertips still in
+    // view as the operator keeps them.
+    const double cut_up = variation_rng_.uniform(-kCutLow, 0.0);
     // The hand's own variation (spread, thumb, which side faces the webcam): a stream of its own.
     sim::OperatorHandStyle style;
     style.spread = style_rng_.uniform(g.spread_min, g.spread_max);
@@ -234,8 +234,7 @@ class GestureCounting : public Task {
     style.thumb_over_fingers = r.thumb_over_fingers;
     r.spread = style.spread, r.thumb_swing_deg = style.thumb_swing_rad / kDeg;
     // The back of the hand: turned half a turn about the fingers (the last turn of hand_facing_camera).
-    const double half_width = r.distance_m * 0.5 * task_.intrinsics.width / task_.intrinsics.fx;
-    const sim::OperatorHandPose hp = sim::hand_facing_camera(world_, task_.camera, r.distance_m, r.cut ? cut_right * half_width : right,
+    const sim::OperatorHandPose hp = sim::hand_facing_camera(world_, task_.camera, r.distance_m, right,
                                                              r.cut ? std::min(cut_up * half_height, up) : up, r.roll_deg * kDeg,
                                                              pitch * kDeg, (yaw + (r.back ? 180.0 : 0.0)) * kDeg);
     hand_.show(r.truth, hp, task_.skin_tones[r.tone], style);
@@ -250,12 +249,13 @@ class GestureCounting : public Task {
     for (std::size_t c = 0; c < 3; ++c) backdrop[c] = std::clamp(bg[c] + uniform(-g.background_jitter, g.background_jitter), 0.0, 1.0);
     const bool checker = uniform(0, 1) < g.texture_probability;
     booth_.set_backdrop(backdrop, checker ? sim::BackdropTexture::kChecker : sim::BackdropTexture::kPlain);
-    // A painted wall (its own stream): one of the wall colours over the wall texture, stretched once across.
+    // A painted wall (its own stream): one of the wall colours over the wall texture, stretched once across;
+    // its jitter is relative (twice background_jitter of each channel), so a dark wall keeps its hue.
     r.wall = style_rng_.uniform(0.0, 1.0) < g.wall_probability && !task_.wall_colours.empty();
     if (r.wall) {
       const auto& wc = task_.wall_colours[style_rng_.below(task_.wall_colours.size())];
       for (std::size_t c = 0; c < 3; ++c)
-        backdrop[c] = std::clamp(wc[c] + style_rng_.uniform(-g.background_jitter, g.background_jitter), 0.0, 1.0);
+        backdrop[c] = std::clamp(wc[c] * (1.0 + 2.0 * style_rng_.uniform(-g.background_jitter, g.background_jitter)), 0.0, 1.0);
       booth_.set_backdrop(backdrop, sim::BackdropTexture::kWall);
     }
     booth_.set_light(uniform(1.0 - g.light, 1.0));

@@ -34,6 +34,7 @@ void read_randomise(Section& r, GestureRandomisation& g) {
   g.distance_max_m = r.number("distance_max", g.distance_max_m, 0.1, 3.0);
   if (g.distance_max_m < g.distance_min_m) r.fail_key("distance_max", "must not be below distance_min");
   g.offset_m = r.number("offset", g.offset_m, 0.0, 0.3);
+  g.palm_height = r.number("palm_height", g.palm_height, -1.0, 1.0);
   g.roll_deg = r.number("roll_deg", g.roll_deg, 0.0, 90.0);
   g.pitch_deg = r.number("pitch_deg", g.pitch_deg, 0.0, 45.0);
   g.yaw_deg = r.number("yaw_deg", g.yaw_deg, 0.0, 45.0);
