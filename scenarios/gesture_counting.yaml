@@ -54,9 +54,8 @@ task:
   perception: {hue_min: 0.4, hue_max: 0.6, saturation_min: 0.1, saturation_max: 0.9}   # paper eq. 9
   mosaic: {tiles: 24, columns: 6}
 criteria:
-  # The rig's targets, which the real webcam photos meet (94 %, docs/validation.md); with the realistic
-  # webcam and the hand of the real photos' proportions the twin predicts them (97.9 / 97.5 / 98.3 % on
-  # seeds 1-3, k = 5 95 / 90 / 97.5 % against the real 86.7 %; docs/gesture.md).
+  # The rig's targets, which the real hand sets meet (98.0 % and 93.5 %, every count >= 85 %; docs/gesture.md);
+  # the twin under these conditions: 99.2 / 97.9 / 100 % on seeds 1 / 2 / 3.
   gesture.accuracy: {min: 0.9}
   gesture.accuracy_k0: {min: 0.8}
   gesture.accuracy_k1: {min: 0.8}

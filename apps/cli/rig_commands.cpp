@@ -207,6 +207,7 @@ int validate_command(const RigCommands& c, const ScenarioHooks& hooks) {
     // The twin under the folder's conditions, measured from its images alone (docs/validation.md).
     if (c.task != "gestures") throw std::runtime_error("validate --match: only --task gestures measures a folder's conditions");
     if (!c.twin) throw std::runtime_error("validate --match: the matched twin runs with --twin");
+    if (!hooks.gesture_match) throw std::runtime_error("validate --match: this build has no simulator scenarios");
     const apps::HandSetConditions conditions = apps::measure_hand_conditions(c.validate_folder, params.gesture, c.background);
     std::cout << apps::format_conditions(conditions) << "  matched twin:";
     for (const std::string& s : hooks.gesture_match(conditions)) {
