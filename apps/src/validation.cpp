@@ -51,9 +51,9 @@ std::vector<LabelledFile> read_labels_csv(const fs::path& folder) {
     if (comma == std::string::npos)
       throw DatasetError(csv.string() + ":" + std::to_string(n) + ": expected 'file,label', got '" + line + "'");
     LabelledFile row{trim(line.substr(0, comma)), trim(line.substr(comma + 1)), n};
-    if (header) {  // the first row names the columns
+    if (header) {  // a first row that names no file (no such file, no extension) names the columns
       header = false;
-      continue;
+      if (!fs::is_regular_file(folder / row.file) && !fs::path(row.file).has_extension()) continue;
     }
     if (const auto extra = row.label.find(','); extra != std::string::npos) row.label = trim(row.label.substr(0, extra));
     if (row.file.empty() || row.label.empty())

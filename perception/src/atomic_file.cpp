@@ -5,6 +5,8 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -33,6 +35,22 @@ void atomic_write_file(const std::filesystem::path& path, std::span<const unsign
 
 void atomic_write_file(const std::filesystem::path& path, std::string_view text) {
   atomic_write_file(path, std::span(reinterpret_cast<const unsigned char*>(text.data()), text.size()));
+}
+
+std::string read_file(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw std::runtime_error(path.string() + ": cannot open (a folder, not a file)");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path.string() + ": cannot open");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string read_file_or_empty(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return {};
+  return read_file(path);
 }
 
 }  // namespace twinrig::perception

@@ -181,14 +181,6 @@ void for_each_line(const std::string& text, OnLine on_line) {
   }
 }
 
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path.string() + ": cannot open");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 std::string where(const std::string& name, int line) { return name + ":" + std::to_string(line) + ": "; }
 
 }  // namespace
@@ -399,11 +391,11 @@ TumReplaySource::TumReplaySource(fs::path folder, std::optional<CameraIntrinsics
   }
   const fs::path rgb_list = folder_ / "rgb.txt", depth_list = folder_ / "depth.txt", assoc_list = folder_ / "associations.txt";
   std::optional<std::vector<TumListEntry>> rgb, depth;
-  if (fs::exists(rgb_list)) rgb = parse_tum_list(read_text(rgb_list), rgb_list.string());
-  if (fs::exists(depth_list)) depth = parse_tum_list(read_text(depth_list), depth_list.string());
+  if (fs::exists(rgb_list)) rgb = parse_tum_list(read_file(rgb_list), rgb_list.string());
+  if (fs::exists(depth_list)) depth = parse_tum_list(read_file(depth_list), depth_list.string());
 
   if (fs::exists(assoc_list)) {
-    const auto pairs = parse_tum_associations(read_text(assoc_list), assoc_list.string());
+    const auto pairs = parse_tum_associations(read_file(assoc_list), assoc_list.string());
     // Which column is depth: the lists name it, else the folder names, else the file reads as 16-bit.
     bool depth_first = false;
     if (!pairs.empty()) {

@@ -22,14 +22,6 @@ namespace {
 
 constexpr int kMosaicScenes = 16, kMosaicColumns = 4, kTileWidth = 480, kTileHeight = 180;
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw std::runtime_error(p.string() + ": cannot read");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 // Frames a run's camera delivers at most: one at t = 0 and one per period over the duration.
 long long frames_of(const Scenario& sc) { return static_cast<long long>(std::floor(sc.duration_s * sc.camera.rate_hz + 1e-9)) + 1; }
 
@@ -118,7 +110,7 @@ DatasetTally make_dataset(const Sweep& sweep, const DatasetOptions& options) {
       fs::copy_file(run / "bop" / "models" / "models_info.json", out / "bop" / "models" / "models_info.json", fs::copy_options::overwrite_existing);
       fs::copy_file(run / "bop" / "camera.json", out / "bop" / "camera.json", fs::copy_options::overwrite_existing);
     }
-    const json c = json::parse(read_text(run / "coco_instances.json"));
+    const json c = json::parse(perception::read_file(run / "coco_instances.json"));
     if (categories.is_null()) categories = c["categories"];
     else if (categories != c["categories"])
       throw std::runtime_error(run.string() + ": its instances differ from the first run's (a sweep over models): one dataset needs one model");
@@ -142,7 +134,7 @@ DatasetTally make_dataset(const Sweep& sweep, const DatasetOptions& options) {
     manifest_runs.push_back({{"id", r.id}, {"seed", r.seed}, {"split", split}, {"bop_scene", "bop/" + split + "/" + scene},
                              {"frames", frames}, {"parameters", params}, {"labels", "runs/" + r.id + "/labels.jsonl"}});
     if (previews.size() < kMosaicScenes && frames > 0) {
-      std::istringstream lines(read_text(run / "labels.jsonl"));
+      std::istringstream lines(perception::read_file(run / "labels.jsonl"));
       std::string line;
       for (std::size_t i = 0; i <= frames / 2 && std::getline(lines, line); ++i) {
       }

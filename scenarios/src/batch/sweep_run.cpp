@@ -72,13 +72,6 @@ std::string sweep_json(const Sweep& sw) {
   return j.dump(1) + "\n";
 }
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 // A run is finished when its outcome was recorded and, if that outcome had a report, the report is
 // still there (a deleted report.json is redone).
 bool finished(const fs::path& folder) {
@@ -117,7 +110,7 @@ const double kProcessStartUnix = process_start_unix();
 void write_sweep_expansion(const Sweep& sw, const fs::path& out) {
   // Shards write identical text, so rewrite only when it changed.
   const std::string expansion = sweep_json(sw);
-  if (read_text(out / "sweep.json") != expansion) perception::atomic_write_file(out / "sweep.json", expansion);
+  if (perception::read_file_or_empty(out / "sweep.json") != expansion) perception::atomic_write_file(out / "sweep.json", expansion);
 }
 
 fs::path sweep_out_dir(const Sweep& sweep, const SweepOptions& o) {
@@ -144,7 +137,7 @@ SweepTally run_sweep(const Sweep& sw, const SweepOptions& o) {
     if (finished(out / "runs" / r->id)) {
       ++tally.resumed;
       try {
-        const json oc = json::parse(read_text(out / "runs" / r->id / "outcome.json"));
+        const json oc = json::parse(perception::read_file(out / "runs" / r->id / "outcome.json"));
         (oc.at("status") == "passed" ? tally.passed : tally.not_passed)++;
       } catch (const std::exception&) {
         ++tally.not_passed;

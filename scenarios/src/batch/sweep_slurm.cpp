@@ -33,13 +33,6 @@ std::string quote(const std::string& s) {
   return out + "'";
 }
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 // A program on PATH (or the path given). Empty when not found.
 fs::path find_program(const fs::path& name) {
   if (name.has_parent_path()) return fs::exists(name) ? name : fs::path();
@@ -96,7 +89,7 @@ std::string submit(const fs::path& sbatch, const fs::path& script, const std::ve
   argv.insert(argv.end(), extra.begin(), extra.end());
   argv.push_back(script.string());
   const ChildOutcome child = run_child(argv, log, kSubmitTimeout_s);
-  const std::string text = read_text(log);
+  const std::string text = perception::read_file_or_empty(log);
   const std::string job_id = text.substr(0, text.find_first_of(";\n"));
   const bool ok = child.started && !child.timed_out && WIFEXITED(child.status) && WEXITSTATUS(child.status) == 0 &&
                   !job_id.empty() && std::all_of(job_id.begin(), job_id.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); });
@@ -130,7 +123,7 @@ bool wait_for(const std::string& jobs, const fs::path& out, const SlurmOptions& 
   for (int failures = 0;;) {
     const ChildOutcome q = run_child({squeue.string(), "-h", "-j", jobs, "-o", "%i %T"}, out / "slurm" / "squeue.log", kSubmitTimeout_s);
     const bool q_ok = q.started && !q.timed_out && WIFEXITED(q.status) && WEXITSTATUS(q.status) == 0;
-    const std::string left = read_text(out / "slurm" / "squeue.log");
+    const std::string left = perception::read_file_or_empty(out / "slurm" / "squeue.log");
     if (q_ok && left.find_first_not_of(" \n") == std::string::npos) return true;
     // squeue fails for a job that has left the controller's memory: done, if it happened before.
     if (!q_ok && ++failures >= 3) return true;
@@ -251,7 +244,7 @@ int submit_dataset_to_slurm(const Sweep& sw, const DatasetOptions& d, const Slur
     std::cerr << "twinrig: the assembly left no manifest.json: see " << (out / "slurm" / "assemble.log").string() << "\n";
     return 1;
   }
-  const nlohmann::json manifest = nlohmann::json::parse(read_text(out / "manifest.json"));
+  const nlohmann::json manifest = nlohmann::json::parse(perception::read_file(out / "manifest.json"));
   std::cout << "dataset " << sw.name << ": " << manifest.value("frames", 0) << " frames -> " << (out / "manifest.json").string() << "\n";
   return 0;
 }

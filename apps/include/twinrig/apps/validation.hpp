@@ -21,15 +21,16 @@ struct DatasetError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// One row of a `labels.csv`: `file,label` (a header row naming the columns comes first).
+/// One row of a `labels.csv`: `file,label` (a header row naming the columns may come first).
 struct LabelledFile {
   std::string file;   ///< relative to the folder of labels.csv
   std::string label;
   int line = 0;       ///< line in labels.csv (1-based)
 };
 
-/// Reads `<folder>/labels.csv`: a header row, then `file,label` rows; blank lines and lines starting
-/// with '#' are skipped. @throws DatasetError naming the file and line for a missing file, a row
+/// Reads `<folder>/labels.csv`: `file,label` rows, after a header row when the first row names no file
+/// (neither a file in the folder nor a name with an extension, e.g. `file,count`); blank lines and lines
+/// starting with '#' are skipped. @throws DatasetError naming the file and line for a missing file, a row
 /// without two fields, a file listed twice, or a listed file that is not in the folder (with the count
 /// and the first names).
 std::vector<LabelledFile> read_labels_csv(const std::filesystem::path& folder);
