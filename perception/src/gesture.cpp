@@ -68,6 +68,17 @@ void require_rgb(const ColourImage& rgb, const char* who) {
     throw std::invalid_argument(std::string(who) + ": expected an 8-bit RGB image");
 }
 
+// An RGB image and, when given, a background frame of the same size.
+void require_rgb_and_background(const ColourImage& rgb, const ColourImage* background, const char* who) {
+  require_rgb(rgb, who);
+  if (!background) return;
+  require_rgb(*background, who);
+  if (background->width != rgb.width || background->height != rgb.height)
+    throw std::invalid_argument(std::string(who) + ": the background frame is " + std::to_string(background->width) + "x" +
+                                std::to_string(background->height) + ", the image " + std::to_string(rgb.width) + "x" +
+                                std::to_string(rgb.height));
+}
+
 // Full-frame buffers reused from call to call on a thread: a fresh allocation of a frame-sized buffer is
 // served by new pages, and faulting them in cost more than the arithmetic on them.
 struct Scratch {
@@ -377,14 +388,7 @@ namespace {
 
 // segment_skin() into `out`, its buffers reused.
 void segment_skin_into(const ColourImage& rgb, const GestureParams& p, const ColourImage* background, SkinSegmentation& out) {
-  require_rgb(rgb, "segment_skin");
-  if (background) {
-    require_rgb(*background, "segment_skin (background)");
-    if (background->width != rgb.width || background->height != rgb.height)
-      throw std::invalid_argument("segment_skin: the background frame is " + std::to_string(background->width) + "x" +
-                                  std::to_string(background->height) + ", the image " + std::to_string(rgb.width) + "x" +
-                                  std::to_string(rgb.height));
-  }
+  require_rgb_and_background(rgb, background, "segment_skin");
   validate(p);
   Scratch& buffers = scratch();
   const std::uint8_t* px = smoothed_pixels(rgb, p, buffers.smoothed);
@@ -620,20 +624,12 @@ void scale_result(GestureResult& r, double sx, double sy, int width, int height)
 }  // namespace
 
 GestureResult count_fingers(const ColourImage& rgb, const GestureParams& p, const ColourImage* background) {
-  require_rgb(rgb, "count_fingers");
+  require_rgb_and_background(rgb, background, "count_fingers");
   validate(p);
   Scratch& buffers = scratch();
   const int factor = working_factor(rgb.width, rgb.height, p.working_size);
   const ColourImage& image = factor > 1 ? reduce(rgb, factor, buffers.reduced) : rgb;
-  const ColourImage* empty_scene = background;
-  if (background) {
-    require_rgb(*background, "count_fingers (background)");
-    if (background->width != rgb.width || background->height != rgb.height)
-      throw std::invalid_argument("count_fingers: the background frame is " + std::to_string(background->width) + "x" +
-                                  std::to_string(background->height) + ", the image " + std::to_string(rgb.width) + "x" +
-                                  std::to_string(rgb.height));
-    if (factor > 1) empty_scene = &reduce(*background, factor, buffers.reduced_background);
-  }
+  const ColourImage* empty_scene = background && factor > 1 ? &reduce(*background, factor, buffers.reduced_background) : background;
   SkinSegmentation& seg = buffers.segmentation;
   segment_skin_into(image, p, empty_scene, seg);
   GestureResult res = count_fingers_in_mask(seg.skin, p, seg.adapted ? &seg.foreground : nullptr);

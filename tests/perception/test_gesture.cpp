@@ -468,4 +468,17 @@ TEST(FingerCount, TheWristAboveASleeveIsNotAFinger) {
   EXPECT_EQ(r.fingers, 2);
   p.adapt_skin = false;  // no foreground: the hand does not reach the border and the wrist counts
   EXPECT_EQ(count_fingers(rgb, p).fingers, 3);
+  // With the empty scene as the background frame the sleeve is foreground by its change from it.
+  p = {};
+  const ColourImage empty = paint(Image<std::uint8_t>(kW, kH, 1, 0), colour, {120, 125, 118}, 3);
+  const ColourImage half(320, 240, 3);
+  const GestureResult b = count_fingers(rgb, p, &empty);
+  EXPECT_TRUE(b.forearm_found);
+  EXPECT_EQ(b.fingers, 2);
+  try {
+    count_fingers(rgb, p, &half);
+    ADD_FAILURE() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("the background frame is 320x240, the image 640x480"), std::string::npos) << e.what();
+  }
 }
