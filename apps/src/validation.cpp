@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <iomanip>
+#include <numbers>
 #include <optional>
 #include <set>
 #include <sstream>
@@ -205,6 +206,8 @@ ClassificationReport validate_gestures(const fs::path& folder, const perception:
 
 namespace {
 
+constexpr double kThumbGapDeg = 40.0;  // a gap between neighbouring fingers wider than this is the thumb's
+
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
@@ -222,7 +225,7 @@ HandSetConditions measure_hand_conditions(const fs::path& folder, const percepti
   std::optional<perception::ColourImage> empty_scene;
   if (!background.empty()) empty_scene = read_photo(background);
   std::map<std::pair<int, int>, int> sizes;
-  std::vector<double> wall[3], spread, radius, height, across;
+  std::vector<double> wall[3], spread, radius, height, across, gaps;
   std::vector<std::pair<double, std::array<double, 3>>> skins;  // (saturation, mean colour)
   int at_border = 0;
   for (const LabelledFile& row : read_labels_csv(folder)) {
@@ -235,6 +238,17 @@ HandSetConditions measure_hand_conditions(const fs::path& folder, const percepti
     ++c.hands;
     radius.push_back(g.palm_radius_px / std::min(photo.width, photo.height));
     height.push_back(((photo.height - 1) / 2.0 - g.palm_centre_px.y()) / (photo.height / 2.0));
+    // The fingers' spread: angles of the fingers counted one to a component, neighbours' gaps.
+    std::vector<double> angles, photo_gaps;
+    for (const auto& f : g.candidates)
+      if (f.counted && f.tips == 1)
+        angles.push_back(std::atan2(f.centroid_px.y() - g.palm_centre_px.y(), f.centroid_px.x() - g.palm_centre_px.x()) * 180 / std::numbers::pi);
+    std::sort(angles.begin(), angles.end());
+    for (std::size_t i = 1; i <= angles.size() && angles.size() > 1; ++i) {  // i = size: the gap across +-180 deg
+      const double gap = i < angles.size() ? angles[i] - angles[i - 1] : angles.front() + 360 - angles.back();
+      if (gap < kThumbGapDeg) photo_gaps.push_back(gap);
+    }
+    if (!photo_gaps.empty()) gaps.push_back(percentile(photo_gaps, 0.5));
     across.push_back(std::abs(g.palm_centre_px.x() - (photo.width - 1) / 2.0) / (photo.width / 2.0));
     // The hand's mean colour, and whether its skin reaches the border.
     const int w = photo.width, h = photo.height;
@@ -281,6 +295,7 @@ HandSetConditions measure_hand_conditions(const fs::path& folder, const percepti
     const auto& s = skins[static_cast<std::size_t>(std::lround(qs[i] * (skins.size() - 1)))];
     c.skin_saturation[i] = s.first, c.skin_srgb[i] = s.second;
     c.palm_radius[i] = percentile(radius, qs[i]);
+    c.finger_gap_deg[i] = percentile(gaps, qs[i]);
   }
   c.skin_at_border = static_cast<double>(at_border) / c.hands;
   c.palm_height = percentile(height, 0.5), c.palm_across = percentile(across, 0.9);
@@ -304,7 +319,8 @@ std::string format_conditions(const HandSetConditions& c) {
     << fixed(c.skin_saturation[2], 3) << ")\n  palm radius / shorter side p10 / p50 / p90 " << fixed(c.palm_radius[0], 3) << " / "
     << fixed(c.palm_radius[1], 3) << " / " << fixed(c.palm_radius[2], 3) << "; skin reaching the border "
     << fixed(100 * c.skin_at_border, 0) << " %\n  palm centre: median height " << fixed(c.palm_height, 2)
-    << " of the half-image (+ up), across within " << fixed(c.palm_across, 2) << " of it (p90)\n";
+    << " of the half-image (+ up), across within " << fixed(c.palm_across, 2) << " of it (p90)\n  fingers' gaps p10 / p50 / p90 "
+    << fixed(c.finger_gap_deg[0], 1) << " / " << fixed(c.finger_gap_deg[1], 1) << " / " << fixed(c.finger_gap_deg[2], 1) << " deg\n";
   return s.str();
 }
 

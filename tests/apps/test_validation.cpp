@@ -155,6 +155,7 @@ TEST(Validation, HandSetConditionsAreMeasuredFromTheImagesAlone) {
   EXPECT_DOUBLE_EQ(c.skin_at_border, 1.0);
   EXPECT_NEAR(c.palm_height, -30.5 / 240, 0.03);  // the palm 30 px below the centre
   EXPECT_LT(c.palm_across, 0.02);
+  EXPECT_NEAR(c.finger_gap_deg[1], 30, 3) << "the fingers are drawn 30 deg apart";
   EXPECT_NE(apps::format_conditions(c).find("image 640x480"), std::string::npos);
   // Too few hands to measure: an error naming the folder.
   write(d / "labels.csv", "file,count\nh0.png,1\nh1.png,2\n");

@@ -44,6 +44,9 @@ apps::ClassificationReport twin_report(const scenarios::Report& run, const std::
 // length, 0.043-0.048 m over the scenario's renders): turns a measured palm radius into a distance.
 constexpr double kTwinPalmRadiusM = 0.045;
 constexpr double kWebcamFx640 = 554.0;
+// The gap between neighbouring fingers' components the counter measures on the twin's renders against
+// the hand's spread (seed 1 of the scenario: 18 deg at spread 0.5, 23.5 at 1.1).
+constexpr double kGapAtNoSpreadDeg = 14.0, kGapPerSpreadDeg = 8.5;
 constexpr double kPlainWallSpread = 30.0;  // levels: a border spread wider than this within a photo is clutter, not a wall  // the scenario's webcam at 640 px: 60 deg across
 
 std::string number(double v) {
@@ -66,8 +69,8 @@ std::string linear_colour(const std::array<double, 3>& srgb) {
 
 // The gesture_counting settings for a hand set's conditions: the webcam at the photos' size with the
 // scenario's field of view, distances that give the measured palm radii, the palm where it is in the
-// photos, the measured wall (plain, as a painted wall, little jitter) and skin, the share of bare arms;
-// no distractors before a plain wall.
+// photos, the measured wall (plain, as a painted wall, little jitter) and skin, the share of bare arms,
+// the fingers' spread from the gaps between them; no distractors before a plain wall.
 std::vector<std::string> gesture_match_settings(const apps::HandSetConditions& c) {
   const double fx = kWebcamFx640 * c.width / 640.0, shorter = std::min(c.width, c.height);
   const auto distance = [&](double radius_fraction) { return std::clamp(fx * kTwinPalmRadiusM / (radius_fraction * shorter), 0.1, 3.0); };
@@ -85,6 +88,12 @@ std::vector<std::string> gesture_match_settings(const apps::HandSetConditions& c
                                 "task.randomise.offset=" + number(std::min(0.3, c.palm_across * half_width_m)),
                                 "task.randomise.background_jitter=0.02"};
   if (c.wall_spread < kPlainWallSpread) s.push_back("task.randomise.distractors_max=0");
+  if (c.finger_gap_deg[0] > 0) {
+    // The twin's spread that gives the measured gaps between neighbouring fingers' components.
+    const auto spread = [](double gap_deg) { return std::clamp((gap_deg - kGapAtNoSpreadDeg) / kGapPerSpreadDeg, 0.3, 2.0); };
+    s.push_back("task.randomise.spread_min=" + number(spread(c.finger_gap_deg[0])));
+    s.push_back("task.randomise.spread_max=" + number(std::max(spread(c.finger_gap_deg[0]), spread(c.finger_gap_deg[2]))));
+  }
   return s;
 }
 

@@ -97,6 +97,10 @@ struct HandSetConditions {
   /// Where the palm centre is: its median height over the half-image (+ up from the centre) and the 90th
   /// percentile of its distance across from the centre over the half-image.
   double palm_height = 0, palm_across = 0;
+  /// The fingers' spread: per photo with two fingers or more counted apart, the median angle between
+  /// neighbouring fingers (their F_R components' centroids seen from the palm centre; gaps over 40 deg,
+  /// the thumb's, left out), deg at the 10th / 50th / 90th percentile over those photos; 0 without any.
+  std::array<double, 3> finger_gap_deg{};
 };
 
 /// Measures a hand folder's conditions with the counter's own segmentation. Every photo listed in
