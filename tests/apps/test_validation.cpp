@@ -45,26 +45,18 @@ void write_hand(const fs::path& file, int k) {
 
 }  // namespace
 
-TEST(Labels, AHeaderRowIsOptional) {
-  const fs::path d = temp_folder("labels_header");
-  write(d / "a.png", "x");
-  write(d / "b.png", "x");
-  write(d / "labels.csv", "a.png,1\nb.png,2\n");
-  const auto rows = apps::read_labels_csv(d);
-  ASSERT_EQ(rows.size(), 2u) << "the first row is a photo, not a header";
-  EXPECT_EQ(rows[0].file, "a.png");
-  EXPECT_EQ(rows[0].line, 1);
-  write(d / "labels.csv", "file,count\na.png,1\nb.png,2\n");
-  EXPECT_EQ(apps::read_labels_csv(d).size(), 2u);
-  write(d / "labels.csv", "c.png,1\na.png,1\n");  // a missing first photo is an error, not a header
-  EXPECT_THROW(apps::read_labels_csv(d), apps::DatasetError);
-  fs::remove_all(d);
-}
-
 TEST(Labels, ReadsRowsAndNamesTheFileAndLineOfEveryProblem) {
   const fs::path d = temp_folder("labels");
   write(d / "a.png", "x");
   write(d / "b.png", "x");
+  // The header row is optional: a first row naming a photo is a photo; a missing first photo is an error.
+  write(d / "labels.csv", "a.png,1\nb.png,2\n");
+  const auto headless = apps::read_labels_csv(d);
+  ASSERT_EQ(headless.size(), 2u) << "the first row is a photo, not a header";
+  EXPECT_EQ(headless[0].file, "a.png");
+  EXPECT_EQ(headless[0].line, 1);
+  write(d / "labels.csv", "c.png,1\na.png,1\n");
+  EXPECT_THROW(apps::read_labels_csv(d), apps::DatasetError);
   write(d / "labels.csv", "file,count\n# a comment\n\na.png,3\nb.png, none\n");
   const auto rows = apps::read_labels_csv(d);
   ASSERT_EQ(rows.size(), 2u);
