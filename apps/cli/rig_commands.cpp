@@ -126,11 +126,13 @@ int cards_command(const RigCommands& c, const ScenarioHooks& hooks) {
   if (!c.cards_scenario.file.empty()) {
     if (!hooks.pick_and_place_params) throw std::runtime_error("cards --scenario: this build has no simulator scenarios");
     params = hooks.pick_and_place_params(c.cards_scenario);
+  } else if (!c.cards_scenario.settings.empty() || !c.cards_scenario.overlays.empty()) {
+    throw std::runtime_error("cards: --set and --overlay need the pick_and_place scenario: give it with --scenario");
   }
   if (!c.cards_database.empty()) params.card_database = c.cards_database;
   if (params.card_database.empty()) throw std::runtime_error("cards: --database DIR (the card faces, <label>.png) is required");
-  if (!c.cards_grey.empty())
-    params.database_params.grey = c.cards_grey == "luma" ? perception::CardGrey::kLuma : perception::CardGrey::kDarkestChannel;
+  if (!c.grey.empty())
+    params.database_params.grey = c.grey == "luma" ? perception::CardGrey::kLuma : perception::CardGrey::kDarkestChannel;
   const int given = !c.cards_footage.empty() + c.cards_xtion + c.cards_kinect;
   if (given != 1) throw std::runtime_error("cards: give exactly one source: a footage folder, --xtion or --kinect");
   if (c.webcam_index && !c.webcam_file.empty()) throw std::runtime_error("cards: give --webcam N or --webcam-file F, not both");
@@ -152,7 +154,7 @@ int cards_command(const RigCommands& c, const ScenarioHooks& hooks) {
     if (!(frame = source->next()))
       throw std::runtime_error(name + ": no frame " + std::to_string(c.cards_frame) + " (the source ended after " + std::to_string(i) + ")");
   const fs::path out = c.cards_out.empty() ? fs::path("renders") / "cards" : c.cards_out;
-  const std::vector<perception::CardDetection> cards = apps::number_cards(perception::recognise_cards(frame->colour, db));
+  const std::vector<perception::CardDetection> cards = apps::number_cards(perception::recognise_cards(frame->colour, db, params.recognition));
   perception::write_colour_png(out / "cards_labelled.png", apps::draw_card_labels(frame->colour, cards));
   std::cout << name << " frame " << c.cards_frame << ": " << cards.size() << (cards.size() == 1 ? " card" : " cards");
   for (std::size_t i = 0; i < cards.size(); ++i) std::cout << (i ? " " : ": ") << i + 1 << ":" << cards[i].label;
@@ -196,9 +198,7 @@ int validate_command(const RigCommands& c, const ScenarioHooks& hooks) {
     r = apps::validate_gestures(c.validate_folder, params.gesture, c.masks ? out / "masks" : fs::path(), c.background);
   } else {
     if (c.database.empty()) throw std::runtime_error("validate --task cards: --database DIR (the card faces, <label>.png) is required");
-    // A printed deck's inks differ from any database's: darkest_channel unless a scenario or --grey says.
-    if (!c.grey.empty() || !scenario)
-      params.database.grey = c.grey == "luma" ? perception::CardGrey::kLuma : perception::CardGrey::kDarkestChannel;
+    if (!c.grey.empty()) params.database.grey = c.grey == "luma" ? perception::CardGrey::kLuma : perception::CardGrey::kDarkestChannel;
     r = apps::validate_cards(c.validate_folder, c.database, params.database, params.recognition);
   }
   std::optional<apps::ClassificationReport> twin;
@@ -253,11 +253,14 @@ void add_rig_commands(CLI::App& app, RigCommands& c, bool with_scenarios) {
       ->check(CLI::ExistingDirectory);
   k->add_option("--webcam", c.webcam_index, "count the operator's fingers on /dev/video<N>")->check(CLI::NonNegativeNumber);
   k->add_option("--webcam-file", c.webcam_file, "count the fingers on the first frame of this video or image")->check(CLI::ExistingFile);
-  k->add_option("--grey", c.cards_grey, "grey image for SURF: luma or darkest_channel (default: the scenario's, else luma)")
+  k->add_option("--grey", c.grey, "grey image for SURF: darkest_channel or luma (default: the scenario's, else darkest_channel)")
       ->check(CLI::IsMember({"luma", "darkest_channel"}));
   k->add_option("--out", c.cards_out, "output folder (default renders/cards)");
-  if (with_scenarios)
+  if (with_scenarios) {
     k->add_option("--scenario", c.cards_scenario.file, "take the parameters from this pick_and_place scenario's task")->check(CLI::ExistingFile);
+    k->add_option("--overlay", c.cards_scenario.overlays, "with --scenario: YAML merged over it (repeatable)");
+    k->add_option("--set", c.cards_scenario.settings, "with --scenario: key.path=value (repeatable), e.g. task.recognition.min_inliers=12");
+  }
 
   c.validate = app.add_subcommand("validate", "Run the unmodified perception over a labelled real folder (labels.csv): per-class rates, confusion, misses");
   auto* v = c.validate;
@@ -276,8 +279,8 @@ void add_rig_commands(CLI::App& app, RigCommands& c, bool with_scenarios) {
     v->add_option("--overlay", c.validate_scenario.overlays, "with --scenario: YAML merged over it (repeatable)");
     v->add_option("--set", c.validate_scenario.settings, "with --scenario: key.path=value (repeatable), e.g. task.perception.intensity_min=0.02");
   }
-  v->add_option("--grey", c.grey, "cards: grey image for SURF, darkest_channel (min(R,G,B), printed decks; the default "
-                                   "without --scenario) or luma")
+  v->add_option("--grey", c.grey, "cards: grey image for SURF, darkest_channel (min(R,G,B)) or luma (default: the scenario's, "
+                                   "else darkest_channel)")
       ->check(CLI::IsMember({"luma", "darkest_channel"}));
   v->add_flag("--masks", c.masks, "gestures: write the masks of every miss to <out>/masks/");
   v->add_option("--background", c.background, "gestures: the fixed camera's frame of the empty scene (the photos' size)")

@@ -67,7 +67,6 @@ struct RigCommands {
   std::filesystem::path cards_database;
   std::optional<int> webcam_index;            // --webcam N: /dev/videoN
   std::filesystem::path webcam_file;          // --webcam-file F: a video or image
-  std::string cards_grey;
   std::filesystem::path cards_out;
   ScenarioRef cards_scenario;
 
@@ -78,7 +77,7 @@ struct RigCommands {
   double focal_px = 591.0;  // the Kinect v1's infrared camera (docs/camera_model.md)
   double baseline_m = 0.075;
   int worst = 10;
-  std::string grey;  // cards: grey conversion (luma, darkest_channel); empty: darkest_channel, or the scenario's
+  std::string grey;  // cards, validate --task cards: grey conversion (luma, darkest_channel); empty: the scenario's or the library default
   bool masks = false, twin = false, match = false;
   std::filesystem::path background;  ///< validate --background: the empty scene
   ScenarioRef validate_scenario;

@@ -136,7 +136,7 @@ void CardPickAndPlace::calibration_frame(const perception::RgbdFrame& frame) {
 void CardPickAndPlace::survey(const perception::RgbdFrame& frame) {
   survey_frame_ = frame;
   surveyed_ = true;
-  cards_ = number_cards(perception::recognise_cards(frame.colour, database_));
+  cards_ = number_cards(perception::recognise_cards(frame.colour, database_, params_.recognition));
   save_image("cards_labelled", draw_card_labels(frame.colour, cards_));
   next_pick();
 }

@@ -2,13 +2,16 @@
 // and clubs: KH, QH, JH, KD, ..., JC) used as card textures in models/parallel_manipulator.xml and as the
 // reference images of the card database (perception/card_recognition.hpp).
 //
-// Each face is 63 x 88 mm (the poker size) at kPixelsPerMm, drawn with OpenCV: a white card with a thin
-// border, corner indices (rank letter over a suit pip in the suit's colour) at top left, a framed portrait
-// with a crowned / capped figure, robe bands and ornaments. As on real court cards the face is point
-// symmetric: only the upper half is drawn, the lower half is the upper half turned by 180 degrees (so the
-// index also appears turned at bottom right). The artwork's random choices come from a generator seeded by
-// a hash of the label, so every card has its own ornaments (two cards do not share features beyond the
-// rank letter, the pips and the border) and every run draws the same pixels.
+// Each face is 63 x 88 mm (the poker size) at kPixelsPerMm, drawn with OpenCV in the way real court cards
+// are printed: flat inks (red, yellow, blue, light blue, black) inside black key lines on the white card.
+// A thin border, the corner index (rank letter over a suit pip in the suit's colour), a big pip, a framed
+// portrait: the figure's face in fine blue line, a head-dress by rank, its attribute (sword, flower,
+// halberd), a robe of panels, bands and a sash printed with patterns (checks, dots, stripes, zigzags, Greek
+// keys, pips, lattices) and jewels. As on real court cards the face is point symmetric: only the upper half
+// is drawn, the lower half is the upper half turned by 180 degrees (so the index also appears turned at
+// bottom right). The artwork's random choices come from a generator seeded by a hash of the label, so every
+// card has its own panels and patterns (two cards do not share features beyond the rank letter, the pips,
+// the border and the figure of their rank) and every run draws the same pixels.
 //
 // Usage: generate_card_faces <output folder>   (from the repository root: models/textures/cards)
 // tests/perception/test_card_recognition.cpp runs it into a temporary folder and checks that the pixels
@@ -56,40 +59,54 @@ std::uint64_t fnv1a(const std::string& s) {
   return h;
 }
 
-// Colours (BGR) of the classic court-card palette.
-const cv::Scalar kWhite(246, 248, 250), kBlack(25, 25, 25), kRed(40, 30, 200), kBlue(170, 70, 30),
-    kYellow(40, 195, 240), kSkin(170, 205, 240), kGreen(60, 130, 40), kGrey(120, 120, 120);
+// The inks of a printed court card (BGR), as a real deck prints them: a black key line around every
+// shape, flat fills of red, yellow, blue and a light blue, and the white card. In the darkest channel
+// (min(R, G, B), the grey recognition uses) the three inks are alike (~85) against white (253), black (3)
+// and the light blue (160): a face's structure is where black, ink and white meet, as on real cards.
+const cv::Scalar kWhite(253, 253, 253), kBlack(3, 5, 6), kRed(85, 85, 254), kYellow(84, 249, 250), kBlue(171, 89, 89),
+    kLightBlue(207, 160, 160);
 
 int px(double mm) { return static_cast<int>(std::lround(mm * kPixelsPerMm)); }
 cv::Point pt(double x_mm, double y_mm) { return {px(x_mm), px(y_mm)}; }
+using Polygon = std::vector<cv::Point>;
+
+// Key lines: 0.5 mm round shapes' outlines, 0.35 mm for fine line work (blue faces, curls).
+const int kKeyLine = std::max(1, px(0.5));
+const int kFineLine = std::max(1, px(0.3));
 
 enum class Suit { kHearts, kDiamonds, kSpades, kClubs };
 bool red(Suit s) { return s == Suit::kHearts || s == Suit::kDiamonds; }
 
+void fill(cv::Mat& img, const Polygon& p, const cv::Scalar& colour) {
+  cv::fillPoly(img, std::vector<Polygon>{p}, colour, cv::LINE_AA);
+}
+void outline(cv::Mat& img, const Polygon& p, const cv::Scalar& colour = kBlack, int thickness = kKeyLine) {
+  cv::polylines(img, std::vector<Polygon>{p}, true, colour, thickness, cv::LINE_AA);
+}
+
 // A suit pip of height `size` mm centred at (x, y) mm, upright.
 void draw_pip(cv::Mat& img, double x, double y, double size, Suit suit, const cv::Scalar& colour) {
   const double r = size * 0.27;
-  const auto fill = [&](std::vector<cv::Point> poly) { cv::fillPoly(img, std::vector<std::vector<cv::Point>>{poly}, colour, cv::LINE_AA); };
   switch (suit) {
     case Suit::kHearts:
       cv::circle(img, pt(x - r, y - size * 0.18), px(r), colour, cv::FILLED, cv::LINE_AA);
       cv::circle(img, pt(x + r, y - size * 0.18), px(r), colour, cv::FILLED, cv::LINE_AA);
-      fill({pt(x - 2 * r, y - size * 0.12), pt(x + 2 * r, y - size * 0.12), pt(x, y + size * 0.5)});
+      fill(img, {pt(x - 2 * r, y - size * 0.12), pt(x + 2 * r, y - size * 0.12), pt(x, y + size * 0.5)}, colour);
       break;
     case Suit::kDiamonds:
-      fill({pt(x, y - size * 0.5), pt(x + size * 0.36, y), pt(x, y + size * 0.5), pt(x - size * 0.36, y)});
+      fill(img, {pt(x, y - size * 0.5), pt(x + size * 0.36, y), pt(x, y + size * 0.5), pt(x - size * 0.36, y)}, colour);
       break;
     case Suit::kSpades:
       cv::circle(img, pt(x - r, y + size * 0.1), px(r), colour, cv::FILLED, cv::LINE_AA);
       cv::circle(img, pt(x + r, y + size * 0.1), px(r), colour, cv::FILLED, cv::LINE_AA);
-      fill({pt(x - 2 * r, y + size * 0.04), pt(x + 2 * r, y + size * 0.04), pt(x, y - size * 0.5)});
-      fill({pt(x, y + size * 0.1), pt(x + size * 0.18, y + size * 0.5), pt(x - size * 0.18, y + size * 0.5)});
+      fill(img, {pt(x - 2 * r, y + size * 0.04), pt(x + 2 * r, y + size * 0.04), pt(x, y - size * 0.5)}, colour);
+      fill(img, {pt(x, y + size * 0.1), pt(x + size * 0.18, y + size * 0.5), pt(x - size * 0.18, y + size * 0.5)}, colour);
       break;
     case Suit::kClubs:
       cv::circle(img, pt(x, y - size * 0.22), px(r), colour, cv::FILLED, cv::LINE_AA);
       cv::circle(img, pt(x - size * 0.26, y + size * 0.08), px(r), colour, cv::FILLED, cv::LINE_AA);
       cv::circle(img, pt(x + size * 0.26, y + size * 0.08), px(r), colour, cv::FILLED, cv::LINE_AA);
-      fill({pt(x, y - size * 0.05), pt(x + size * 0.18, y + size * 0.5), pt(x - size * 0.18, y + size * 0.5)});
+      fill(img, {pt(x, y - size * 0.05), pt(x + size * 0.18, y + size * 0.5), pt(x - size * 0.18, y + size * 0.5)}, colour);
       break;
   }
 }
@@ -105,121 +122,263 @@ void draw_text(cv::Mat& img, const std::string& s, double x, double y, double h_
               thickness, cv::LINE_AA);
 }
 
-// One random ornament of size ~s mm at (x, y) mm.
-void draw_ornament(cv::Mat& img, Rng& rng, double x, double y, double s, Suit suit, const cv::Scalar& suit_colour) {
-  const std::array<cv::Scalar, 5> palette{kRed, kBlue, kYellow, kBlack, kGreen};
-  const cv::Scalar c = palette[static_cast<std::size_t>(rng.index(5))];
-  switch (rng.index(7)) {
-    case 0: cv::circle(img, pt(x, y), px(s / 2), c, cv::FILLED, cv::LINE_AA); break;
-    case 1: cv::circle(img, pt(x, y), px(s / 2), c, std::max(1, px(0.5)), cv::LINE_AA); break;
-    case 2: {
-      std::vector<cv::Point> d{pt(x, y - s / 2), pt(x + s / 3, y), pt(x, y + s / 2), pt(x - s / 3, y)};
-      cv::fillPoly(img, std::vector<std::vector<cv::Point>>{d}, c, cv::LINE_AA);
-      break;
-    }
-    case 3: cv::rectangle(img, pt(x - s / 2, y - s / 3), pt(x + s / 2, y + s / 3), c, cv::FILLED, cv::LINE_AA); break;
-    case 4: {
-      std::vector<cv::Point> t{pt(x - s / 2, y + s / 3), pt(x + s / 2, y + s / 3), pt(x + rng.uniform(-s, s) / 3, y - s / 2)};
-      cv::fillPoly(img, std::vector<std::vector<cv::Point>>{t}, c, cv::LINE_AA);
-      break;
-    }
-    case 5: draw_pip(img, x, y, s, suit, suit_colour); break;
-    default: {
-      // A small flower: a ring of petals around a contrasting centre.
-      const int petals = 4 + rng.index(3);
-      for (int k = 0; k < petals; ++k) {
-        const double a = 2 * M_PI * k / petals;
-        cv::circle(img, pt(x + 0.3 * s * std::cos(a), y + 0.3 * s * std::sin(a)), px(s / 5), c, cv::FILLED, cv::LINE_AA);
+// The patterns printed in a court card's robe panels and bands, each as marks of one ink on a ground of
+// another with contrast in the darkest channel (black on an ink or white, an ink or white on black, blue
+// on white or light blue).
+enum class Pattern { kSolid, kChecker, kDots, kStripes, kZigzag, kMeander, kPips, kLattice };
+struct Print {
+  Pattern pattern;
+  cv::Scalar ground, mark;
+  double step_mm;
+};
+
+Print random_print(Rng& rng, bool allow_solid) {
+  static const std::array<Print, 16> prints{{
+      {Pattern::kChecker, kYellow, kBlack, 1.6},   {Pattern::kChecker, kWhite, kBlack, 1.8},
+      {Pattern::kChecker, kRed, kBlack, 1.7},      {Pattern::kDots, kWhite, kBlue, 1.9},
+      {Pattern::kDots, kBlack, kYellow, 2.0},      {Pattern::kDots, kLightBlue, kBlack, 1.8},
+      {Pattern::kStripes, kRed, kBlack, 2.2},      {Pattern::kStripes, kWhite, kBlue, 1.8},
+      {Pattern::kZigzag, kYellow, kBlack, 2.4},    {Pattern::kZigzag, kRed, kBlack, 2.6},
+      {Pattern::kMeander, kYellow, kBlack, 3.0},   {Pattern::kMeander, kBlack, kYellow, 3.0},
+      {Pattern::kPips, kWhite, kBlack, 3.0},       {Pattern::kLattice, kWhite, kBlue, 2.6},
+      {Pattern::kLattice, kLightBlue, kBlack, 2.8}, {Pattern::kPips, kYellow, kBlack, 3.2},
+  }};
+  static const std::array<Print, 3> solids{{{Pattern::kSolid, kRed, kRed, 1}, {Pattern::kSolid, kBlue, kBlue, 1},
+                                            {Pattern::kSolid, kBlack, kBlack, 1}}};
+  if (allow_solid && rng.index(4) == 0) return solids[static_cast<std::size_t>(rng.index(3))];
+  return prints[static_cast<std::size_t>(rng.index(static_cast<int>(prints.size())))];
+}
+
+// The pattern drawn over the whole layer `img` (mm grid from the card's corner, turned by `angle` rad).
+void draw_pattern(cv::Mat& img, const Print& p, double angle, Suit suit) {
+  img.setTo(p.ground);
+  if (p.pattern == Pattern::kSolid) return;
+  const double s = p.step_mm, ca = std::cos(angle), sa = std::sin(angle);
+  const double reach = std::hypot(kCardWidthMm, kCardHeightMm);
+  const cv::Point2d c(kCardWidthMm / 2, kCardHeightMm / 2);
+  // Pattern coordinates (u along, v across) to card mm.
+  const auto at = [&](double u, double v) { return pt(c.x + ca * u - sa * v, c.y + sa * u + ca * v); };
+  const int n = static_cast<int>(reach / s) + 2;
+  for (int i = -n; i <= n; ++i) {
+    for (int j = -n; j <= n; ++j) {
+      const double u = i * s, v = j * s;
+      switch (p.pattern) {
+        case Pattern::kChecker:
+          if ((i + j) % 2 == 0) fill(img, {at(u, v), at(u + s, v), at(u + s, v + s), at(u, v + s)}, p.mark);
+          break;
+        case Pattern::kDots:
+          cv::circle(img, at(u + (j % 2 ? s / 2 : 0), v), px(0.27 * s), p.mark, cv::FILLED, cv::LINE_AA);
+          break;
+        case Pattern::kPips:
+          if ((i + j) % 2 == 0) draw_pip(img, c.x + ca * u - sa * v, c.y + sa * u + ca * v, 0.55 * s, suit, p.mark);
+          break;
+        case Pattern::kLattice:
+          if (j == -n) {
+            cv::line(img, at(u - reach, -reach), at(u + reach, reach), p.mark, kFineLine, cv::LINE_AA);
+            cv::line(img, at(u + reach, -reach), at(u - reach, reach), p.mark, kFineLine, cv::LINE_AA);
+          }
+          cv::circle(img, at(u, v), px(0.22 * s), p.mark, cv::FILLED, cv::LINE_AA);
+          break;
+        case Pattern::kStripes:
+          if (i == -n) fill(img, {at(-reach, v), at(reach, v), at(reach, v + s / 2), at(-reach, v + s / 2)}, p.mark);
+          break;
+        case Pattern::kZigzag:
+          if (j % 2 == 0)
+            cv::line(img, at(u, v), at(u + s / 2, v + s * 0.7), p.mark, kKeyLine, cv::LINE_AA),
+                cv::line(img, at(u + s / 2, v + s * 0.7), at(u + s, v), p.mark, kKeyLine, cv::LINE_AA);
+          break;
+        case Pattern::kMeander:
+          // A Greek key: a hook of four strokes per step, one row in every two.
+          if (j % 2 == 0)
+            cv::polylines(img, std::vector<Polygon>{{at(u, v + 0.8 * s), at(u, v), at(u + 0.7 * s, v), at(u + 0.7 * s, v + 0.5 * s),
+                                                     at(u + 0.35 * s, v + 0.5 * s)}},
+                          false, p.mark, kKeyLine, cv::LINE_AA);
+          break;
+        case Pattern::kSolid: break;
       }
-      cv::circle(img, pt(x, y), px(s / 6), c == kYellow ? kRed : kYellow, cv::FILLED, cv::LINE_AA);
     }
   }
 }
 
-// The upper half of the face (rows above the centre line): index, portrait frame, figure, ornaments.
+// A polygon printed with `print` (pattern clipped to it) and outlined by the key line.
+void print_region(cv::Mat& img, const Polygon& region, const Print& print, double angle, Suit suit) {
+  cv::Mat layer(img.size(), img.type());
+  draw_pattern(layer, print, angle, suit);
+  cv::Mat mask = cv::Mat::zeros(img.size(), CV_8UC1);
+  cv::fillPoly(mask, std::vector<Polygon>{region}, cv::Scalar(255), cv::LINE_8);
+  layer.copyTo(img, mask);
+  outline(img, region);
+}
+
+// A jewel: a yellow disc with a red or blue stone and the key line.
+void draw_jewel(cv::Mat& img, double x, double y, double r, Rng& rng) {
+  cv::circle(img, pt(x, y), px(r), kYellow, cv::FILLED, cv::LINE_AA);
+  cv::circle(img, pt(x, y), px(r), kBlack, kKeyLine, cv::LINE_AA);
+  cv::circle(img, pt(x, y), px(r * 0.45), rng.index(2) ? kRed : kBlue, cv::FILLED, cv::LINE_AA);
+}
+
+// The figure's face, drawn as real cards draw it: white, its features in fine blue line.
+void draw_head(cv::Mat& img, char rank, double hx, double hy, double hr, double look) {
+  const cv::Scalar line = kBlue;
+  cv::ellipse(img, pt(hx, hy), cv::Size(px(hr * 0.85), px(hr)), 0, 0, 360, kWhite, cv::FILLED, cv::LINE_AA);
+  cv::ellipse(img, pt(hx, hy), cv::Size(px(hr * 0.85), px(hr)), 0, 0, 360, line, kFineLine, cv::LINE_AA);
+  for (const double side : {-1.0, 1.0}) {
+    const double ex = hx + side * hr * 0.36 + look * 0.5, ey = hy - hr * 0.12;
+    cv::ellipse(img, pt(ex, ey), cv::Size(px(hr * 0.2), px(hr * 0.09)), 0, 0, 360, line, kFineLine, cv::LINE_AA);
+    cv::circle(img, pt(ex + look * 0.35, ey), px(0.32), line, cv::FILLED, cv::LINE_AA);
+    cv::line(img, pt(ex - hr * 0.22, ey - hr * 0.25), pt(ex + hr * 0.2, ey - hr * 0.3), line, kFineLine, cv::LINE_AA);
+  }
+  cv::polylines(img, std::vector<Polygon>{{pt(hx + look * 0.4, hy - hr * 0.05), pt(hx + look * 0.4 + 0.7, hy + hr * 0.32),
+                                           pt(hx + look * 0.4 - 0.3, hy + hr * 0.4)}},
+                false, line, kFineLine, cv::LINE_AA);
+  cv::line(img, pt(hx - hr * 0.25, hy + hr * 0.6), pt(hx + hr * 0.25, hy + hr * 0.6), kRed, kKeyLine, cv::LINE_AA);
+  if (rank == 'K') {
+    // Moustache and a beard of blue curls.
+    cv::ellipse(img, pt(hx - hr * 0.25, hy + hr * 0.5), cv::Size(px(hr * 0.3), px(hr * 0.12)), 0, 180, 360, line, kKeyLine, cv::LINE_AA);
+    cv::ellipse(img, pt(hx + hr * 0.25, hy + hr * 0.5), cv::Size(px(hr * 0.3), px(hr * 0.12)), 0, 180, 360, line, kKeyLine, cv::LINE_AA);
+    for (int k = -2; k <= 2; ++k)
+      cv::ellipse(img, pt(hx + k * hr * 0.25, hy + hr * 1.05), cv::Size(px(hr * 0.16), px(hr * 0.22)), 0, 0, 360, line, kFineLine, cv::LINE_AA);
+  }
+}
+
+// Hair beside the head: yellow locks with the key line and blue curls.
+void draw_hair(cv::Mat& img, double hx, double hy, double hr, double length) {
+  for (const double side : {-1.0, 1.0}) {
+    const Polygon lock{pt(hx + side * hr * 0.7, hy - hr * 0.7), pt(hx + side * (hr + 1.8), hy - hr * 0.2),
+                       pt(hx + side * (hr + 2.2), hy + length), pt(hx + side * hr * 0.8, hy + length * 0.8)};
+    fill(img, lock, kYellow);
+    outline(img, lock);
+    for (double y = hy; y < hy + length - 0.5; y += 1.6)
+      cv::ellipse(img, pt(hx + side * (hr + 1.1), y), cv::Size(px(0.8), px(0.6)), 0, 0, 360, kBlue, kFineLine, cv::LINE_AA);
+  }
+}
+
+// The head-dress by rank: a crown with points (K), a crown with fleurons over a veil (Q), a cap with a
+// leaf (J); its band printed with one of the patterns.
+void draw_headdress(cv::Mat& img, char rank, double hx, double top, double hr, Rng& rng, Suit suit) {
+  const double w = hr + 0.8;
+  const Polygon band{pt(hx - w, top - 2.6), pt(hx + w, top - 2.6), pt(hx + w, top + 0.4), pt(hx - w, top + 0.4)};
+  if (rank == 'K') {
+    Polygon crown{pt(hx - w, top - 2.4)};
+    for (int k = 0; k <= 4; ++k) {
+      crown.push_back(pt(hx - w + (k + 0.0) * w / 2, top - 6.0));
+      if (k < 4) crown.push_back(pt(hx - w + (k + 0.5) * w / 2, top - 3.6));
+    }
+    crown.push_back(pt(hx + w, top - 2.4));
+    fill(img, {pt(hx - w * 0.8, top - 2.5), pt(hx - w * 0.6, top - 5.0), pt(hx + w * 0.6, top - 5.0), pt(hx + w * 0.8, top - 2.5)}, kRed);
+    fill(img, crown, kYellow);
+    outline(img, crown);
+    for (int k = 0; k <= 4; ++k) cv::circle(img, pt(hx - w + k * w / 2, top - 6.0), px(0.5), kBlack, cv::FILLED, cv::LINE_AA);
+  } else if (rank == 'Q') {
+    for (int k = -1; k <= 1; ++k) {
+      cv::circle(img, pt(hx + k * w * 0.65, top - 3.6), px(1.1), kYellow, cv::FILLED, cv::LINE_AA);
+      cv::circle(img, pt(hx + k * w * 0.65, top - 3.6), px(1.1), kBlack, kKeyLine, cv::LINE_AA);
+    }
+  } else {
+    const Polygon cap{pt(hx - w - 0.5, top), pt(hx - w + 0.8, top - 5.0), pt(hx + w - 0.8, top - 5.5), pt(hx + w + 0.5, top)};
+    fill(img, cap, rng.index(2) ? kRed : kBlue);
+    outline(img, cap);
+    const double lx = hx + (rng.index(2) ? 1 : -1) * (w - 0.5);
+    const Polygon leaf{pt(lx, top - 2), pt(lx + 2.2, top - 6.5), pt(lx, top - 9.0), pt(lx - 1.2, top - 5.5)};
+    fill(img, leaf, kYellow);
+    outline(img, leaf);
+    cv::line(img, pt(lx, top - 2), pt(lx + 0.3, top - 8.0), kBlack, kFineLine, cv::LINE_AA);
+  }
+  print_region(img, band, random_print(rng, false), 0.0, suit);
+}
+
+// What the figure holds beside the head on side `side` (+1 right): a sword (K), a flower (Q), a halberd (J).
+void draw_attribute(cv::Mat& img, char rank, double x, double hy, double mid, Rng& rng) {
+  if (rank == 'K') {
+    const Polygon blade{pt(x - 0.9, hy - 9.0), pt(x, hy - 10.5), pt(x + 0.9, hy - 9.0), pt(x + 0.9, mid - 4), pt(x - 0.9, mid - 4)};
+    fill(img, blade, kWhite);
+    outline(img, blade, kBlue, kFineLine);
+    cv::line(img, pt(x, hy - 8.5), pt(x, mid - 5), kBlue, kFineLine, cv::LINE_AA);
+    const Polygon hilt{pt(x - 3, mid - 4), pt(x + 3, mid - 4), pt(x + 3, mid - 2.8), pt(x - 3, mid - 2.8)};
+    fill(img, hilt, kYellow);
+    outline(img, hilt);
+  } else if (rank == 'Q') {
+    cv::line(img, pt(x, hy - 4), pt(x + rng.uniform(-1.5, 1.5), mid - 6), kBlack, kKeyLine, cv::LINE_AA);
+    for (int k = 0; k < 6; ++k) {
+      const double a = 2 * M_PI * k / 6;
+      cv::circle(img, pt(x + 1.5 * std::cos(a), hy - 5 + 1.5 * std::sin(a)), px(1.0), kYellow, cv::FILLED, cv::LINE_AA);
+      cv::circle(img, pt(x + 1.5 * std::cos(a), hy - 5 + 1.5 * std::sin(a)), px(1.0), kBlack, kFineLine, cv::LINE_AA);
+    }
+    cv::circle(img, pt(x, hy - 5), px(0.9), kRed, cv::FILLED, cv::LINE_AA);
+    cv::circle(img, pt(x, hy - 5), px(0.9), kBlack, kFineLine, cv::LINE_AA);
+  } else {
+    const Polygon shaft{pt(x - 0.6, hy - 6), pt(x + 0.6, hy - 6), pt(x + 0.6, mid - 3), pt(x - 0.6, mid - 3)};
+    print_region(img, shaft, {Pattern::kStripes, kYellow, kBlack, 1.6}, 0.6, Suit::kSpades);
+    const Polygon head{pt(x, hy - 12), pt(x + 2.0, hy - 8.0), pt(x, hy - 6), pt(x - 2.0, hy - 8.0)};
+    fill(img, head, kRed);
+    outline(img, head);
+  }
+  // The hand that holds it.
+  cv::ellipse(img, pt(x, hy + 4.5), cv::Size(px(1.8), px(1.3)), 0, 0, 360, kWhite, cv::FILLED, cv::LINE_AA);
+  cv::ellipse(img, pt(x, hy + 4.5), cv::Size(px(1.8), px(1.3)), 0, 0, 360, kBlue, kFineLine, cv::LINE_AA);
+  for (int k = -1; k <= 1; ++k) cv::line(img, pt(x - 1.2, hy + 4.5 + k * 0.6), pt(x + 1.2, hy + 4.5 + k * 0.6), kBlue, kFineLine, cv::LINE_AA);
+}
+
+// The upper half of the face (rows above the centre line): index, big pip, portrait frame, the figure in
+// its robe of printed panels.
 void draw_upper_half(cv::Mat& img, char rank, Suit suit, Rng& rng) {
   const cv::Scalar suit_colour = red(suit) ? kRed : kBlack;
   const std::string letter(1, rank);
   // Border and corner index.
-  cv::rectangle(img, pt(1.5, 1.5), pt(kCardWidthMm - 1.5, kCardHeightMm - 1.5), kGrey, 1, cv::LINE_AA);
-  draw_text(img, letter, 5.5, 7.0, 6.0, suit_colour, 2);
-  draw_pip(img, 5.5, 14.5, 4.5, suit, suit_colour);
+  cv::rectangle(img, pt(1.2, 1.2), pt(kCardWidthMm - 1.2, kCardHeightMm - 1.2), kBlue, kFineLine, cv::LINE_AA);
+  draw_text(img, letter, 5.3, 6.5, 5.5, suit_colour, 2);
+  draw_pip(img, 5.3, 13.2, 4.2, suit, suit_colour);
 
-  // Portrait frame: 11 .. 52 mm across, 6 mm from the top down to the centre line.
-  const double fx0 = 11.0, fx1 = kCardWidthMm - 11.0, fy0 = 6.0, mid = kCardHeightMm / 2;
-  cv::rectangle(img, pt(fx0, fy0), pt(fx1, mid), suit_colour, std::max(1, px(0.6)), cv::LINE_AA);
-  cv::rectangle(img, pt(fx0 + 1.2, fy0 + 1.2), pt(fx1 - 1.2, mid), kBlue, 1, cv::LINE_AA);
+  // Portrait frame: 10 .. 53 mm across, 3.5 mm from the top down to the centre line.
+  const double fx0 = 10.0, fx1 = kCardWidthMm - 10.0, fy0 = 3.5, mid = kCardHeightMm / 2;
+  cv::rectangle(img, pt(fx0, fy0), pt(fx1, mid), kBlue, kFineLine, cv::LINE_AA);
 
-  // The figure: head position and robe colours vary with the card.
-  const double hx = rng.uniform(27.0, 36.0), hy = rng.uniform(17.5, 20.0), hr = rng.uniform(4.2, 5.2);
-  const cv::Scalar robe = rng.index(2) == 0 ? kRed : kBlue, robe2 = robe == kRed ? kBlue : kRed;
-  // Shoulders and robe from below the head to the centre line.
-  std::vector<cv::Point> body{pt(fx0 + 2, mid), pt(fx0 + 2, hy + hr + 6), pt(hx - 9, hy + hr + 1.5), pt(hx + 9, hy + hr + 1.5),
-                              pt(fx1 - 2, hy + hr + 6), pt(fx1 - 2, mid)};
-  cv::fillPoly(img, std::vector<std::vector<cv::Point>>{body}, robe, cv::LINE_AA);
-  // Robe bands: stripes of the other colours with ornaments on them.
-  const int bands = 2 + rng.index(3);
-  for (int b = 0; b < bands; ++b) {
-    const double y0 = hy + hr + 7 + b * (mid - hy - hr - 7) / bands;
-    const double h = rng.uniform(1.5, 3.0);
-    cv::rectangle(img, pt(fx0 + 2, y0), pt(fx1 - 2, y0 + h), b % 2 ? kYellow : robe2, cv::FILLED, cv::LINE_AA);
+  // The figure: head position, size and gaze vary with the card; it holds its attribute on one side, the
+  // big pip fills the other upper corner.
+  const double hx = rng.uniform(26.0, 37.0), hy = rng.uniform(14.0, 17.0), hr = rng.uniform(4.3, 5.0);
+  const double side = hx < kCardWidthMm / 2 ? 1.0 : -1.0, look = rng.uniform(-1.0, 1.0);
+  draw_pip(img, hx - side * 15.0, fy0 + 6.5, 8.5, suit, suit_colour);
+
+  // The robe: shoulders from below the head to the frame's sides, a central panel, two side panels and a
+  // sash across, each printed with its own pattern.
+  const double neck = hy + hr + 0.8, shoulder = neck + rng.uniform(3.0, 5.0);
+  const double cx = hx + rng.uniform(-2.0, 2.0), cw = rng.uniform(3.5, 6.0);
+  const Polygon left{pt(fx0 + 0.6, mid), pt(fx0 + 0.6, shoulder), pt(cx - cw - 3, neck), pt(cx - cw, neck), pt(cx - cw, mid)};
+  const Polygon right{pt(cx + cw, mid), pt(cx + cw, neck), pt(cx + cw + 3, neck), pt(fx1 - 0.6, shoulder), pt(fx1 - 0.6, mid)};
+  const Polygon centre{pt(cx - cw, neck), pt(cx + cw, neck), pt(cx + cw, mid), pt(cx - cw, mid)};
+  print_region(img, left, random_print(rng, true), rng.uniform(0.0, M_PI), suit);
+  print_region(img, right, random_print(rng, true), rng.uniform(0.0, M_PI), suit);
+  print_region(img, centre, random_print(rng, false), rng.uniform(-0.3, 0.3), suit);
+  // Edge bands beside the central panel.
+  for (const double s : {-1.0, 1.0}) {
+    const double x0 = cx + s * cw, x1 = x0 + s * 1.8;
+    print_region(img, {pt(x0, neck + 1), pt(x1, neck + 1.5), pt(x1, mid), pt(x0, mid)}, random_print(rng, false), M_PI / 2, suit);
   }
-  // Collar.
-  cv::ellipse(img, pt(hx, hy + hr + 1.0), cv::Size(px(6.5), px(2.2)), 0, 0, 360, kYellow, cv::FILLED, cv::LINE_AA);
-  cv::ellipse(img, pt(hx, hy + hr + 1.0), cv::Size(px(6.5), px(2.2)), 0, 0, 360, kBlack, 1, cv::LINE_AA);
-  // Head and face.
-  cv::circle(img, pt(hx, hy), px(hr), kSkin, cv::FILLED, cv::LINE_AA);
-  cv::circle(img, pt(hx, hy), px(hr), kBlack, 1, cv::LINE_AA);
-  cv::circle(img, pt(hx - hr * 0.38, hy - hr * 0.1), px(0.5), kBlack, cv::FILLED, cv::LINE_AA);
-  cv::circle(img, pt(hx + hr * 0.38, hy - hr * 0.1), px(0.5), kBlack, cv::FILLED, cv::LINE_AA);
-  cv::line(img, pt(hx, hy), pt(hx - 0.6, hy + hr * 0.35), kBlack, 1, cv::LINE_AA);
-  cv::line(img, pt(hx - hr * 0.3, hy + hr * 0.55), pt(hx + hr * 0.3, hy + hr * 0.55), kRed, 1, cv::LINE_AA);
-  // Head-dress by rank: a spiked crown (K), a diadem with jewels and long hair (Q), a cap with a feather (J).
-  const double top = hy - hr;
-  if (rank == 'K') {
-    std::vector<cv::Point> crown{pt(hx - hr, top + 1), pt(hx - hr, top - 4.5), pt(hx - hr / 2, top - 2), pt(hx, top - 5.5),
-                                 pt(hx + hr / 2, top - 2), pt(hx + hr, top - 4.5), pt(hx + hr, top + 1)};
-    cv::fillPoly(img, std::vector<std::vector<cv::Point>>{crown}, kYellow, cv::LINE_AA);
-    cv::polylines(img, std::vector<std::vector<cv::Point>>{crown}, true, kBlack, 1, cv::LINE_AA);
-    cv::circle(img, pt(hx, top - 1), px(0.9), kRed, cv::FILLED, cv::LINE_AA);
-    // Beard.
-    std::vector<cv::Point> beard{pt(hx - hr * 0.8, hy + hr * 0.4), pt(hx + hr * 0.8, hy + hr * 0.4), pt(hx, hy + hr * 1.5)};
-    cv::fillPoly(img, std::vector<std::vector<cv::Point>>{beard}, kYellow, cv::LINE_AA);
-    // Sword raised beside the head.
-    const double sx = hx + (hx < 31.5 ? 9.0 : -9.0);
-    cv::line(img, pt(sx, top - 3), pt(sx, mid - 2), kGrey, std::max(1, px(0.8)), cv::LINE_AA);
-    cv::line(img, pt(sx - 2.5, hy + 6), pt(sx + 2.5, hy + 6), kBlack, std::max(1, px(0.8)), cv::LINE_AA);
-  } else if (rank == 'Q') {
-    cv::ellipse(img, pt(hx, hy), cv::Size(px(hr + 1.8), px(hr + 1.2)), 0, 180, 360, kYellow, std::max(1, px(1.6)), cv::LINE_AA);
-    cv::ellipse(img, pt(hx, top - 0.5), cv::Size(px(hr * 0.9), px(2.0)), 0, 180, 360, kYellow, cv::FILLED, cv::LINE_AA);
-    for (int k = -2; k <= 2; ++k) cv::circle(img, pt(hx + k * hr * 0.4, top - 1.2), px(0.6), k % 2 ? kBlue : kRed, cv::FILLED, cv::LINE_AA);
-    // A flower held up.
-    const double fxp = hx + (hx < 31.5 ? 8.5 : -8.5);
-    cv::line(img, pt(fxp, hy - 2), pt(fxp, hy + 10), kGreen, std::max(1, px(0.6)), cv::LINE_AA);
-    for (int k = 0; k < 5; ++k) {
-      const double a = 2 * M_PI * k / 5;
-      cv::circle(img, pt(fxp + 1.3 * std::cos(a), hy - 3 + 1.3 * std::sin(a)), px(0.9), kRed, cv::FILLED, cv::LINE_AA);
-    }
+  // The sash: a band from one side to the other at the card's own slope.
+  const double y_left = rng.uniform(shoulder + 3, mid - 6), y_right = rng.uniform(shoulder + 3, mid - 6), sw = rng.uniform(2.8, 4.0);
+  const Polygon sash{pt(fx0 + 0.6, y_left), pt(fx1 - 0.6, y_right), pt(fx1 - 0.6, y_right + sw), pt(fx0 + 0.6, y_left + sw)};
+  print_region(img, sash, random_print(rng, false), std::atan2(y_right - y_left, fx1 - fx0 - 1.2), suit);
+  // Jewels on the robe.
+  const int jewels = 2 + rng.index(4);
+  for (int k = 0; k < jewels; ++k) draw_jewel(img, rng.uniform(fx0 + 3, fx1 - 3), rng.uniform(shoulder + 1, mid - 2), rng.uniform(0.9, 1.5), rng);
+
+  // Collar, hair, head and head-dress over the robe's top.
+  const Polygon collar{pt(hx - 7.0, neck + 0.6), pt(hx - 4.0, neck - 1.8), pt(hx + 4.0, neck - 1.8), pt(hx + 7.0, neck + 0.6),
+                       pt(hx + 4.5, neck + 2.6), pt(hx - 4.5, neck + 2.6)};
+  if (rank == 'Q') {
+    // The queen's veil falls behind her head to the shoulders.
+    const double w = hr + 0.8, top = hy - hr;
+    const Polygon veil{pt(hx - w - 1.5, top + 1), pt(hx - w, top - 3), pt(hx + w, top - 3), pt(hx + w + 1.5, top + 1),
+                       pt(hx + w + 2.5, top + hr * 2.2), pt(hx - w - 2.5, top + hr * 2.2)};
+    fill(img, veil, kLightBlue);
+    outline(img, veil);
   } else {
-    cv::rectangle(img, pt(hx - hr, top - 3.0), pt(hx + hr, top + 1.0), robe2, cv::FILLED, cv::LINE_AA);
-    cv::rectangle(img, pt(hx - hr - 1.0, top + 0.2), pt(hx + hr + 1.0, top + 1.4), kBlack, cv::FILLED, cv::LINE_AA);
-    cv::ellipse(img, pt(hx + hr * 0.6, top - 4.0), cv::Size(px(1.2), px(3.5)), 30, 0, 360, kGreen, cv::FILLED, cv::LINE_AA);
-    // Halberd.
-    const double sx = hx + (hx < 31.5 ? 9.0 : -9.0);
-    cv::line(img, pt(sx, top - 2), pt(sx, mid - 2), kBlack, std::max(1, px(0.6)), cv::LINE_AA);
-    std::vector<cv::Point> blade{pt(sx, top - 3), pt(sx + 2.5, top - 1), pt(sx + 2.5, top + 2), pt(sx, top + 1)};
-    cv::fillPoly(img, std::vector<std::vector<cv::Point>>{blade}, kGrey, cv::LINE_AA);
+    draw_hair(img, hx, hy, hr, rank == 'K' ? hr * 1.1 : hr * 1.3);
   }
-  // The card's own ornaments on the robe and in the frame corners.
-  const int count = 10 + rng.index(5);
-  for (int k = 0; k < count; ++k) {
-    const double x = rng.uniform(fx0 + 4, fx1 - 4), y = rng.uniform(hy + hr + 6, mid - 2.5);
-    draw_ornament(img, rng, x, y, rng.uniform(2.2, 4.5), suit, suit_colour);
-  }
-  // A pip of the suit in the free upper corner of the frame.
-  const double pip_x = hx < 31.5 ? fx1 - 5.0 : fx0 + 5.0;
-  draw_pip(img, pip_x, fy0 + 5.5, 5.5, suit, suit_colour);
-  draw_ornament(img, rng, hx < 31.5 ? fx0 + 4.5 : fx1 - 4.5, fy0 + 4.5, 3.5, suit, suit_colour);
+  print_region(img, collar, random_print(rng, false), 0.0, suit);
+  draw_head(img, rank, hx, hy, hr, look);
+  draw_headdress(img, rank, hx, hy - hr, hr, rng, suit);
+  draw_attribute(img, rank, hx + side * rng.uniform(9.5, 11.5), hy, mid, rng);
 }
 
 cv::Mat card_face(char rank, char suit_letter) {

@@ -367,9 +367,8 @@ TEST(CardRecognition, RealPhotosRankRateWithTheEnglishPattern) {
 #ifdef TWINRIG_SANITIZED
   GTEST_SKIP() << "sanitizer build: the 67 photos take minutes here; the rate is checked in the optimised builds";
 #endif
-  CardDatabaseParams dp;
-  dp.grey = CardGrey::kDarkestChannel;
-  const CardDatabase db = CardDatabase::load_folder(faces, {}, dp);
+  // The library's parameters, which the twin's scenarios, `cards` and the pick-and-place program use too.
+  const CardDatabase db = CardDatabase::load_folder(faces);
   std::ifstream in(photos / "labels.csv");
   std::string line;
   std::getline(in, line);  // header

@@ -90,6 +90,31 @@ TEST(CardRecognitionScenario, TheRealEnglishPatternPrintedOnTheCards) {
   fs::remove_all(out);
 }
 
+// Every card gets an answer by rank, as `validate` reads a real photo; a database whose KH and QH faces
+// are swapped reads the king as a queen and the queen as a king: wrong ranks, counted.
+TEST(CardRecognitionScenario, AnswersByRankCountWrongRanks) {
+  const fs::path faces = fs::temp_directory_path() / ("twinrig_swapped_faces_" + std::to_string(::getpid()));
+  fs::remove_all(faces);
+  fs::copy(fs::path(TWINRIG_SOURCE_DIR) / "models/textures/cards", faces);
+  fs::rename(faces / "KH.png", faces / "tmp.png");
+  fs::rename(faces / "QH.png", faces / "KH.png");
+  fs::rename(faces / "tmp.png", faces / "QH.png");
+  fs::path out;
+  const scenarios::Report r =
+      run_eight_layouts("swapped_", {"task.faces=" + faces.string(), "task.labels=[KH, QH, JS, KD]", "task.cards_min=3"}, out);
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  double answered = 0;
+  for (const char* rank : {"K", "Q", "J"})
+    for (const char* a : {"K", "Q", "J", "none"}) answered += r.metrics.at(std::string("recognition.answer.") + rank + "_as_" + a);
+  EXPECT_EQ(answered, r.metrics.at("recognition.cards"));
+  EXPECT_GE(r.metrics.at("recognition.answer.K_as_Q"), 1);
+  EXPECT_GE(r.metrics.at("recognition.answer.Q_as_K"), 1);
+  EXPECT_GE(r.metrics.at("recognition.wrong_labels"), 2);
+  EXPECT_FALSE(r.passed());
+  fs::remove_all(out);
+  fs::remove_all(faces);
+}
+
 TEST(CardRecognitionScenario, PrintedFacesMustBeAFolderOfTheModelsCards) {
   EXPECT_NE(error_of({"task.printed_faces=no_such_folder"}).find("printed_faces"), std::string::npos);
   const fs::path empty = fs::temp_directory_path() / ("twinrig_no_faces_" + std::to_string(::getpid()));

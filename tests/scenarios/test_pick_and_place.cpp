@@ -96,6 +96,12 @@ TEST(PickAndPlaceScenario, CardsCommandReadsTheRecordedSurveyAndAGesture) {
   }
   EXPECT_TRUE(surveyed);
   EXPECT_TRUE(fs::exists(out / "cards" / "cards_labelled.png"));
+  // The scenario's recognition parameters are the program's: an acceptance no card can pass finds none.
+  const auto [strict, strict_status] =
+      shell(bin + " cards " + (out / "run").string() + " --scenario " + kScenario.string() + " --set task.recognition.min_inliers=10000 --frame 140 --out " +
+            (out / "strict").string());
+  EXPECT_EQ(strict_status, 0) << strict;
+  EXPECT_NE(strict.find("frame 140: 0 cards"), std::string::npos) << strict;
   // A gesture image: the count and the card it names (exit 0), or "no numbered card" (exit 1).
   const auto [text, status] = shell(bin + " cards " + (out / "run").string() + " --scenario " + kScenario.string() +
                                     " --frame 140 --webcam-file " + (out / "run" / "gesture_2.png").string() + " --out " + (out / "cards").string());
@@ -108,7 +114,23 @@ TEST(PickAndPlaceScenario, CardsCommandReadsTheRecordedSurveyAndAGesture) {
   fs::remove_all(out);
 }
 
+// The program reads cards with the keys of the card_recognition task (one reader, one set of defaults).
+TEST(PickAndPlaceScenario, RecognitionKeysReachTheProgram) {
+  scenarios::ScenarioOverrides o;
+  o.settings = {"task.recognition.grey=luma", "task.recognition.min_inliers=12", "task.recognition.extra_face_widths=[80]"};
+  const scenarios::Scenario sc = scenarios::load_scenario(kScenario, o);
+  EXPECT_EQ(sc.pick_and_place.program.database_params.grey, perception::CardGrey::kLuma);
+  EXPECT_EQ(sc.pick_and_place.program.recognition.min_inliers, 12);
+  EXPECT_EQ(sc.pick_and_place.program.database_params.extra_face_widths_px, std::vector<int>{80});
+  const scenarios::Scenario plain = scenarios::load_scenario(kScenario);
+  const scenarios::Scenario cards = scenarios::load_scenario(fs::path(TWINRIG_SOURCE_DIR) / "scenarios/card_recognition.yaml");
+  EXPECT_EQ(plain.pick_and_place.program.database_params.grey, cards.card_recognition.database.grey);
+  EXPECT_EQ(plain.pick_and_place.program.recognition.min_inliers, cards.card_recognition.recognition.min_inliers);
+  EXPECT_EQ(plain.pick_and_place.program.recognition.ransac.threshold_px, cards.card_recognition.recognition.ransac.threshold_px);
+}
+
 TEST(PickAndPlaceScenario, BadTaskKeysNameTheKey) {
+  EXPECT_NE(error_of({"task.recognition.max_ratio=2"}).find("task.recognition.max_ratio"), std::string::npos);
   EXPECT_NE(error_of({"task.picks=[{card: QC, place: [0, 0]}]"}).find("not in cards_on_table"), std::string::npos);
   EXPECT_NE(error_of({"task.picks=[{card: KD, place: [0, 0], first_showing: 7}]"}).find("first_showing"), std::string::npos);
   EXPECT_NE(error_of({"task.calibration.poses=[[0, 0, -0.3]]"}).find("calibration.poses"), std::string::npos);

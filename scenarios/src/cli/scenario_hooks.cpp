@@ -14,7 +14,8 @@ namespace {
 namespace fs = std::filesystem;
 
 // The twin's per-class outcome from a gesture_counting or card_recognition run's metrics: the
-// confusion of the finger counts, or per rank the cards recognised (the others as not found).
+// confusion of the finger counts, or per rank the answer for each card: its rank, another rank (a wrong
+// label on it) or none.
 apps::ClassificationReport twin_report(const scenarios::Report& run, const std::string& task, const fs::path& folder) {
   apps::ClassificationReport r;
   r.task = task;
@@ -32,11 +33,12 @@ apps::ClassificationReport twin_report(const scenarios::Report& run, const std::
       }
     return r;
   }
-  for (const char* rank : {"K", "Q", "J"}) {
-    const int n = static_cast<int>(std::lround(metric(std::string("recognition.cards_") + rank)));
-    const int ok = static_cast<int>(std::lround(metric(std::string("recognition.rate_") + rank) * n));
-    for (int i = 0; i < n; ++i) r.cases.push_back({"card", apps::rank_name(rank), i < ok ? apps::rank_name(rank) : apps::kNoAnswer, {}});
-  }
+  for (const char* rank : {"K", "Q", "J"})
+    for (const char* answer : {"K", "Q", "J", "none"}) {
+      const int n = static_cast<int>(std::lround(metric(std::string("recognition.answer.") + rank + "_as_" + answer)));
+      const std::string said = std::string(answer) == "none" ? std::string(apps::kNoAnswer) : apps::rank_name(answer);
+      for (int i = 0; i < n; ++i) r.cases.push_back({"card", apps::rank_name(rank), said, {}});
+    }
   return r;
 }
 

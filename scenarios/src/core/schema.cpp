@@ -123,4 +123,34 @@ std::filesystem::path resolve_against(const std::filesystem::path& file, const s
   return p.is_absolute() ? p : file.parent_path() / p;
 }
 
+void read_card_recognition(Section& r, perception::CardDatabaseParams& database, perception::CardRecognitionParams& k) {
+  database.face_width_px = static_cast<int>(r.integer("face_width", database.face_width_px, 32, 2000));
+  if (r.has("extra_face_widths")) {
+    database.extra_face_widths_px.clear();
+    for (const std::string& w : r.strings("extra_face_widths")) {
+      std::size_t used = 0;
+      int v = 0;
+      try {
+        v = std::stoi(w, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != w.size() || v < 32 || v > 2000) r.fail_key("extra_face_widths", "'" + w + "' is not a width in px within [32, 2000]");
+      database.extra_face_widths_px.push_back(v);
+    }
+  }
+  if (r.has("grey"))
+    database.grey = r.choice("grey", std::nullopt, {"luma", "darkest_channel"}) == "luma" ? perception::CardGrey::kLuma
+                                                                                              : perception::CardGrey::kDarkestChannel;
+  k.surf.hessian_threshold = r.number("hessian_threshold", k.surf.hessian_threshold, 0.0, 1e6, true);
+  k.surf.octaves = static_cast<int>(r.integer("octaves", k.surf.octaves, 1, 6));
+  k.max_ratio = r.number("max_ratio", k.max_ratio, 0.0, 1.0, true);
+  k.ransac.threshold_px = r.number("ransac_threshold", k.ransac.threshold_px, 0.0, 50.0, true);
+  k.min_inliers = static_cast<int>(r.integer("min_inliers", k.min_inliers, 4, 10000));
+  k.min_inlier_ratio = r.number("min_inlier_ratio", k.min_inlier_ratio, 0.0, 1.0);
+  k.min_distinct_inliers = static_cast<int>(r.integer("min_distinct_inliers", k.min_distinct_inliers, 0, 10000));
+  k.shared_points_vote = r.boolean("shared_points_vote", k.shared_points_vote);
+  r.finish();
+}
+
 }  // namespace twinrig::scenarios

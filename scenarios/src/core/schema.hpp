@@ -253,4 +253,8 @@ sim::PhotometricConfig read_photometric(Section& p, bool still_scenes = false);
 /// The manipulator keys shared by every task that drives it.
 void read_manipulator_rig(Section& t, const std::filesystem::path& file, double timestep_s, ManipulatorRig& rig);
 
+/// A `recognition` section: the card database and the SURF + RANSAC recognition (card_recognition and
+/// pick_and_place read cards with the same keys).
+void read_card_recognition(Section& r, perception::CardDatabaseParams& database, perception::CardRecognitionParams& recognition);
+
 }  // namespace twinrig::scenarios

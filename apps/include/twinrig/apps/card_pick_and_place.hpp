@@ -61,6 +61,7 @@ struct CardPickAndPlaceParams {
   std::vector<std::array<double, 2>> places;
   std::filesystem::path card_database;        ///< folder of card face PNGs <label>.png
   perception::CardDatabaseParams database_params;
+  perception::CardRecognitionParams recognition;  ///< how the survey frame's cards are read
   perception::GestureParams gestures;
   /// Times the operator is asked to show a wish when the count names no card to pick (0, more than the
   /// cards numbered, or a card already placed): the first showing included.

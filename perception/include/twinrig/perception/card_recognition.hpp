@@ -46,12 +46,11 @@ enum class CardGrey {
 
 /// How the reference faces are described.
 struct CardDatabaseParams {
-  /// The grey image of faces and frames (see CardGrey); one database, one choice. Luma suits the twin's
-  /// generated faces (their ornaments differ in hue on robes of other colours, and darkest_channel
-  /// flattens them: card_recognition seed 1 drops to K 90 %, Q 76 %, J 84 % with 2 wrong labels);
-  /// darkest_channel suits printed decks against a database of another design (docs/cards.md: real
-  /// photos 52 -> 62 of 67).
-  CardGrey grey = CardGrey::kLuma;
+  /// The grey image of faces and frames (see CardGrey); one database, one choice. The darkest channel
+  /// serves printed decks, whose inks differ from any database's (docs/cards.md: real photos 52 -> 62 of
+  /// 67), and the twin's faces, printed the same way (flat inks in black key lines); luma remains for
+  /// faces whose structure lies in their hues alone.
+  CardGrey grey = CardGrey::kDarkestChannel;
   /// Faces are resized (area averaging) to this width (px, aspect kept) before SURF, so that their
   /// features are at scales the camera sees: a card in the Xtion image of the manipulator rig is
   /// 80 - 90 px wide (docs/cards.md); 120 px was the best of 100 / 110 / 120 there.
@@ -108,7 +107,7 @@ class CardDatabase {
 
  private:
   std::vector<CardReference> cards_;
-  CardGrey grey_ = CardGrey::kLuma;
+  CardGrey grey_ = CardGrey::kDarkestChannel;
 };
 
 /// Reads an 8-bit RGB PNG (or any image OpenCV reads; grey becomes RGB). An image with an alpha channel
@@ -120,7 +119,7 @@ ColourImage read_colour_image(const std::filesystem::path& file);
 /// Parameters of recognise_cards. Defaults were set on the manipulator rig's Xtion view
 /// (docs/cards.md); each is a project choice, the paper gives no numbers.
 struct CardRecognitionParams {
-  /// SURF on the frame (grey = 0.299 R + 0.587 G + 0.114 B, 0..255). A lower threshold than the default
+  /// SURF on the frame (the database's grey, 0..255). A lower threshold than the default
   /// keeps enough keypoints on cards that are only 80 - 90 px wide.
   SurfParams surf = [] {
     SurfParams s;
@@ -136,9 +135,8 @@ struct CardRecognitionParams {
   /// ratio test but votes for each of those cards; among the candidates found at one place the one with the
   /// most inliers (its own, unshared features decide) is kept. Off: the rival is any other card's feature.
   bool shared_points_vote = true;
-  /// RANSAC: 3.5 px (2.5 px before the real photos, whose deck's art is not quite the database's: 64
-  /// instead of 62 of 67 right there; the twin's ten card_recognition seeds pass with either,
-  /// docs/cards.md).
+  /// RANSAC: 3.5 px, because a real deck's art is not quite the database's and its matched points sit a
+  /// little off the face's homography (docs/cards.md: 2.5 px loses two of the 67 real photos).
   HomographyRansacParams ransac = [] {
     HomographyRansacParams r;
     r.threshold_px = 3.5;

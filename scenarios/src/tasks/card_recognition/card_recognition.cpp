@@ -21,6 +21,8 @@ namespace {
 // A layout whose card centre is off by more than this (px) gets a failure image too (the shipped
 // scenario's criterion on centre_error_px.max).
 constexpr double kCentreErrorShownPx = 3.0;
+// A detection whose centre lies this close (px) to a card's true centre is on that card (a wrong label).
+constexpr double kOnCardPx = 25.0;
 
 class CardRecognition : public Task {
  public:
@@ -76,8 +78,10 @@ class CardRecognition : public Task {
       return Eigen::Vector2d(k.fx * c.x() / c.z() + k.cx, k.fy * c.y() / c.z() + k.cy);
     };
     std::vector<bool> used(detections.size(), false);
+    std::vector<bool> found_card(layout_.size(), false);
     bool failure = false;
-    for (const auto& card : layout_) {
+    for (std::size_t n = 0; n < layout_.size(); ++n) {
+      const sim::CardPose& card = layout_[n];
       const sim::CardFaceTruth truth = sim::card_face_truth(world_, card.label);
       std::array<Eigen::Vector2d, 4> q;
       for (std::size_t i = 0; i < 4; ++i) q[i] = project(truth.corners[i]);
@@ -103,19 +107,28 @@ class CardRecognition : public Task {
         corner_error_max_ = std::max(corner_error_max_, std::min(e0, e1));
         break;
       }
+      found_card[n] = found;
       if (!found) ++missed_, failure = true;
     }
+    // Each card's answer by rank, as `validate` reads a real photo: its own label's rank, else the rank of
+    // a wrong label on it, else none.
+    std::vector<char> answer(layout_.size(), 0);
+    for (std::size_t n = 0; n < layout_.size(); ++n)
+      if (found_card[n]) answer[n] = layout_[n].label[0];
     // Detections not matched to a true card: a wrong label on a card, or a detection on no card.
     for (std::size_t i = 0; i < detections.size(); ++i) {
       if (used[i]) continue;
       failure = true;
       bool on_card = false;
-      for (const auto& card : layout_) {
-        const sim::CardFaceTruth truth = sim::card_face_truth(world_, card.label);
-        on_card = on_card || (detections[i].centre_px - project(truth.centre)).norm() < 25.0;
+      for (std::size_t n = 0; n < layout_.size(); ++n) {
+        const sim::CardFaceTruth truth = sim::card_face_truth(world_, layout_[n].label);
+        if ((detections[i].centre_px - project(truth.centre)).norm() >= kOnCardPx) continue;
+        on_card = true;
+        if (!answer[n]) answer[n] = detections[i].label[0];
       }
       ++(on_card ? wrong_labels_ : false_detections_);
     }
+    for (std::size_t n = 0; n < layout_.size(); ++n) ++answers_[{layout_[n].label[0], answer[n]}];
     if (layouts_scored_ == 1 || (failure && failure_images_ < 3)) {
       const std::string name = layouts_scored_ == 1 ? "cards_detected.png" : "cards_failure_" + std::to_string(++failure_images_) + ".png";
       write_overlay(img, detections, name);
@@ -132,6 +145,9 @@ class CardRecognition : public Task {
       total += cards_[r];
       ok += recognised_[r];
     }
+    for (char r : {'K', 'Q', 'J'})
+      for (char a : {'K', 'Q', 'J', '\0'})
+        metrics[std::string("recognition.answer.") + r + "_as_" + (a ? std::string(1, a) : std::string("none"))] = answers_[{r, a}];
     metrics["recognition.cards"] = total;
     metrics["recognition.rate"] = total ? static_cast<double>(ok) / total : 0.0;
     metrics["recognition.missed"] = missed_;
@@ -178,6 +194,7 @@ class CardRecognition : public Task {
   int next_ = 1, layout_index_ = 0, scored_index_ = 0, layouts_scored_ = 0, failure_images_ = 0;
   std::vector<sim::CardPose> layout_;
   std::map<char, int> cards_, recognised_;
+  std::map<std::pair<char, char>, int> answers_;  // (true rank, answered rank or 0 for none) -> cards
   int missed_ = 0, wrong_labels_ = 0, false_detections_ = 0;
   std::vector<double> centre_errors_;
   double corner_error_max_ = 0.0, short_side_ = 1e9;

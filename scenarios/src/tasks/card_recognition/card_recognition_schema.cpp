@@ -25,38 +25,6 @@ void read_area(Section& t, sim::CardLayoutParams& area) {
   area.x_min = v[0], area.x_max = v[1], area.y_min = v[2], area.y_max = v[3];
 }
 
-// task.recognition: the card database and the SURF + RANSAC recognition.
-void read_recognition(Section& r, CardRecognitionTask& task) {
-  perception::CardRecognitionParams& k = task.recognition;
-  task.database.face_width_px = static_cast<int>(r.integer("face_width", task.database.face_width_px, 32, 2000));
-  if (r.has("extra_face_widths")) {
-    task.database.extra_face_widths_px.clear();
-    for (const std::string& w : r.strings("extra_face_widths")) {
-      std::size_t used = 0;
-      int v = 0;
-      try {
-        v = std::stoi(w, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != w.size() || v < 32 || v > 2000) r.fail_key("extra_face_widths", "'" + w + "' is not a width in px within [32, 2000]");
-      task.database.extra_face_widths_px.push_back(v);
-    }
-  }
-  if (r.has("grey"))
-    task.database.grey = r.choice("grey", std::nullopt, {"luma", "darkest_channel"}) == "luma" ? perception::CardGrey::kLuma
-                                                                                              : perception::CardGrey::kDarkestChannel;
-  k.surf.hessian_threshold = r.number("hessian_threshold", k.surf.hessian_threshold, 0.0, 1e6, true);
-  k.surf.octaves = static_cast<int>(r.integer("octaves", k.surf.octaves, 1, 6));
-  k.max_ratio = r.number("max_ratio", k.max_ratio, 0.0, 1.0, true);
-  k.ransac.threshold_px = r.number("ransac_threshold", k.ransac.threshold_px, 0.0, 50.0, true);
-  k.min_inliers = static_cast<int>(r.integer("min_inliers", k.min_inliers, 4, 10000));
-  k.min_inlier_ratio = r.number("min_inlier_ratio", k.min_inlier_ratio, 0.0, 1.0);
-  k.min_distinct_inliers = static_cast<int>(r.integer("min_distinct_inliers", k.min_distinct_inliers, 0, 10000));
-  k.shared_points_vote = r.boolean("shared_points_vote", k.shared_points_vote);
-  r.finish();
-}
-
 void read(Section& t, SchemaContext& ctx) {
   const Scenario& sc = ctx.scenario;
   if (!sc.has_camera) t.fail_key("type", "task card_recognition needs a camera section");
@@ -91,7 +59,7 @@ void read(Section& t, SchemaContext& ctx) {
   if (task.layouts / sc.camera.rate_hz > sc.duration_s + 1e-9)
     t.fail_key("layouts", "needs layouts / camera.rate <= duration (one layout per camera frame after the first)");
   Section r = t.section("recognition");
-  read_recognition(r, task);
+  read_card_recognition(r, task.database, task.recognition);
 }
 
 std::vector<std::string> metric_names(const Scenario&) {
@@ -101,6 +69,8 @@ std::vector<std::string> metric_names(const Scenario&) {
                         "recognition.wrong_labels", "recognition.false_detections", "centre_error_px.mean", "centre_error_px.max",
                         "corner_error_px.max", "card_short_side_px.min", "layouts.scored", "frames.captured", "frames.dropped"})
     names.push_back(m);
+  for (const char* rank : {"K", "Q", "J"})
+    for (const char* answer : {"K", "Q", "J", "none"}) names.push_back(std::string("recognition.answer.") + rank + "_as_" + answer);
   return names;
 }
 

@@ -66,6 +66,8 @@ void read(Section& t, SchemaContext& ctx) {
       t.fail_key("cards_on_table", "card '" + card + "' is listed twice");
   p.card_database = resolve_against(ctx.file, t.text("card_database", std::nullopt));
   if (!folder_exists(p.card_database)) t.fail_key("card_database", "folder '" + p.card_database.string() + "' does not exist");
+  Section r = t.section("recognition");
+  read_card_recognition(r, p.database_params, p.recognition);
   Section cam = t.section("webcam");
   task.webcam = cam.text("name", task.webcam);
   if (cam.has("photometric")) {
