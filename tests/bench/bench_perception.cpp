@@ -1,5 +1,5 @@
-// The material paper's perception per frame (issue 4 targets: level-set tracking <= 2 ms, the whole
-// pipeline <= 10 ms): a red box top on a grey table at 1 m with a grey bar (a finger) over it, moving
+// The material paper's perception per frame (targets: level-set tracking <= 2 ms, the whole pipeline
+// <= 10 ms): a red box top on a grey table at 1 m with a grey bar (a finger) over it, moving
 // one pixel per frame, tracked as in the squeeze task.
 #include <benchmark/benchmark.h>
 

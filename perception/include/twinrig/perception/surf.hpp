@@ -122,8 +122,8 @@ struct SurfParams {
   /// interpolation of the responses at the four surrounding pixels, instead of at the nearest pixel.
   /// Not in the paper (a project choice): it costs ~0.5-1 ms per 200 keypoints; in the tests it
   /// raises the share of orientations within 15 degrees after a rotation from 0.77 to 0.80 and the
-  /// descriptor nearest-neighbour inlier ratio from 0.87 to 0.91 (worst angles; measured before the
-  /// interpolation bound became one sample, with which the first share goes from 0.79 to 0.82).
+  /// descriptor nearest-neighbour inlier ratio from 0.87 to 0.91 (worst angles; with the extremum
+  /// interpolation bounded to one sample the first share goes from 0.79 to 0.82).
   bool orientation_bilinear = true;
   /// Descriptor: the same bilinear sampling for the 400 descriptor samples. Off by default: four
   /// times the descriptor cost for a gain of about 1 % in matching.
