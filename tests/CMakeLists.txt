@@ -41,7 +41,7 @@ endif()
 gtest_discover_tests(test_perception_control DISCOVERY_TIMEOUT 60)
 
 # The rig programs' library (apps/): no simulator either.
-add_executable(test_apps apps/test_card_pick_and_place.cpp apps/test_validation.cpp)
+add_executable(test_apps apps/test_card_pick_and_place.cpp apps/test_material_characterisation.cpp apps/test_validation.cpp)
 target_link_libraries(test_apps PRIVATE apps GTest::gtest_main ${OpenCV_LIBS})
 target_include_directories(test_apps SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(test_apps PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -98,15 +98,14 @@ class ContourVideo {
   std::unique_ptr<perception::MjpegAviWriter> writer_;
 };
 
-MaterialCharacterisation::MaterialCharacterisation(const MaterialCharacterisationParams& params, int trials, const fs::path& video,
-                                                   double rate_hz)
+MaterialTrials::MaterialTrials(const MaterialCharacterisationParams& params, int trials, const fs::path& video, double rate_hz)
     : params_(params), tracker_(params.tracker), trials_(static_cast<std::size_t>(trials)), rate_hz_(rate_hz) {
   if (!video.empty()) video_ = std::make_unique<ContourVideo>(video);
 }
 
-MaterialCharacterisation::~MaterialCharacterisation() = default;
+MaterialTrials::~MaterialTrials() = default;
 
-void MaterialCharacterisation::on_frame(const perception::RgbdFrame& frame, const Eigen::Vector2d& fixation_px) {
+void MaterialTrials::on_frame(const perception::RgbdFrame& frame, const Eigen::Vector2d& fixation_px) {
   const auto t0 = std::chrono::steady_clock::now();
   const perception::DepthImage depth = perception::metric_depth(frame);
   if (!tracker_.started()) {
@@ -145,7 +144,7 @@ void MaterialCharacterisation::on_frame(const perception::RgbdFrame& frame, cons
   }
 }
 
-void MaterialCharacterisation::capture(int trial, Stage stage) {
+void MaterialTrials::capture(int trial, Stage stage) {
   if (trial < 0 || trial >= static_cast<int>(trials_.size()) || !have_latest_) return;
   Trial& t = trials_[trial];
   Snapshot snap = latest_;
@@ -157,14 +156,13 @@ void MaterialCharacterisation::capture(int trial, Stage stage) {
                                                params_.classifier);
 }
 
-std::optional<Material> MaterialCharacterisation::trial_class(int trial) const {
+std::optional<Material> MaterialTrials::trial_class(int trial) const {
   if (trial < 0 || trial >= static_cast<int>(trials_.size()) || !trials_[trial].decision) return std::nullopt;
   return trials_[trial].decision->material;
 }
 
-void MaterialCharacterisation::finish(std::map<std::string, double>& metrics, std::map<std::string, std::string>& labels,
-                                std::map<std::string, double>& timing, const fs::path& out,
-                                std::map<std::string, std::string>& outputs) {
+void MaterialTrials::finish(std::map<std::string, double>& metrics, std::map<std::string, std::string>& labels,
+                            std::map<std::string, double>& timing, const fs::path& out, std::map<std::string, std::string>& outputs) {
   if (video_) {
     video_->close();
     outputs["contour_video"] = "contours.avi";
@@ -234,7 +232,7 @@ void MaterialCharacterisation::finish(std::map<std::string, double>& metrics, st
   labels["material.class"] = std::string(perception::to_string(voted));
 }
 
-std::optional<Material> MaterialCharacterisation::voted() const {
+std::optional<Material> MaterialTrials::voted() const {
   std::vector<Material> votes;
   for (const Trial& t : trials_)
     if (t.decision) votes.push_back(t.decision->material);
@@ -246,9 +244,9 @@ FootageCharacterisation characterise_footage(perception::RgbdSource& source, con
                                              const Eigen::Vector2d& fixation_px,
                                              const std::vector<std::array<double, 3>>& capture_times) {
   const int trials = static_cast<int>(capture_times.size());
-  MaterialCharacterisation perception(params, trials, {}, 30.0);
+  MaterialTrials perception(params, trials, {}, 30.0);
   constexpr double kSameFrame_s = 5e-6;  // footage timestamps carry 6 decimals
-  using Stage = MaterialCharacterisation::Stage;
+  using Stage = MaterialTrials::Stage;
   while (auto frame = source.next()) {
     perception.on_frame(*frame, fixation_px);
     // Within one frame, as in the live run: the release of a trial before the next one's start.
@@ -264,6 +262,57 @@ FootageCharacterisation characterise_footage(perception::RgbdSource& source, con
   }
   if (!votes.empty()) out.voted = perception::vote_material(votes);
   return out;
+}
+
+MaterialCharacterisation::MaterialCharacterisation(const MaterialCharacterisationParams& params, const control::SqueezeParams& squeeze,
+                                                   control::HandIO& hand, bool perceive, const fs::path& video, double rate_hz)
+    : params_(params), hand_(hand), controller_(squeeze) {
+  if (perceive) trials_ = std::make_unique<MaterialTrials>(params, squeeze.cycles, video, rate_hz);
+}
+
+void MaterialCharacterisation::control_step() {
+  if (trials_) capture_at_phase_change();
+  hand_.write(controller_.step(hand_.read()));
+}
+
+void MaterialCharacterisation::on_frame(const perception::RgbdFrame& frame, const Eigen::Vector2d& fixation_px) {
+  if (trials_) trials_->on_frame(frame, fixation_px);
+}
+
+void MaterialCharacterisation::capture_at_phase_change() {
+  using control::SqueezePhase;
+  using Stage = MaterialTrials::Stage;
+  const SqueezePhase now = controller_.phase();
+  if (now == last_phase_) return;
+  const int cycle = controller_.cycle();
+  if (last_phase_ == SqueezePhase::kTouching) {
+    if (cycle > 0) {
+      trials_->capture(cycle - 1, Stage::kReleased);
+      adapt_grasp(cycle - 1);
+    }
+    if (cycle < trials_->trials()) trials_->capture(cycle, Stage::kInitial);
+  }
+  if (last_phase_ == SqueezePhase::kHolding) trials_->capture(cycle, Stage::kDeformed);
+  last_phase_ = now;
+}
+
+void MaterialCharacterisation::adapt_grasp(int trial) {
+  if (adapted_after_ > 0) return;
+  const auto cls = trials_->trial_class(trial);
+  if (!cls) return;
+  const auto it = params_.adapt_torque_nm.find(*cls);
+  if (it == params_.adapt_torque_nm.end()) return;
+  controller_.set_squeeze_torque(it->second);
+  adapted_after_ = trial + 1;
+}
+
+void MaterialCharacterisation::finish(std::map<std::string, double>& metrics, std::map<std::string, std::string>& labels,
+                                      std::map<std::string, double>& timing, const fs::path& out_dir,
+                                      std::map<std::string, std::string>& outputs) {
+  if (!trials_) return;
+  trials_->finish(metrics, labels, timing, out_dir, outputs);
+  metrics["grasp.adapted_after_trial"] = adapted_after_;
+  metrics["grasp.squeeze_torque_final"] = controller_.squeeze_torque();
 }
 
 }  // namespace twinrig::apps

@@ -1,9 +1,11 @@
 #pragma once
-// The material characterisation program of the squeeze rig (Hui et al., sec. III): the contour tracker
-// on every Kinect frame, the contours bw0 / bw1 / bw2 of every squeeze-release trial captured at the
-// hand controller's phase changes, each trial classified (sec. III-D) and the trials voted. Runs only on
-// what the device delivers (colour, depth, intrinsics) and the user's fixation point; it never sees the
-// true material (the scenario's scorer compares its classes with the truth).
+// The material characterisation program of the squeeze rig (Hui et al., sec. III and IV): the hand
+// squeezes and releases the object several times, the contour tracker follows it on every Kinect frame,
+// the contours bw0 / bw1 / bw2 of every squeeze-release trial are captured at the hand controller's phase
+// changes, each trial is classified (sec. III-D), the grasp adapts to the class and the trials are
+// voted. Runs only on what the devices deliver (the hand's HandIO readings, the Kinect's colour, depth
+// and intrinsics) and the user's fixation point; it never sees the true material (the scenario's scorer
+// compares its classes with the truth).
 #include <array>
 #include <filesystem>
 #include <map>
@@ -12,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "twinrig/control/hand_io.hpp"
+#include "twinrig/control/squeeze_controller.hpp"
 #include "twinrig/perception/contour_tracker.hpp"
 #include "twinrig/perception/rgbd_frame.hpp"
 #include "twinrig/perception/rgbd_source.hpp"
@@ -48,20 +52,20 @@ FootageCharacterisation characterise_footage(perception::RgbdSource& source, con
                                              const Eigen::Vector2d& fixation_px,
                                              const std::vector<std::array<double, 3>>& capture_times);
 
-/// The program, frame by frame. `params` must outlive it.
-class MaterialCharacterisation {
+/// The trials' perception, frame by frame: the tracked contour, each trial's bw0 / bw1 / bw2 when told
+/// (capture()), the trial classified once it has all three, the vote. `params` must outlive it.
+class MaterialTrials {
  public:
   /// `video`: a path for the footage with the tracked contour drawn over the colour frames, or empty.
-  MaterialCharacterisation(const MaterialCharacterisationParams& params, int trials, const std::filesystem::path& video,
-                           double rate_hz);
-  ~MaterialCharacterisation();
+  MaterialTrials(const MaterialCharacterisationParams& params, int trials, const std::filesystem::path& video, double rate_hz);
+  ~MaterialTrials();
 
   /// A device frame; `fixation_px` is the user's click, used on the first frame only.
   void on_frame(const perception::RgbdFrame& frame, const Eigen::Vector2d& fixation_px);
   bool started() const { return tracker_.started(); }
 
   /// The latest frame's contour becomes trial `trial`'s initial (bw0), most deformed (bw1) or released
-  /// (bw2) contour. A trial with all three is classified at once; its class may steer the grasp.
+  /// (bw2) contour. A trial with all three is classified at once.
   enum class Stage { kInitial, kDeformed, kReleased };
   void capture(int trial, Stage stage);
   /// The class of trial `trial` once classified.
@@ -103,6 +107,50 @@ class MaterialCharacterisation {
   std::size_t min_points_ = 0;
   std::unique_ptr<ContourVideo> video_;
   double rate_hz_;
+};
+
+/// The program on the rig, driven by the rig's clock: control_step() at the hand's control rate,
+/// on_frame() for every Kinect frame. The hand squeezes under control::SqueezeController; bw0 is taken
+/// when a squeeze starts (the fingers resting on the object), bw1 when the hold ends, bw2 when the
+/// fingers rest on the released object again (the next squeeze's start, or the final touch); once a
+/// trial is classified, the squeezes still to come use its class's torque (params.adapt_torque_nm,
+/// first class only). `params` must outlive it.
+class MaterialCharacterisation {
+ public:
+  /// `perceive`: false squeezes without the camera (no trials classified). `video`: as MaterialTrials.
+  /// @throws std::invalid_argument from the controller's parameters.
+  MaterialCharacterisation(const MaterialCharacterisationParams& params, const control::SqueezeParams& squeeze, control::HandIO& hand,
+                           bool perceive, const std::filesystem::path& video, double rate_hz);
+
+  /// One hand controller sample: the captures due at a phase change, then read, step, write.
+  void control_step();
+  /// A Kinect frame; `fixation_px` is the user's click (used until the object is selected).
+  void on_frame(const perception::RgbdFrame& frame, const Eigen::Vector2d& fixation_px);
+  /// Every squeeze-release cycle and the final touch are done.
+  bool done() const { return controller_.done(); }
+
+  const control::SqueezeController& controller() const { return controller_; }
+  /// The trials' perception; null when the program squeezes without the camera.
+  const MaterialTrials* trials() const { return trials_.get(); }
+  /// The trial (1-based) after which the grasp adapted, 0 if it did not.
+  int adapted_after() const { return adapted_after_; }
+
+  /// The trials' results (MaterialTrials::finish) and the grasp's: grasp.adapted_after_trial,
+  /// grasp.squeeze_torque_final (N m).
+  void finish(std::map<std::string, double>& metrics, std::map<std::string, std::string>& labels,
+              std::map<std::string, double>& timing, const std::filesystem::path& out_dir,
+              std::map<std::string, std::string>& outputs);
+
+ private:
+  void capture_at_phase_change();
+  void adapt_grasp(int trial);
+
+  const MaterialCharacterisationParams& params_;
+  control::HandIO& hand_;
+  control::SqueezeController controller_;
+  std::unique_ptr<MaterialTrials> trials_;
+  control::SqueezePhase last_phase_ = control::SqueezePhase::kClosing;
+  int adapted_after_ = 0;
 };
 
 }  // namespace twinrig::apps

@@ -1,6 +1,8 @@
-// The material paper's experiment (Hui et al., sec. IV): the Barrett hand squeezes a deformable object
-// and releases it, several times; scored from the simulator's ground truth on the object's length
-// along the squeeze axis: peak compression and residual deformation of every cycle.
+// The material paper's experiment (Hui et al., sec. IV): the rig program (apps::MaterialCharacterisation)
+// squeezes a deformable object with the simulated Barrett hand and releases it, several times, and
+// classifies its material from the simulated Kinect's frames; scored from the simulator's ground truth on
+// the object's length along the squeeze axis (peak compression and residual deformation of every cycle)
+// and its true class.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -10,7 +12,6 @@
 #include "twinrig/apps/material_characterisation.hpp"
 #include "output/plot.hpp"
 #include "core/task.hpp"
-#include "twinrig/control/squeeze_controller.hpp"
 #include "twinrig/sim/elasto_plastic.hpp"
 #include "twinrig/sim/simulated_hand.hpp"
 #include "twinrig/sim/sliced_object.hpp"
@@ -22,8 +23,7 @@ namespace {
 class Squeeze : public Task {
  public:
   Squeeze(const Scenario& sc, sim::MujocoWorld& world)
-      : task_(sc.squeeze), world_(world), hand_(world), object_(world), controller_(sc.squeeze.controller), seed_(sc.seed),
-        rate_hz_(sc.camera.rate_hz) {
+      : task_(sc.squeeze), world_(world), hand_(world), object_(world), seed_(sc.seed), rate_hz_(sc.camera.rate_hz) {
     if (task_.rigid)
       object_.lock();  // a rigid object: the slices locked together
     else
@@ -35,15 +35,15 @@ class Squeeze : public Task {
   }
 
   void set_output(const std::filesystem::path& out_dir, bool record) override {
-    if (task_.characterise.enabled)
-      perception_ = std::make_unique<apps::MaterialCharacterisation>(task_.characterise, task_.controller.cycles,
-                                                                     record ? out_dir / "contours.avi" : std::filesystem::path(), rate_hz_);
+    program_ = std::make_unique<apps::MaterialCharacterisation>(task_.characterise, task_.controller, hand_, task_.characterise.enabled,
+                                                                record ? out_dir / "contours.avi" : std::filesystem::path(), rate_hz_);
   }
 
   void on_frame(const perception::RgbdFrame& frame, const sim::SimulatedRgbdCamera& camera) override {
-    if (!perception_) return;
-    if (!perception_->started() && !fixation_) fixation_ = user_click(frame, camera);
-    perception_->on_frame(frame, *fixation_);
+    const apps::MaterialTrials* trials = program().trials();
+    if (!trials) return;
+    if (!trials->started() && !fixation_) fixation_ = user_click(frame, camera);
+    program_->on_frame(frame, *fixation_);
   }
 
   void frame_labels(nlohmann::ordered_json& labels) const override {
@@ -52,16 +52,15 @@ class Squeeze : public Task {
     labels["object_rest_length_mm"] = 1e3 * rest_length_;
     labels["compression_pct"] = 100.0 * (rest_length_ - l) / rest_length_;
     if (task_.kind) labels["material"] = std::string(perception::to_string(*task_.kind));
-    labels["squeeze_cycle"] = controller_.cycle();
+    labels["squeeze_cycle"] = program().controller().cycle();
     // The object's instances (its slices' bodies): the union of their masks is its true outline in the image.
     labels["object_instances"] = object_.slices();
   }
 
   void before_step(long long step) override {
     if (step > 0 && springs_) springs_->after_step();
-    if (perception_) capture_contours();
     const double l = length();
-    const int cycle = controller_.cycle();
+    const int cycle = program().controller().cycle();
     if (cycle < task_.controller.cycles) {
       if (static_cast<int>(cycles_.size()) <= cycle) cycles_.push_back({l, l, l});
       Cycle& c = cycles_[cycle];
@@ -78,7 +77,7 @@ class Squeeze : public Task {
       const bool object2 = std::find(object_.slices().begin(), object_.slices().end(), b2) != object_.slices().end();
       if (object1 != object2) max_penetration_ = std::max(max_penetration_, -d->contact[k].dist);
     }
-    hand_.write(controller_.step(hand_.read()));
+    program_->control_step();
     hand_.before_step();
     log_t_.push_back(world_.time());
     log_l_.push_back(1e3 * l);
@@ -89,9 +88,10 @@ class Squeeze : public Task {
     const double nan = std::numeric_limits<double>::quiet_NaN();
     double peak_max = 0, peak_min = 1e9, kept_min = 1e9, kept_max = -1e9;
     // A cycle is complete once the fingers touch the released object again.
+    const control::SqueezeController& controller = program().controller();
     int done = 0;
     for (int i = 0; i < static_cast<int>(cycles_.size()); ++i)
-      if (controller_.cycle() > i + 1 || (controller_.cycle() == i + 1 && controller_.phase() != control::SqueezePhase::kClosing)) done = i + 1;
+      if (controller.cycle() > i + 1 || (controller.cycle() == i + 1 && controller.phase() != control::SqueezePhase::kClosing)) done = i + 1;
     for (int i = 0; i < static_cast<int>(cycles_.size()); ++i) {
       const Cycle& c = cycles_[i];
       // Peak and residual against the object's original length; the kept fraction is the trial's
@@ -118,18 +118,16 @@ class Squeeze : public Task {
     const double final_length = cycles_.empty() ? length() : cycles_.back().end_length;
     metrics["squeeze.residual_pct.final"] = 100.0 * (rest_length_ - final_length) / rest_length_;
     metrics["contact.max_penetration_mm"] = 1e3 * max_penetration_;
-    if (perception_) {
-      perception_->finish(metrics, labels_, timing_, out, outputs);
+    program_->finish(metrics, labels_, timing_, out, outputs);
+    if (const apps::MaterialTrials* trials = program_->trials()) {
       // Scoring: the program's classes against the object's true class.
       const perception::Material truth = *task_.kind;
       int correct = 0;
-      for (int t = 0; t < perception_->trials(); ++t) correct += perception_->trial_class(t) == truth;
+      for (int t = 0; t < trials->trials(); ++t) correct += trials->trial_class(t) == truth;
       metrics["material.trials_correct"] = correct;
       metrics["material.truth"] = static_cast<double>(truth);
       labels_["material.truth"] = std::string(perception::to_string(truth));
-      metrics["material.recognised"] = perception_->voted() == truth ? 1.0 : 0.0;
-      metrics["grasp.adapted_after_trial"] = adapted_after_;
-      metrics["grasp.squeeze_torque_final"] = controller_.squeeze_torque();
+      metrics["material.recognised"] = trials->voted() == truth ? 1.0 : 0.0;
     }
     write_plot(out / "squeeze_length.png",
                {{"object length along the squeeze axis (ground truth)", "t [s]", "mm", {{"length", log_t_, log_l_, 0x1f77b4}}}});
@@ -171,51 +169,23 @@ class Squeeze : public Task {
     return centre + r * Eigen::Vector2d(std::cos(a), std::sin(a));
   }
 
-  // bw0 when a squeeze starts (the fingers rest on the object), bw1 when the hold ends, bw2 when the
-  // fingers rest on the released object again (the next squeeze's start, or the final touch).
-  void capture_contours() {
-    using control::SqueezePhase;
-    const SqueezePhase now = controller_.phase();
-    const int cycle = controller_.cycle();
-    if (now != last_phase_) {
-      if (last_phase_ == SqueezePhase::kTouching) {
-        if (cycle > 0) {
-          perception_->capture(cycle - 1, apps::MaterialCharacterisation::Stage::kReleased);
-          adapt_grasp(cycle - 1);
-        }
-        if (cycle < task_.controller.cycles) perception_->capture(cycle, apps::MaterialCharacterisation::Stage::kInitial);
-      }
-      if (last_phase_ == SqueezePhase::kHolding) perception_->capture(cycle, apps::MaterialCharacterisation::Stage::kDeformed);
-      last_phase_ = now;
-    }
-  }
-
-  // Once a trial is classified, the squeezes still to come use the class's torque (first time only).
-  void adapt_grasp(int trial) {
-    if (adapted_after_ > 0) return;
-    const auto cls = perception_->trial_class(trial);
-    if (!cls) return;
-    const auto it = task_.characterise.adapt_torque_nm.find(*cls);
-    if (it == task_.characterise.adapt_torque_nm.end()) return;
-    controller_.set_squeeze_torque(it->second);
-    adapted_after_ = trial + 1;
+  apps::MaterialCharacterisation& program() const {
+    if (!program_) throw std::logic_error("squeeze task: the program is made by set_output(), before the first step");
+    return *program_;
   }
 
   const SqueezeTask& task_;
   sim::MujocoWorld& world_;
   sim::SimulatedHand hand_;
   sim::SlicedObject object_;  // the slices: model edits and the true length
-  control::SqueezeController controller_;
   std::unique_ptr<sim::ElastoPlasticJoints> springs_;
   double rest_length_ = 0, max_penetration_ = 0;
   std::vector<Cycle> cycles_;
   std::vector<double> log_t_, log_l_;
   std::uint64_t seed_;
   double rate_hz_;
-  std::unique_ptr<apps::MaterialCharacterisation> perception_;
-  std::optional<Eigen::Vector2d> fixation_;
-  control::SqueezePhase last_phase_ = control::SqueezePhase::kClosing;
-  int adapted_after_ = 0;
+  std::unique_ptr<apps::MaterialCharacterisation> program_;  // the rig program on the simulated hand and Kinect
+  std::optional<Eigen::Vector2d> fixation_;  // the simulated user's click
   std::map<std::string, std::string> labels_;
   std::map<std::string, double> timing_;
 };
