@@ -69,6 +69,7 @@ include(cmake/twinrig_pcl.cmake)
 
 # The command line (CLI11) and the version header it prints.
 find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)  # header-only: report.json of the rig programs and the scenarios
 configure_file(${PROJECT_SOURCE_DIR}/cmake/version.hpp.in ${PROJECT_BINARY_DIR}/generated/twinrig/version.hpp @ONLY)
 
 add_subdirectory(perception)
@@ -90,7 +91,6 @@ if(TWINRIG_WITH_SIM)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(OSMesa REQUIRED IMPORTED_TARGET osmesa)
   find_package(yaml-cpp REQUIRED)
-  find_package(nlohmann_json 3 REQUIRED)
   find_package(NLopt REQUIRED)
   add_subdirectory(sim)
   add_subdirectory(scenarios)

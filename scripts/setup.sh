@@ -6,9 +6,9 @@
 set -euo pipefail
 
 build=(g++ cmake ninja-build pkg-config ccache git)
-core=(libeigen3-dev libopencv-dev libpng-dev libjpeg-dev libpcl-dev liburdfdom-dev libgtest-dev libgmock-dev libcli11-dev
+core=(libeigen3-dev libopencv-dev libpng-dev libjpeg-dev libpcl-dev liburdfdom-dev libgtest-dev libgmock-dev libcli11-dev nlohmann-json3-dev
       libfreenect-dev libfreenect-bin libopenni2-dev)  # devices/: optional at build time, installed so CI builds them (-bin: fakenect-record)
-sim=(libmujoco-dev libqhull-dev libosmesa6-dev libegl-dev libegl-mesa0 libgl-dev libyaml-cpp-dev nlohmann-json3-dev libbenchmark-dev libnlopt-cxx-dev
+sim=(libmujoco-dev libqhull-dev libosmesa6-dev libegl-dev libegl-mesa0 libgl-dev libyaml-cpp-dev libbenchmark-dev libnlopt-cxx-dev
      slurm-wlm munge jq)  # the Slurm sweep test (tests/scenarios/slurm_test.sh) runs a private cluster
 
 fuzz=(clang-14 libclang-rt-14-dev)

@@ -110,10 +110,14 @@ int characterise_command(const RigCommands& c, const ScenarioHooks& hooks) {
     times.push_back(x);
   }
   const auto source = characterise_source(c);
-  const auto result = apps::characterise_footage(*source, params, {c.click[0], c.click[1]}, times);
+  const std::string name = source_name(c);
+  const fs::path out = c.characterise_out.empty() ? fs::path("renders") / "characterise" / fs::path(name).filename() : c.characterise_out;
+  const auto result = apps::characterise_footage(*source, params, {c.click[0], c.click[1]}, times, {out, name});
   for (std::size_t i = 0; i < result.trials.size(); ++i)
-    std::cout << "  trial " << i + 1 << "  " << (result.trials[i] ? perception::to_string(*result.trials[i]) : "not classified") << "\n";
-  std::cout << source_name(c) << ": " << (result.voted ? perception::to_string(*result.voted) : "not classified") << "\n";
+    std::cout << "  trial " << i + 1 << "  "
+              << (result.trials[i] ? std::string(perception::to_string(*result.trials[i])) : "not classified: " + result.reasons[i]) << "\n";
+  std::cout << name << ": " << (result.voted ? perception::to_string(*result.voted) : "not classified") << " (" << result.frames
+            << " frames) -> " << (out / "report.json").string() << "\n";
   return result.voted ? 0 : 1;
 }
 
@@ -238,7 +242,10 @@ void add_rig_commands(CLI::App& app, RigCommands& c, bool with_scenarios) {
   c.characterise->add_option("--device-timeout", c.device_timeout_s, "devices: seconds without a frame that make an error (default 3)")
       ->check(CLI::PositiveNumber);
   c.characterise->add_option("--click", c.click, "the user's fixation point U,V in pixels, on the object")->required()->delimiter(',')->expected(2);
-  c.characterise->add_option("--trial", c.trials, "frame times T0,T1,T2 (s) of one trial's bw0, bw1, bw2 (repeatable)")->required();
+  c.characterise->add_option("--trial", c.trials, "times T0,T1,T2 (s) of one trial's bw0, bw1, bw2, each taken from the first frame at "
+                                                  "or after it (repeatable)")->required();
+  c.characterise->add_option("--out", c.characterise_out, "folder for report.json, the trials' contour and DTW images and contours.avi "
+                                                          "(default renders/characterise/<source>)");
   if (with_scenarios)
     c.characterise->add_option("--scenario", c.characterise_scenario.file, "take the parameters from this squeeze scenario's task.characterise");
 

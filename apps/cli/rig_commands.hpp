@@ -59,6 +59,7 @@ struct RigCommands {
   std::vector<double> click;
   std::vector<std::string> trials;
   ScenarioRef characterise_scenario;
+  std::filesystem::path characterise_out;
 
   CLI::App* cards = nullptr;
   std::filesystem::path cards_footage;        // footage (TUM layout), or --xtion / --kinect

@@ -8,6 +8,8 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+#include <nlohmann/json.hpp>
+
 #include "twinrig/perception/atomic_file.hpp"
 #include "twinrig/perception/mjpeg_avi.hpp"
 #include "twinrig/perception/opencv_image.hpp"
@@ -35,6 +37,12 @@ void draw_contour(cv::Mat& img, const perception::Contour& c, const std::vector<
       img.at<cv::Vec3b>(q) = {static_cast<unsigned char>(k[0]), static_cast<unsigned char>(k[1]), static_cast<unsigned char>(k[2])};
     }
   }
+}
+
+// Dark text with a light halo: readable on bright and dark footage alike.
+void put_label(cv::Mat& img, const std::string& text, cv::Point at, double scale) {
+  cv::putText(img, text, at, cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(245, 245, 245), 3, cv::LINE_AA);
+  cv::putText(img, text, at, cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(20, 20, 20), 1, cv::LINE_AA);
 }
 
 void write_png(const fs::path& path, const cv::Mat& img) {
@@ -108,6 +116,7 @@ MaterialTrials::~MaterialTrials() = default;
 void MaterialTrials::on_frame(const perception::RgbdFrame& frame, const Eigen::Vector2d& fixation_px) {
   const auto t0 = std::chrono::steady_clock::now();
   const perception::DepthImage depth = perception::metric_depth(frame);
+  latest_t_ = frame.timestamp;
   if (!tracker_.started()) {
     // The user's click on the first frame; a failed selection is retried on the next frame.
     const auto& s = tracker_.start(frame.colour, depth, frame.intrinsics, fixation_px);
@@ -120,7 +129,6 @@ void MaterialTrials::on_frame(const perception::RgbdFrame& frame, const Eigen::V
     tracker_.track(frame.colour);
   }
   latest_.colour = frame.colour;
-  latest_t_ = frame.timestamp;
   fixation_ = fixation_px;
   // Occluding edges, blocked rays and jumps across a finger are marked: they place the sequence's start
   // and break runs, but stay out of DIST_l (docs/material_rig.md).
@@ -145,8 +153,18 @@ void MaterialTrials::on_frame(const perception::RgbdFrame& frame, const Eigen::V
 }
 
 void MaterialTrials::capture(int trial, Stage stage) {
-  if (trial < 0 || trial >= static_cast<int>(trials_.size()) || !have_latest_) return;
+  if (trial < 0 || trial >= static_cast<int>(trials_.size())) return;
   Trial& t = trials_[trial];
+  if (!have_latest_) {
+    if (t.failed.empty()) {
+      char at[64];
+      std::snprintf(at, sizeof at, " at t = %.3f s", latest_t_);
+      t.failed = std::string("no contour for ") + kStageNames[static_cast<int>(stage)] + (frames_tracked_ ? at : "") + ": " +
+                 (tracker_.started() ? "the tracker lost the object"
+                                     : "no object selected at the click" + (selection_error_.empty() ? std::string() : " (" + selection_error_ + ")"));
+    }
+    return;
+  }
   Snapshot snap = latest_;
   snap.sequence = perception::order_contour(snap.contour, snap.occluded, perception::kOrderedTraversal);
   t.stage[static_cast<int>(stage)] = std::move(snap);
@@ -159,6 +177,17 @@ void MaterialTrials::capture(int trial, Stage stage) {
 std::optional<Material> MaterialTrials::trial_class(int trial) const {
   if (trial < 0 || trial >= static_cast<int>(trials_.size()) || !trials_[trial].decision) return std::nullopt;
   return trials_[trial].decision->material;
+}
+
+std::string MaterialTrials::unclassified_reason(int trial) const {
+  if (trial < 0 || trial >= static_cast<int>(trials_.size())) return "no such trial";
+  const Trial& t = trials_[trial];
+  if (t.decision) return {};
+  if (!t.failed.empty()) return t.failed;
+  std::string missing;
+  for (int s = 0; s < 3; ++s)
+    if (!t.stage[s]) missing += (missing.empty() ? "" : ", ") + std::string(kStageNames[s]);
+  return missing + " never captured";
 }
 
 void MaterialTrials::finish(std::map<std::string, double>& metrics, std::map<std::string, std::string>& labels,
@@ -201,13 +230,13 @@ void MaterialTrials::finish(std::map<std::string, double>& metrics, std::map<std
       draw_contour(img, t.stage[s]->contour, t.stage[s]->occluded, cv::Scalar(255, 0, 255));
       cv::Mat crop = img(cv::Rect(w.x, w.y, w.width, w.height)).clone();
       cv::resize(crop, crop, cv::Size(), 2.0, 2.0, cv::INTER_NEAREST);
-      cv::putText(crop, kStageNames[s], {6, 18}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(20, 20, 20), 1, cv::LINE_AA);
+      put_label(crop, kStageNames[s], {6, 18}, 0.5);
       panels.push_back(crop);
     }
     cv::Mat row;
     cv::hconcat(panels, row);
-    cv::putText(row, "trial " + std::to_string(i + 1) + ": " + std::string(perception::to_string(d.material)) + "  (magenta: contour, cyan: left out (occluding edges, jumps), yellow: bw0)",
-                {6, row.rows - 8}, cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(20, 20, 20), 1, cv::LINE_AA);
+    put_label(row, "trial " + std::to_string(i + 1) + ": " + std::string(perception::to_string(d.material)), {6, row.rows - 26}, 0.55);
+    put_label(row, "magenta: contour, cyan: left out (occluding edges, jumps), yellow: bw0", {6, row.rows - 8}, 0.45);
     write_png(out / ("trial_" + std::to_string(i + 1) + "_contours.png"), row);
     outputs[p + "contours"] = "trial_" + std::to_string(i + 1) + "_contours.png";
     const perception::DtwResult r = perception::dtw_contours(t.stage[0]->sequence, t.stage[1]->sequence);
@@ -242,25 +271,79 @@ std::optional<Material> MaterialTrials::voted() const {
 
 FootageCharacterisation characterise_footage(perception::RgbdSource& source, const MaterialCharacterisationParams& params,
                                              const Eigen::Vector2d& fixation_px,
-                                             const std::vector<std::array<double, 3>>& capture_times) {
+                                             const std::vector<std::array<double, 3>>& capture_times, const FootageOutput& output) {
   const int trials = static_cast<int>(capture_times.size());
-  MaterialTrials perception(params, trials, {}, 30.0);
+  const bool show = !output.out_dir.empty();
+  if (show) fs::create_directories(output.out_dir);
+  MaterialTrials perception(params, trials, show ? output.out_dir / "contours.avi" : fs::path(), 30.0);
   constexpr double kSameFrame_s = 5e-6;  // footage timestamps carry 6 decimals
   using Stage = MaterialTrials::Stage;
+  std::vector<std::array<bool, 3>> taken(capture_times.size(), {false, false, false}), before(capture_times.size(), {false, false, false});
+  FootageCharacterisation out;
   while (auto frame = source.next()) {
+    if (out.frames++ == 0) out.first_t = frame->timestamp;
+    out.last_t = frame->timestamp;
     perception.on_frame(*frame, fixation_px);
     // Within one frame, as in the live run: the release of a trial before the next one's start.
     for (const Stage stage : {Stage::kReleased, Stage::kInitial, Stage::kDeformed})
-      for (int t = 0; t < trials; ++t)
-        if (std::abs(capture_times[t][static_cast<int>(stage)] - frame->timestamp) < kSameFrame_s) perception.capture(t, stage);
+      for (int t = 0; t < trials; ++t) {
+        const int s = static_cast<int>(stage);
+        if (taken[t][s] || capture_times[t][s] > frame->timestamp + kSameFrame_s) continue;
+        taken[t][s] = true;
+        // A time before the first frame is outside the footage, not the first frame.
+        if (out.frames == 1 && capture_times[t][s] < frame->timestamp - kSameFrame_s) before[t][s] = true;
+        else perception.capture(t, stage);
+      }
   }
-  FootageCharacterisation out;
+  static const char* const kStage[3] = {"bw0", "bw1", "bw2"};
   std::vector<Material> votes;
   for (int t = 0; t < trials; ++t) {
     out.trials.push_back(perception.trial_class(t));
     if (out.trials.back()) votes.push_back(*out.trials.back());
+    std::string why = perception.unclassified_reason(t);
+    for (int s = 0; s < 3 && !out.trials.back(); ++s)
+      if (!taken[t][s] || before[t][s]) {
+        char text[200];
+        std::snprintf(text, sizeof text, "the %s time %.3f s is outside the footage (its frames span %.3f - %.3f s)", kStage[s],
+                      capture_times[t][s], out.first_t, out.last_t);
+        why = out.frames ? text : "the footage has no frames";
+        break;
+      }
+    out.reasons.push_back(out.trials.back() ? std::string() : why);
   }
   if (!votes.empty()) out.voted = perception::vote_material(votes);
+  if (!show) return out;
+
+  std::map<std::string, double> metrics, timing;
+  std::map<std::string, std::string> labels, outputs;
+  perception.finish(metrics, labels, timing, output.out_dir, outputs);
+  nlohmann::ordered_json report;
+  report["source"] = output.source_name;
+  report["click_px"] = {fixation_px.x(), fixation_px.y()};
+  report["frames"] = out.frames;
+  report["footage_s"] = {out.first_t, out.last_t};
+  report["selection_ok"] = perception.started();
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
+  for (int t = 0; t < trials; ++t) {
+    nlohmann::ordered_json one;
+    const std::string p = "trial_" + std::to_string(t + 1) + ".";
+    one["times_s"] = capture_times[t];
+    if (out.trials[t]) {
+      one["class"] = std::string(perception::to_string(*out.trials[t]));
+      one["frame_times_s"] = {metrics[p + "initial_t"], metrics[p + "deformed_t"], metrics[p + "released_t"]};
+      for (const char* c : {"initial_vs_deformed", "initial_vs_released", "deformed_vs_released"})
+        one["comparisons"][c] = {{"score", metrics[p + c + ".score"]}, {"longest_run", metrics[p + c + ".longest_run"]}};
+      one["images"] = {outputs[p + "contours"], outputs[p + "dtw"]};
+    } else {
+      one["class"] = nullptr;
+      one["reason"] = out.reasons[t];
+    }
+    list.push_back(one);
+  }
+  report["trials"] = list;
+  report["voted"] = out.voted ? nlohmann::ordered_json(std::string(perception::to_string(*out.voted))) : nlohmann::ordered_json(nullptr);
+  if (outputs.count("contour_video")) report["contour_video"] = outputs["contour_video"];
+  perception::atomic_write_file(output.out_dir / "report.json", report.dump(2) + "\n");
   return out;
 }
 

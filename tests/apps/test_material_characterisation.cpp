@@ -1,9 +1,13 @@
 // The material characterisation program on a hand interface: the squeeze cycles it drives, with and
-// without the camera (the trials' classification on rendered frames: Squeeze.* in the scenario tests).
+// without the camera (the trials' classification on rendered frames: Squeeze.* in the scenario tests);
+// and on footage: the trials' classes or why not, and what it writes.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include "twinrig/apps/material_characterisation.hpp"
 
@@ -36,6 +40,31 @@ class SpringHand : public control::HandIO {
   static constexpr double kDt = 0.001, kContact = 20000.0, kStiffness = 1e-4;  // N m per count
   double t_ = 0, max_torque_ = 0;
   double position_[3] = {0, 0, 0};
+};
+
+// Footage of a still scene: a red box top 5 cm above a grey table seen from 1 m, 11 frames 0.1 s apart.
+class StillBox : public perception::RgbdSource {
+ public:
+  std::optional<perception::RgbdFrame> next() override {
+    if (n_ > 10) return std::nullopt;
+    perception::RgbdFrame f;
+    f.index = n_;
+    f.timestamp = 0.1 * n_++;
+    f.intrinsics = intrinsics();
+    f.colour = perception::ColourImage(640, 480, 3);
+    f.depth_m = perception::DepthImage(640, 480, 1, 1.0f);
+    for (int v = 0; v < 480; ++v)
+      for (int u = 0; u < 640; ++u) {
+        const bool box = u >= 260 && u < 380 && v >= 200 && v < 280;
+        f.colour.at(u, v, 0) = box ? 200 : 128, f.colour.at(u, v, 1) = box ? 40 : 128, f.colour.at(u, v, 2) = box ? 30 : 120;
+        if (box) f.depth_m.at(u, v) = 0.95f;
+      }
+    return f;
+  }
+  perception::CameraIntrinsics intrinsics() const override { return perception::kinect_v1_intrinsics(); }
+
+ private:
+  int n_ = 0;
 };
 
 // Steps the program until it is done (or 60 s of hand time).
@@ -75,4 +104,39 @@ TEST(MaterialCharacterisation, WithoutFramesNoTrialIsClassifiedAndTheGraspStays)
   EXPECT_EQ(metrics.at("material.trials_classified"), 0);
   EXPECT_EQ(metrics.at("grasp.adapted_after_trial"), 0);
   EXPECT_EQ(metrics.at("grasp.squeeze_torque_final"), 0.45);
+}
+
+TEST(CharacteriseFootage, ClassifiesOrSaysWhyNotAndShowsItsWork) {
+  const std::filesystem::path out = std::filesystem::temp_directory_path() / ("twinrig_characterise_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(out);
+  apps::MaterialCharacterisationParams params;
+  StillBox footage;
+  // Times between frames take the next frame; a time past the last frame or before the first is outside.
+  const auto r = apps::characterise_footage(footage, params, {320, 240}, {{0.0, 0.32, 0.61}, {0.5, 0.7, 2.0}, {-1.0, 0.2, 0.3}},
+                                            {out, "still box"});
+  EXPECT_EQ(r.frames, 11);
+  ASSERT_EQ(r.trials.size(), 3u);
+  ASSERT_TRUE(r.trials[0]);
+  EXPECT_EQ(*r.trials[0], perception::Material::kRigid) << "a still box does not deform";
+  EXPECT_TRUE(r.reasons[0].empty());
+  EXPECT_FALSE(r.trials[1]);
+  EXPECT_NE(r.reasons[1].find("bw2 time 2.000 s is outside the footage (its frames span 0.000 - 1.000 s)"), std::string::npos) << r.reasons[1];
+  EXPECT_NE(r.reasons[2].find("bw0 time -1.000 s is outside the footage"), std::string::npos) << r.reasons[2];
+  ASSERT_TRUE(r.voted);
+  EXPECT_EQ(*r.voted, perception::Material::kRigid);
+  for (const char* f : {"report.json", "contours.avi", "trial_1_contours.png", "trial_1_dtw.png"})
+    EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
+  std::ifstream in(out / "report.json");
+  const std::string report((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(report.find("\"source\": \"still box\""), std::string::npos) << report;
+  EXPECT_NE(report.find("\"class\": \"rigid\""), std::string::npos);
+  EXPECT_NE(report.find("\"voted\": \"rigid\""), std::string::npos);
+  EXPECT_NE(report.find("outside the footage"), std::string::npos);
+
+  // A click beside the object selects nothing: every trial says so.
+  StillBox again;
+  const auto none = apps::characterise_footage(again, params, {900, 240}, {{0.0, 0.3, 0.6}});
+  EXPECT_FALSE(none.voted);
+  EXPECT_NE(none.reasons[0].find("no object selected at the click"), std::string::npos) << none.reasons[0];
+  std::filesystem::remove_all(out);
 }

@@ -113,12 +113,14 @@ TEST(Squeeze, ReplayedFootageGivesTheLiveClass) {
   std::snprintf(trial, sizeof trial, "%.6f,%.6f,%.6f", times[0][0], times[0][1], times[0][2]);
   const fs::path printed = out / "characterise.txt";
   const std::string cmd = std::string(TWINRIG_BINARY) + " characterise " + out.string() + " --click " + std::to_string(click.x()) +
-                          "," + std::to_string(click.y()) + " --trial " + trial + " --scenario " +
+                          "," + std::to_string(click.y()) + " --trial " + trial + " --out " + (out / "characterise").string() + " --scenario " +
                           (fs::path(TWINRIG_SOURCE_DIR) / "scenarios/squeeze_plastic.yaml").string() + " >" + printed.string();
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   std::ifstream in(printed);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find(out.string() + ": " + std::string(perception::to_string(*replayed.voted))), std::string::npos) << text;
+  for (const char* f : {"report.json", "contours.avi", "trial_1_contours.png", "trial_1_dtw.png"})
+    EXPECT_TRUE(fs::exists(out / "characterise" / f)) << f << " shows the replayed trial's work";
   fs::remove_all(out);
 }
 

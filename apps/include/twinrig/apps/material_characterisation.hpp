@@ -38,19 +38,31 @@ struct MaterialCharacterisationParams {
 
 class ContourVideo;
 
-/// What the perception made of footage: the voted class (none if no trial was classified) and each
-/// trial's class.
+/// What the perception made of footage: the voted class (none if no trial was classified), each
+/// trial's class and, for a trial without one, why not.
 struct FootageCharacterisation {
   std::optional<perception::Material> voted;
   std::vector<std::optional<perception::Material>> trials;
+  std::vector<std::string> reasons;  ///< per trial: empty when classified
+  int frames = 0;                    ///< frames read
+  double first_t = 0, last_t = 0;    ///< their first and last timestamps, s
+};
+
+/// Where characterise_footage shows its work: `out_dir` gets each trial's contour and DTW images, the
+/// footage with the tracked contour (contours.avi) and report.json; empty: nothing is written.
+struct FootageOutput {
+  std::filesystem::path out_dir;
+  std::string source_name;  ///< named in report.json
 };
 
 /// The material paper's perception on recorded footage, unchanged: every frame of `source` in order,
-/// the user's click `fixation_px`, and for every trial the frame times (s, the footage's timestamps)
-/// at which its bw0, bw1 and bw2 are taken (a live run reports them as trial_N.initial_t, ...).
+/// the user's click `fixation_px`, and for every trial the times (s, the footage's clock) of its bw0,
+/// bw1 and bw2: each is taken from the first frame at or after its time (a live run reports its
+/// frames' times as trial_N.initial_t, ...).
 FootageCharacterisation characterise_footage(perception::RgbdSource& source, const MaterialCharacterisationParams& params,
                                              const Eigen::Vector2d& fixation_px,
-                                             const std::vector<std::array<double, 3>>& capture_times);
+                                             const std::vector<std::array<double, 3>>& capture_times,
+                                             const FootageOutput& output = {});
 
 /// The trials' perception, frame by frame: the tracked contour, each trial's bw0 / bw1 / bw2 when told
 /// (capture()), the trial classified once it has all three, the vote. `params` must outlive it.
@@ -70,6 +82,9 @@ class MaterialTrials {
   void capture(int trial, Stage stage);
   /// The class of trial `trial` once classified.
   std::optional<perception::Material> trial_class(int trial) const;
+  /// Why trial `trial` has no class (empty once classified): a capture without a contour (no object
+  /// selected at the click yet, or the tracker lost it), or the stages never captured.
+  std::string unclassified_reason(int trial) const;
   int trials() const { return static_cast<int>(trials_.size()); }
   /// The vote over the classified trials (none while no trial is classified).
   std::optional<perception::Material> voted() const;
@@ -92,6 +107,7 @@ class MaterialTrials {
     std::optional<Snapshot> stage[3];
     std::optional<perception::MaterialDecision> decision;
     double time[3] = {0, 0, 0};  // frame timestamp of each stage
+    std::string failed;          // the first capture that found no contour, and why
   };
 
   const MaterialCharacterisationParams& params_;
