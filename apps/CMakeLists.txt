@@ -9,7 +9,7 @@ add_library(twinrig::apps ALIAS apps)
 set_target_properties(apps PROPERTIES OUTPUT_NAME twinrig_apps EXPORT_NAME apps POSITION_INDEPENDENT_CODE ON)
 target_include_directories(apps PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(apps PUBLIC perception control PRIVATE ${OpenCV_LIBS} $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
+target_link_libraries(apps PUBLIC perception control PRIVATE ${OpenCV_LIBS} Threads::Threads $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 target_include_directories(apps SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 twinrig_warnings(apps)
 

@@ -32,6 +32,7 @@ add_library(scenarios STATIC
   src/tasks/pick_and_place/pick_and_place.cpp
   src/tasks/pick_and_place/pick_and_place_schema.cpp
   src/tasks/squeeze/squeeze.cpp
+  src/tasks/squeeze/squeeze_plant.cpp
   src/tasks/squeeze/squeeze_schema.cpp
   src/tuning/tune.cpp
 )

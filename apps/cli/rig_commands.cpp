@@ -1,8 +1,10 @@
 #include "rig_commands.hpp"
 
+#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <stdexcept>
+#include <thread>
 
 #include "twinrig/devices/kinect_source.hpp"
 #include "twinrig/devices/webcam.hpp"
@@ -61,8 +63,32 @@ class LiveTake : public perception::RgbdSource {
   std::optional<double> t0_;
 };
 
+// Recorded frames delivered at the pace they were recorded (from the first frame), as the device gave
+// them: a live program reads footage as it would read the camera.
+class PacedReplay : public perception::RgbdSource {
+ public:
+  explicit PacedReplay(std::unique_ptr<perception::RgbdSource> recorded) : recorded_(std::move(recorded)) {}
+  std::optional<perception::RgbdFrame> next() override {
+    auto f = recorded_->next();
+    if (!f) return std::nullopt;
+    const auto now = std::chrono::steady_clock::now();
+    if (!t0_) t0_ = f->timestamp, start_ = now;
+    std::this_thread::sleep_until(start_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                               std::chrono::duration<double>(f->timestamp - *t0_)));
+    return f;
+  }
+  perception::CameraIntrinsics intrinsics() const override { return recorded_->intrinsics(); }
+
+ private:
+  std::unique_ptr<perception::RgbdSource> recorded_;
+  std::optional<double> t0_;
+  std::chrono::steady_clock::time_point start_;
+};
+
 // The source characterise reads: footage, a fakenect dump through the Kinect backend, or a live device.
-std::unique_ptr<perception::RgbdSource> characterise_source(const RigCommands& c) {
+// `take`: a live device's frames for --duration s with times from its first frame (footage mode);
+// false: the device as it is (a live program runs until its hand is done).
+std::unique_ptr<perception::RgbdSource> characterise_source(const RigCommands& c, bool take = true) {
   const int given = !c.characterise_folder.empty() + c.kinect + c.xtion + !c.fakenect_dump.empty();
   if (given != 1)
     throw std::runtime_error("characterise: give exactly one source: a footage folder, --kinect, --xtion or --fakenect DIR");
@@ -72,6 +98,16 @@ std::unique_ptr<perception::RgbdSource> characterise_source(const RigCommands& c
     k.fakenect_dump = c.fakenect_dump;
     k.timeout_s = c.device_timeout_s;
     return std::make_unique<devices::KinectSource>(k);
+  }
+  if (!take) {
+    if (c.kinect) {
+      devices::KinectConfig k;
+      k.timeout_s = c.device_timeout_s;
+      return std::make_unique<devices::KinectSource>(k);
+    }
+    devices::XtionConfig x;
+    x.timeout_s = c.device_timeout_s;
+    return std::make_unique<devices::XtionSource>(x);
   }
   if (!(c.duration_s > 0)) throw std::runtime_error("characterise --kinect / --xtion: --duration S (seconds of frames to take) is required");
   if (c.kinect) {
@@ -90,6 +126,37 @@ std::string source_name(const RigCommands& c) {
   return c.kinect ? "kinect" : "xtion";
 }
 
+// Prints the trials' classes (or why not) and the vote; exit status 0 once a class is voted.
+int print_characterisation(const apps::FootageCharacterisation& result, const std::string& name, const fs::path& out) {
+  for (std::size_t i = 0; i < result.trials.size(); ++i)
+    std::cout << "  trial " << i + 1 << "  "
+              << (result.trials[i] ? std::string(perception::to_string(*result.trials[i])) : "not classified: " + result.reasons[i]) << "\n";
+  std::cout << name << ": " << (result.voted ? perception::to_string(*result.voted) : "not classified") << " (" << result.frames
+            << " frames) -> " << (out / "report.json").string() << "\n";
+  return result.voted ? 0 : 1;
+}
+
+// The material program live: the hand squeezes (the twin's hand until a Barrett driver exists) while the
+// source's frames arrive; the trials are taken at the hand's phases, not at --trial times.
+int characterise_live_command(const RigCommands& c, const ScenarioHooks& hooks, const apps::MaterialCharacterisationParams& params) {
+  if (c.hand != "twin") throw std::runtime_error("characterise --hand '" + c.hand + "': the hand backends are: twin (no Barrett driver in this build)");
+  if (!hooks.twin_hand) throw std::runtime_error("characterise --hand twin: this build has no simulator");
+  if (c.characterise_scenario.file.empty()) throw std::runtime_error("characterise --hand twin: --scenario squeeze.yaml (the twin's hand and the squeeze) is required");
+  if (!c.trials.empty()) throw std::runtime_error("characterise --hand: the live program takes its trials at the hand's phases; give no --trial");
+  TwinHand twin = hooks.twin_hand(c.characterise_scenario);
+  const std::string name = source_name(c);
+  const fs::path out = c.characterise_out.empty() ? fs::path("renders") / "characterise" / (fs::path(name).filename().string() + "_live") : c.characterise_out;
+  fs::create_directories(out);
+  apps::MaterialCharacterisation program(params, twin.squeeze, *twin.hand, true, out / "contours.avi", 30.0);
+  std::unique_ptr<perception::RgbdSource> source = characterise_source(c, false);
+  if (!c.kinect && !c.xtion) source = std::make_unique<PacedReplay>(std::move(source));
+  apps::LiveRunParams live;
+  live.control_rate_hz = twin.control_rate_hz;
+  if (c.duration_s > 0) live.max_duration_s = c.duration_s;
+  return print_characterisation(apps::characterise_live(program, *source, {c.click[0], c.click[1]}, live, {out, name + " (live, twin hand)"}),
+                                name, out);
+}
+
 // The material program on recorded footage (e.g. a real Kinect's, in the TUM layout) or a device: the user's click,
 // the trials' bw0 / bw1 / bw2 frame times; parameters from a squeeze scenario's task.characterise, or
 // the paper's defaults.
@@ -98,8 +165,12 @@ int characterise_command(const RigCommands& c, const ScenarioHooks& hooks) {
   if (!c.characterise_scenario.file.empty()) {
     if (!hooks.characterise_params) throw std::runtime_error("characterise --scenario: this build has no simulator scenarios");
     params = hooks.characterise_params(c.characterise_scenario);
+  } else if (!c.characterise_scenario.settings.empty() || !c.characterise_scenario.overlays.empty()) {
+    throw std::runtime_error("characterise: --set and --overlay need the squeeze scenario: give it with --scenario");
   }
   if (c.click.size() != 2) throw std::runtime_error("--click: expected U,V (pixels)");
+  if (!c.hand.empty()) return characterise_live_command(c, hooks, params);
+  if (c.trials.empty()) throw std::runtime_error("characterise: --trial T0,T1,T2 is required on footage (or --hand for a live run)");
   std::vector<std::array<double, 3>> times;
   for (const std::string& t : c.trials) {
     std::array<double, 3> x{};
@@ -112,13 +183,7 @@ int characterise_command(const RigCommands& c, const ScenarioHooks& hooks) {
   const auto source = characterise_source(c);
   const std::string name = source_name(c);
   const fs::path out = c.characterise_out.empty() ? fs::path("renders") / "characterise" / fs::path(name).filename() : c.characterise_out;
-  const auto result = apps::characterise_footage(*source, params, {c.click[0], c.click[1]}, times, {out, name});
-  for (std::size_t i = 0; i < result.trials.size(); ++i)
-    std::cout << "  trial " << i + 1 << "  "
-              << (result.trials[i] ? std::string(perception::to_string(*result.trials[i])) : "not classified: " + result.reasons[i]) << "\n";
-  std::cout << name << ": " << (result.voted ? perception::to_string(*result.voted) : "not classified") << " (" << result.frames
-            << " frames) -> " << (out / "report.json").string() << "\n";
-  return result.voted ? 0 : 1;
+  return print_characterisation(apps::characterise_footage(*source, params, {c.click[0], c.click[1]}, times, {out, name}), name, out);
 }
 
 // `twinrig cards`: the card program's perception on the rig's cameras, without the manipulator (there is
@@ -243,11 +308,17 @@ void add_rig_commands(CLI::App& app, RigCommands& c, bool with_scenarios) {
       ->check(CLI::PositiveNumber);
   c.characterise->add_option("--click", c.click, "the user's fixation point U,V in pixels, on the object")->required()->delimiter(',')->expected(2);
   c.characterise->add_option("--trial", c.trials, "times T0,T1,T2 (s) of one trial's bw0, bw1, bw2, each taken from the first frame at "
-                                                  "or after it (repeatable)")->required();
+                                                  "or after it (repeatable; footage and --duration takes)");
   c.characterise->add_option("--out", c.characterise_out, "folder for report.json, the trials' contour and DTW images and contours.avi "
                                                           "(default renders/characterise/<source>)");
-  if (with_scenarios)
+  if (with_scenarios) {
     c.characterise->add_option("--scenario", c.characterise_scenario.file, "take the parameters from this squeeze scenario's task.characterise");
+    c.characterise->add_option("--overlay", c.characterise_scenario.overlays, "with --scenario: YAML merged over it (repeatable)");
+    c.characterise->add_option("--set", c.characterise_scenario.settings, "with --scenario: key.path=value (repeatable), e.g. task.controller.cycles=1");
+    c.characterise->add_option("--hand", c.hand, "run the trials live with this hand: twin (the scenario's simulated hand in real time, "
+                                                  "until a Barrett driver exists); the frames come from the source meanwhile")
+        ->check(CLI::IsMember({"twin"}));
+  }
 
   c.cards = app.add_subcommand("cards", "The card program's perception on the rig's cameras: the cards recognised and numbered, "
                                         "and with a webcam the finger count choosing one (no manipulator)");

@@ -32,9 +32,20 @@ struct ValidationParams {
 };
 
 /// What only the simulator build can do; an empty function means "not in this build".
+/// A hand for the material program with the squeeze it runs (ScenarioHooks::twin_hand).
+struct TwinHand {
+  std::unique_ptr<control::HandIO> hand;
+  control::SqueezeParams squeeze;
+  double control_rate_hz = 1000.0;
+};
+
 struct ScenarioHooks {
   /// The material program's parameters from a squeeze scenario's task.characterise.
   std::function<apps::MaterialCharacterisationParams(const ScenarioRef&)> characterise_params;
+  /// The squeeze rig's hand of a squeeze scenario's twin (sim::SimulatedHand on its world, one physics
+  /// step per write), the squeeze the program runs and the control rate (1 / the scenario's timestep):
+  /// the hand backend of a live run until a Barrett driver exists.
+  std::function<TwinHand(const ScenarioRef&)> twin_hand;
   /// The card program's parameters of a pick_and_place scenario's task.
   std::function<apps::CardPickAndPlaceParams(const ScenarioRef&)> pick_and_place_params;
   /// The perception parameters of a gesture_counting or card_recognition scenario for `task`.
@@ -60,6 +71,7 @@ struct RigCommands {
   std::vector<std::string> trials;
   ScenarioRef characterise_scenario;
   std::filesystem::path characterise_out;
+  std::string hand;  // characterise --hand: the live run's hand backend (twin)
 
   CLI::App* cards = nullptr;
   std::filesystem::path cards_footage;        // footage (TUM layout), or --xtion / --kinect

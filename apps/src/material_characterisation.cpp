@@ -6,7 +6,10 @@
 #include <limits>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+#include <atomic>
+#include <mutex>
 #include <stdexcept>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -269,6 +272,49 @@ std::optional<Material> MaterialTrials::voted() const {
   return perception::vote_material(votes);
 }
 
+namespace {
+
+nlohmann::ordered_json report_head(const std::string& source, const Eigen::Vector2d& fixation_px, const FootageCharacterisation& r) {
+  nlohmann::ordered_json report;
+  report["source"] = source;
+  report["click_px"] = {fixation_px.x(), fixation_px.y()};
+  report["frames"] = r.frames;
+  report["footage_s"] = {r.first_t, r.last_t};
+  return report;
+}
+
+// Per trial: the asked times (footage), the class with its frame times, comparisons and images, or why none.
+nlohmann::ordered_json trial_entries(const FootageCharacterisation& r, std::map<std::string, double>& metrics,
+                                     std::map<std::string, std::string>& outputs, const std::vector<std::array<double, 3>>* asked) {
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
+  for (std::size_t t = 0; t < r.trials.size(); ++t) {
+    nlohmann::ordered_json one;
+    const std::string p = "trial_" + std::to_string(t + 1) + ".";
+    if (asked) one["times_s"] = (*asked)[t];
+    if (r.trials[t]) {
+      one["class"] = std::string(perception::to_string(*r.trials[t]));
+      one["frame_times_s"] = {metrics[p + "initial_t"], metrics[p + "deformed_t"], metrics[p + "released_t"]};
+      for (const char* c : {"initial_vs_deformed", "initial_vs_released", "deformed_vs_released"})
+        one["comparisons"][c] = {{"score", metrics[p + c + ".score"]}, {"longest_run", metrics[p + c + ".longest_run"]}};
+      one["images"] = {outputs[p + "contours"], outputs[p + "dtw"]};
+    } else {
+      one["class"] = nullptr;
+      one["reason"] = r.reasons[t];
+    }
+    list.push_back(one);
+  }
+  return list;
+}
+
+void write_report(const fs::path& out_dir, nlohmann::ordered_json& report, const FootageCharacterisation& r,
+                  std::map<std::string, std::string>& outputs) {
+  report["voted"] = r.voted ? nlohmann::ordered_json(std::string(perception::to_string(*r.voted))) : nlohmann::ordered_json(nullptr);
+  if (outputs.count("contour_video")) report["contour_video"] = outputs["contour_video"];
+  perception::atomic_write_file(out_dir / "report.json", report.dump(2) + "\n");
+}
+
+}  // namespace
+
 FootageCharacterisation characterise_footage(perception::RgbdSource& source, const MaterialCharacterisationParams& params,
                                              const Eigen::Vector2d& fixation_px,
                                              const std::vector<std::array<double, 3>>& capture_times, const FootageOutput& output) {
@@ -317,33 +363,9 @@ FootageCharacterisation characterise_footage(perception::RgbdSource& source, con
   std::map<std::string, double> metrics, timing;
   std::map<std::string, std::string> labels, outputs;
   perception.finish(metrics, labels, timing, output.out_dir, outputs);
-  nlohmann::ordered_json report;
-  report["source"] = output.source_name;
-  report["click_px"] = {fixation_px.x(), fixation_px.y()};
-  report["frames"] = out.frames;
-  report["footage_s"] = {out.first_t, out.last_t};
-  report["selection_ok"] = perception.started();
-  nlohmann::ordered_json list = nlohmann::ordered_json::array();
-  for (int t = 0; t < trials; ++t) {
-    nlohmann::ordered_json one;
-    const std::string p = "trial_" + std::to_string(t + 1) + ".";
-    one["times_s"] = capture_times[t];
-    if (out.trials[t]) {
-      one["class"] = std::string(perception::to_string(*out.trials[t]));
-      one["frame_times_s"] = {metrics[p + "initial_t"], metrics[p + "deformed_t"], metrics[p + "released_t"]};
-      for (const char* c : {"initial_vs_deformed", "initial_vs_released", "deformed_vs_released"})
-        one["comparisons"][c] = {{"score", metrics[p + c + ".score"]}, {"longest_run", metrics[p + c + ".longest_run"]}};
-      one["images"] = {outputs[p + "contours"], outputs[p + "dtw"]};
-    } else {
-      one["class"] = nullptr;
-      one["reason"] = out.reasons[t];
-    }
-    list.push_back(one);
-  }
-  report["trials"] = list;
-  report["voted"] = out.voted ? nlohmann::ordered_json(std::string(perception::to_string(*out.voted))) : nlohmann::ordered_json(nullptr);
-  if (outputs.count("contour_video")) report["contour_video"] = outputs["contour_video"];
-  perception::atomic_write_file(output.out_dir / "report.json", report.dump(2) + "\n");
+  nlohmann::ordered_json report = report_head(output.source_name, fixation_px, out);
+  report["trials"] = trial_entries(out, metrics, outputs, &capture_times);
+  write_report(output.out_dir, report, out, outputs);
   return out;
 }
 
@@ -354,7 +376,10 @@ MaterialCharacterisation::MaterialCharacterisation(const MaterialCharacterisatio
 }
 
 void MaterialCharacterisation::control_step() {
-  if (trials_) capture_at_phase_change();
+  if (controller_.phase() != last_phase_) {
+    if (trials_) capture_at_phase_change();
+    last_phase_ = controller_.phase();
+  }
   hand_.write(controller_.step(hand_.read()));
 }
 
@@ -365,8 +390,6 @@ void MaterialCharacterisation::on_frame(const perception::RgbdFrame& frame, cons
 void MaterialCharacterisation::capture_at_phase_change() {
   using control::SqueezePhase;
   using Stage = MaterialTrials::Stage;
-  const SqueezePhase now = controller_.phase();
-  if (now == last_phase_) return;
   const int cycle = controller_.cycle();
   if (last_phase_ == SqueezePhase::kTouching) {
     if (cycle > 0) {
@@ -376,7 +399,6 @@ void MaterialCharacterisation::capture_at_phase_change() {
     if (cycle < trials_->trials()) trials_->capture(cycle, Stage::kInitial);
   }
   if (last_phase_ == SqueezePhase::kHolding) trials_->capture(cycle, Stage::kDeformed);
-  last_phase_ = now;
 }
 
 void MaterialCharacterisation::adapt_grasp(int trial) {
@@ -396,6 +418,87 @@ void MaterialCharacterisation::finish(std::map<std::string, double>& metrics, st
   trials_->finish(metrics, labels, timing, out_dir, outputs);
   metrics["grasp.adapted_after_trial"] = adapted_after_;
   metrics["grasp.squeeze_torque_final"] = controller_.squeeze_torque();
+}
+
+LiveRunResult run_live(MaterialCharacterisation& program, perception::RgbdSource& camera, const Eigen::Vector2d& fixation_px,
+                       const LiveRunParams& params) {
+  if (!(params.control_rate_hz > 0) || !(params.max_duration_s > 0))
+    throw std::invalid_argument("run_live: control_rate_hz and max_duration_s must be positive");
+  using Clock = std::chrono::steady_clock;
+  LiveRunResult result;
+  std::mutex turn;
+  std::atomic<bool> stop{false};
+  const auto start = Clock::now();
+  std::thread frames([&] {
+    try {
+      while (!stop) {
+        std::optional<perception::RgbdFrame> f = camera.next();
+        if (!f) {
+          result.camera_error = "the camera delivered no further frame";
+          return;
+        }
+        const std::lock_guard<std::mutex> lock(turn);
+        program.on_frame(*f, fixation_px);
+        ++result.frames;
+      }
+    } catch (const std::exception& e) {
+      result.camera_error = e.what();
+    }
+  });
+  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / params.control_rate_hz));
+  const auto deadline = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(params.max_duration_s));
+  auto tick = start;
+  try {
+    while (Clock::now() < deadline) {
+      {
+        const std::lock_guard<std::mutex> lock(turn);
+        if (program.done()) break;
+        program.control_step();
+      }
+      tick += period;
+      // Behind by more than ten samples (a stalled machine): the clock restarts from now, no burst.
+      if (Clock::now() - tick > 10 * period) tick = Clock::now();
+      std::this_thread::sleep_until(tick);
+    }
+  } catch (...) {
+    stop = true;
+    frames.join();
+    throw;
+  }
+  stop = true;
+  frames.join();
+  result.done = program.done();
+  result.duration_s = std::chrono::duration<double>(Clock::now() - start).count();
+  return result;
+}
+
+FootageCharacterisation characterise_live(MaterialCharacterisation& program, perception::RgbdSource& camera,
+                                          const Eigen::Vector2d& fixation_px, const LiveRunParams& params, const FootageOutput& output) {
+  if (!program.trials()) throw std::invalid_argument("characterise_live: the program was made without the camera");
+  if (!output.out_dir.empty()) fs::create_directories(output.out_dir);
+  const LiveRunResult run = run_live(program, camera, fixation_px, params);
+  const MaterialTrials& trials = *program.trials();
+  FootageCharacterisation out;
+  out.frames = run.frames;
+  out.last_t = run.duration_s;
+  for (int t = 0; t < trials.trials(); ++t) {
+    out.trials.push_back(trials.trial_class(t));
+    out.reasons.push_back(out.trials.back() ? std::string() : trials.unclassified_reason(t));
+  }
+  out.voted = trials.voted();
+  if (output.out_dir.empty()) return out;
+  std::map<std::string, double> metrics, timing;
+  std::map<std::string, std::string> labels, outputs;
+  program.finish(metrics, labels, timing, output.out_dir, outputs);
+  nlohmann::ordered_json report = report_head(output.source_name, fixation_px, out);
+  report["live"] = {{"done", run.done}, {"duration_s", run.duration_s}, {"camera_error", run.camera_error},
+                    {"grasp_adapted_after_trial", program.adapted_after()}, {"squeeze_torque_final_nm", program.controller().squeeze_torque()}};
+  report["trials"] = trial_entries(out, metrics, outputs, nullptr);
+  write_report(output.out_dir, report, out, outputs);
+  if (!run.done)
+    throw std::runtime_error("the hand did not finish its squeezes within " + std::to_string(params.max_duration_s) +
+                             " s (what was seen is in " + (output.out_dir / "report.json").string() + ")");
+  return out;
 }
 
 }  // namespace twinrig::apps

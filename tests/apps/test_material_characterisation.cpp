@@ -140,3 +140,26 @@ TEST(CharacteriseFootage, ClassifiesOrSaysWhyNotAndShowsItsWork) {
   EXPECT_NE(none.reasons[0].find("no object selected at the click"), std::string::npos) << none.reasons[0];
   std::filesystem::remove_all(out);
 }
+
+// Live: the hand's control at its rate on this thread while a camera thread hands the frames over; the
+// camera's end does not stop the squeezes, and the trial is taken at the hand's phases.
+TEST(MaterialCharacterisation, RunsLiveBesideACameraThread) {
+  apps::MaterialCharacterisationParams params;
+  control::SqueezeParams squeeze;
+  squeeze.cycles = 1;
+  squeeze.touch_s = squeeze.hold_s = squeeze.rest_s = 0.05;
+  SpringHand hand;
+  apps::MaterialCharacterisation program(params, squeeze, hand, true, {}, 30.0);
+  StillBox camera;
+  apps::LiveRunParams live;
+  live.max_duration_s = 20.0;
+  const apps::LiveRunResult r = apps::run_live(program, camera, {320, 240}, live);
+  EXPECT_TRUE(r.done);
+  EXPECT_EQ(r.frames, 11);
+  EXPECT_NE(r.camera_error.find("no further frame"), std::string::npos) << r.camera_error;
+  EXPECT_GT(r.duration_s, 0.2) << "the control ran at its rate, not as fast as it could";
+  ASSERT_TRUE(program.trials()->trial_class(0));
+  EXPECT_EQ(*program.trials()->trial_class(0), perception::Material::kRigid);
+  live.control_rate_hz = 0;
+  EXPECT_THROW(apps::run_live(program, camera, {320, 240}, live), std::invalid_argument);
+}

@@ -150,3 +150,35 @@ TEST(Squeeze, GraspAdaptsToAPlasticObjectAndLeavesItLessDeformed) {
   EXPECT_LT(adapted.metrics.at("squeeze.residual_pct.final"), fixed.metrics.at("squeeze.residual_pct.final") - 3.0);
   EXPECT_EQ(adapted.labels.at("material.class"), "plastic") << "the gentler squeezes still read plastic";
 }
+
+// The material program live (`characterise --hand twin`): the twin's hand squeezes in real time while the
+// recorded footage of the same run replays at its own pace; the trial is taken at the hand's phases.
+TEST(Squeeze, LiveProgramWithTheTwinHandOnReplayedFootage) {
+#ifdef TWINRIG_SANITIZED
+  GTEST_SKIP() << "sanitizer build: the twin's physics runs slower than real time, so hand and footage drift apart";
+#endif
+  const fs::path out = fs::temp_directory_path() / ("twinrig_live_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  const std::string bin = TWINRIG_BINARY;
+  const std::string scenario = (fs::path(TWINRIG_SOURCE_DIR) / "scenarios/squeeze_plastic.yaml").string();
+  scenarios::ScenarioOverrides o;
+  o.settings = {"task.controller.cycles=1", "duration=4"};
+  const scenarios::Report run = scenarios::run_scenario(scenarios::load_scenario(scenario, o), {out / "run", true, false, std::nullopt});
+  ASSERT_TRUE(run.error.empty()) << run.error;
+  const std::string click = std::to_string(run.metrics.at("perception.fixation_u")) + "," + std::to_string(run.metrics.at("perception.fixation_v"));
+  const std::string live = bin + " characterise " + (out / "run").string() + " --hand twin --scenario " + scenario +
+                           " --set task.controller.cycles=1 --click " + click + " --out " + (out / "live").string();
+  const int status = std::system((live + " > " + (out / "live.txt").string()).c_str());
+  std::ifstream in(out / "live.txt");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(status, 0) << text;
+  EXPECT_NE(text.find("trial 1  plastic"), std::string::npos) << text;
+  std::ifstream rep(out / "live" / "report.json");
+  const std::string report((std::istreambuf_iterator<char>(rep)), std::istreambuf_iterator<char>());
+  EXPECT_NE(report.find("\"done\": true"), std::string::npos) << report;
+  EXPECT_TRUE(fs::exists(out / "live" / "trial_1_contours.png"));
+  // Bad input: the twin hand needs its scenario and takes no --trial times.
+  EXPECT_NE(std::system((bin + " characterise " + (out / "run").string() + " --hand twin --click 1,1 2> /dev/null").c_str()), 0);
+  EXPECT_NE(std::system((live + " --trial 0,1,2 2> /dev/null > /dev/null").c_str()), 0);
+  fs::remove_all(out);
+}

@@ -2,11 +2,14 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <sstream>
 
 #include "cli/command.hpp"
+#include "tasks/squeeze/squeeze_plant.hpp"
 #include "twinrig/scenarios/runner.hpp"
+#include "twinrig/sim/mujoco_world.hpp"
 
 namespace twinrig::cli {
 namespace {
@@ -99,6 +102,36 @@ std::vector<std::string> gesture_match_settings(const apps::HandSetConditions& c
   return s;
 }
 
+// The squeeze rig's simulated hand as a live program's hand: the scenario's world keeps up with the wall
+// clock from the first command, each command held over the physics steps until the next (at least one;
+// the object's springs and the divergence checks included), as a real hand moves on between samples.
+class TwinSqueezeHand : public control::HandIO {
+ public:
+  explicit TwinSqueezeHand(const scenarios::Scenario& sc)
+      : world_(*sim::cached_model(sc.model), sc.model, sc.timestep_s), plant_(sc.squeeze, sc.seed, world_) {}
+  control::HandReading read() override { return plant_.hand().read(); }
+  void write(const control::HandCommand& command) override {
+    const auto now = std::chrono::steady_clock::now();
+    if (!started_) start_ = now, started_ = true;
+    const double wall = std::chrono::duration<double>(now - start_).count();
+    plant_.hand().write(command);
+    // At most kMaxSteps per command: on a machine too slow for real time the twin falls behind instead
+    // of spending ever longer catching up.
+    for (int n = 0; n == 0 || (n < kMaxSteps && world_.time() < wall); ++n) {
+      plant_.hand().before_step();
+      world_.step();
+      plant_.after_step();
+    }
+  }
+
+ private:
+  static constexpr int kMaxSteps = 20;
+  sim::MujocoWorld world_;
+  scenarios::SqueezePlant plant_;
+  bool started_ = false;
+  std::chrono::steady_clock::time_point start_;
+};
+
 }  // namespace
 
 ScenarioHooks scenario_hooks() {
@@ -119,6 +152,15 @@ ScenarioHooks scenario_hooks() {
     if (sc.task_type != "squeeze" || !sc.squeeze.characterise.enabled)
       throw std::runtime_error(ref.file.string() + ": task: expected a squeeze scenario with a 'characterise' section");
     return sc.squeeze.characterise;
+  };
+  h.twin_hand = [load](const ScenarioRef& ref) -> TwinHand {
+    const scenarios::Scenario sc = load(ref);
+    if (sc.task_type != "squeeze") throw std::runtime_error(ref.file.string() + ": task: expected a squeeze scenario for --hand twin");
+    try {
+      return TwinHand{std::make_unique<TwinSqueezeHand>(sc), sc.squeeze.controller, 1.0 / sc.timestep_s};
+    } catch (const sim::ModelError& e) {
+      throw std::runtime_error(sc.file.string() + ": model: " + e.what());
+    }
   };
   h.pick_and_place_params = [load](const ScenarioRef& ref) -> apps::CardPickAndPlaceParams {
     const scenarios::Scenario sc = load(ref);

@@ -138,12 +138,13 @@ class MaterialCharacterisation {
   MaterialCharacterisation(const MaterialCharacterisationParams& params, const control::SqueezeParams& squeeze, control::HandIO& hand,
                            bool perceive, const std::filesystem::path& video, double rate_hz);
 
-  /// One hand controller sample: the captures due at a phase change, then read, step, write.
+  /// One hand controller sample: the captures due at the controller's last phase change, then read, step,
+  /// write.
   void control_step();
   /// A Kinect frame; `fixation_px` is the user's click (used until the object is selected).
   void on_frame(const perception::RgbdFrame& frame, const Eigen::Vector2d& fixation_px);
-  /// Every squeeze-release cycle and the final touch are done.
-  bool done() const { return controller_.done(); }
+  /// Every squeeze-release cycle and the final touch are done, and the last trial's bw2 taken.
+  bool done() const { return controller_.done() && last_phase_ == control::SqueezePhase::kDone; }
 
   const control::SqueezeController& controller() const { return controller_; }
   /// The trials' perception; null when the program squeezes without the camera.
@@ -158,7 +159,7 @@ class MaterialCharacterisation {
               std::map<std::string, std::string>& outputs);
 
  private:
-  void capture_at_phase_change();
+  void capture_at_phase_change();  // last_phase_ is the phase that just ended
   void adapt_grasp(int trial);
 
   const MaterialCharacterisationParams& params_;
@@ -168,5 +169,34 @@ class MaterialCharacterisation {
   control::SqueezePhase last_phase_ = control::SqueezePhase::kClosing;
   int adapted_after_ = 0;
 };
+
+/// How a live run paces the program on real devices.
+struct LiveRunParams {
+  double control_rate_hz = 1000.0;  ///< control_step() calls per second (the hand's control rate)
+  double max_duration_s = 60.0;     ///< a run not done by then stops (an error: the hand never finished)
+};
+
+/// What a live run did.
+struct LiveRunResult {
+  bool done = false;          ///< every squeeze cycle and the final touch finished in time
+  int frames = 0;             ///< camera frames handed to the program
+  double duration_s = 0.0;    ///< wall time of the run
+  std::string camera_error;   ///< why the camera stopped early, if it did (the hand runs on regardless)
+};
+
+/// Runs the program on live devices: a camera thread hands every frame of `camera` to on_frame() (with
+/// the user's click `fixation_px`) while this thread calls control_step() at the control rate on the
+/// steady clock, until the program is done or max_duration_s has passed. The two threads take turns on
+/// the program (a mutex: the program is not thread-safe). The camera's end (no further frame, or an
+/// error) does not stop the squeezes.
+LiveRunResult run_live(MaterialCharacterisation& program, perception::RgbdSource& camera, const Eigen::Vector2d& fixation_px,
+                       const LiveRunParams& params = {});
+
+/// The program run live (run_live) and its results shown as characterise_footage shows them: `output`'s
+/// folder gets report.json (with the run's frames, duration and camera error), the trials' images and
+/// the contour video; `program` must have been made with that folder's contours.avi (or none). The
+/// classes and reasons are returned as for footage.
+FootageCharacterisation characterise_live(MaterialCharacterisation& program, perception::RgbdSource& camera,
+                                          const Eigen::Vector2d& fixation_px, const LiveRunParams& params, const FootageOutput& output);
 
 }  // namespace twinrig::apps

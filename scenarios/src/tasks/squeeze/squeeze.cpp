@@ -12,9 +12,7 @@
 #include "twinrig/apps/material_characterisation.hpp"
 #include "output/plot.hpp"
 #include "core/task.hpp"
-#include "twinrig/sim/elasto_plastic.hpp"
-#include "twinrig/sim/simulated_hand.hpp"
-#include "twinrig/sim/sliced_object.hpp"
+#include "tasks/squeeze/squeeze_plant.hpp"
 #include "twinrig/perception/random.hpp"
 
 namespace twinrig::scenarios {
@@ -23,19 +21,12 @@ namespace {
 class Squeeze : public Task {
  public:
   Squeeze(const Scenario& sc, sim::MujocoWorld& world)
-      : task_(sc.squeeze), world_(world), hand_(world), object_(world), seed_(sc.seed), rate_hz_(sc.camera.rate_hz) {
-    if (task_.rigid)
-      object_.lock();  // a rigid object: the slices locked together
-    else
-      springs_ = std::make_unique<sim::ElastoPlasticJoints>(world, object_.joints(), task_.material);
-    randomise(sc.seed);
-    object_.set_colour(task_.colour);
-    world.forward();
+      : task_(sc.squeeze), world_(world), plant_(sc.squeeze, sc.seed, world), seed_(sc.seed), rate_hz_(sc.camera.rate_hz) {
     rest_length_ = length();
   }
 
   void set_output(const std::filesystem::path& out_dir, bool record) override {
-    program_ = std::make_unique<apps::MaterialCharacterisation>(task_.characterise, task_.controller, hand_, task_.characterise.enabled,
+    program_ = std::make_unique<apps::MaterialCharacterisation>(task_.characterise, task_.controller, plant_.hand(), task_.characterise.enabled,
                                                                 record ? out_dir / "contours.avi" : std::filesystem::path(), rate_hz_);
   }
 
@@ -54,11 +45,11 @@ class Squeeze : public Task {
     if (task_.kind) labels["material"] = std::string(perception::to_string(*task_.kind));
     labels["squeeze_cycle"] = program().controller().cycle();
     // The object's instances (its slices' bodies): the union of their masks is its true outline in the image.
-    labels["object_instances"] = object_.slices();
+    labels["object_instances"] = plant_.object().slices();
   }
 
   void before_step(long long step) override {
-    if (step > 0 && springs_) springs_->after_step();
+    if (step > 0) plant_.after_step();
     const double l = length();
     const int cycle = program().controller().cycle();
     if (cycle < task_.controller.cycles) {
@@ -73,12 +64,13 @@ class Squeeze : public Task {
     const mjModel* m = world_.model();
     for (int k = 0; k < d->ncon; ++k) {
       const int b1 = m->geom_bodyid[d->contact[k].geom1], b2 = m->geom_bodyid[d->contact[k].geom2];
-      const bool object1 = std::find(object_.slices().begin(), object_.slices().end(), b1) != object_.slices().end();
-      const bool object2 = std::find(object_.slices().begin(), object_.slices().end(), b2) != object_.slices().end();
+      const std::vector<int>& slices = plant_.object().slices();
+      const bool object1 = std::find(slices.begin(), slices.end(), b1) != slices.end();
+      const bool object2 = std::find(slices.begin(), slices.end(), b2) != slices.end();
       if (object1 != object2) max_penetration_ = std::max(max_penetration_, -d->contact[k].dist);
     }
     program_->control_step();
-    hand_.before_step();
+    plant_.hand().before_step();
     log_t_.push_back(world_.time());
     log_l_.push_back(1e3 * l);
   }
@@ -138,28 +130,17 @@ class Squeeze : public Task {
   struct Cycle {
     double start_length, min_length, end_length;
   };
-  double length() const { return object_.length(); }
+  double length() const { return plant_.object().length(); }
 
   void annotate(std::map<std::string, std::string>& labels, std::map<std::string, double>& timing) override {
     labels.insert(labels_.begin(), labels_.end());
     timing.insert(timing_.begin(), timing_.end());
   }
 
-  // The repetition's variation, from the seed: the object's placement on the palm and the lighting.
-  void randomise(std::uint64_t seed) {
-    const SqueezeRandomisation& r = task_.randomise;
-    perception::SplitMix64 rng(seed ^ 0x706c6163656d656eULL);  // "placemen"
-    const double dx = r.along_m * rng.uniform(-1.0, 1.0), dy = r.across_m * rng.uniform(-1.0, 1.0);
-    const double yaw = r.yaw_deg * M_PI / 180.0 * rng.uniform(-1.0, 1.0);
-    const double light = 1.0 + r.light * rng.uniform(-1.0, 1.0);
-    object_.displace(dx, dy, yaw);
-    sim::scale_lights(world_, light);
-  }
-
   // The paper's user clicks near the object's centre: the true centre of its top face projected into
   // the image, moved by a uniform random offset in a disc of `fixation_jitter` pixels (seeded).
   Eigen::Vector2d user_click(const perception::RgbdFrame& frame, const sim::SimulatedRgbdCamera& camera) const {
-    const Eigen::Vector3d top = object_.top_centre();
+    const Eigen::Vector3d top = plant_.object().top_centre();
     double rc[9], pc[3];
     camera.renderer().camera_pose(rc, pc);
     const Eigen::Matrix3d r_wc = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rc);
@@ -176,9 +157,7 @@ class Squeeze : public Task {
 
   const SqueezeTask& task_;
   sim::MujocoWorld& world_;
-  sim::SimulatedHand hand_;
-  sim::SlicedObject object_;  // the slices: model edits and the true length
-  std::unique_ptr<sim::ElastoPlasticJoints> springs_;
+  SqueezePlant plant_;  // the hand and the object's slices (their true length)
   double rest_length_ = 0, max_penetration_ = 0;
   std::vector<Cycle> cycles_;
   std::vector<double> log_t_, log_l_;
