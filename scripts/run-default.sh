@@ -6,5 +6,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 cmake --preset default >/dev/null
-cmake --build --preset default
+# Only what this command runs (the twinrig program and its libraries); command two builds the rest.
+cmake --build --preset default --target twinrig
 build/default/twinrig run scenarios/squeeze_elasto_plastic.yaml --record "$@"
