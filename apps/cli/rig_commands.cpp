@@ -18,6 +18,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// The --grey option's conversion.
+perception::CardGrey card_grey(const std::string& name) {
+  return name == "luma" ? perception::CardGrey::kLuma : perception::CardGrey::kDarkestChannel;
+}
+
 // Reads recorded footage through the replay RgbdSource and prints what a perception client sees.
 int replay_command(const fs::path& folder) {
   perception::TumReplaySource source(folder);
@@ -99,25 +104,20 @@ std::unique_ptr<perception::RgbdSource> characterise_source(const RigCommands& c
     k.timeout_s = c.device_timeout_s;
     return std::make_unique<devices::KinectSource>(k);
   }
-  if (!take) {
-    if (c.kinect) {
-      devices::KinectConfig k;
-      k.timeout_s = c.device_timeout_s;
-      return std::make_unique<devices::KinectSource>(k);
-    }
-    devices::XtionConfig x;
-    x.timeout_s = c.device_timeout_s;
-    return std::make_unique<devices::XtionSource>(x);
-  }
-  if (!(c.duration_s > 0)) throw std::runtime_error("characterise --kinect / --xtion: --duration S (seconds of frames to take) is required");
+  if (take && !(c.duration_s > 0))
+    throw std::runtime_error("characterise --kinect / --xtion: --duration S (seconds of frames to take) is required");
+  std::unique_ptr<perception::RgbdSource> device;
   if (c.kinect) {
     devices::KinectConfig k;
     k.timeout_s = c.device_timeout_s;
-    return std::make_unique<LiveTake>(std::make_unique<devices::KinectSource>(k), c.duration_s);
+    device = std::make_unique<devices::KinectSource>(k);
+  } else {
+    devices::XtionConfig x;
+    x.timeout_s = c.device_timeout_s;
+    device = std::make_unique<devices::XtionSource>(x);
   }
-  devices::XtionConfig x;
-  x.timeout_s = c.device_timeout_s;
-  return std::make_unique<LiveTake>(std::make_unique<devices::XtionSource>(x), c.duration_s);
+  if (!take) return device;
+  return std::make_unique<LiveTake>(std::move(device), c.duration_s);
 }
 
 std::string source_name(const RigCommands& c) {
@@ -146,7 +146,6 @@ int characterise_live_command(const RigCommands& c, const ScenarioHooks& hooks, 
   TwinHand twin = hooks.twin_hand(c.characterise_scenario);
   const std::string name = source_name(c);
   const fs::path out = c.characterise_out.empty() ? fs::path("renders") / "characterise" / (fs::path(name).filename().string() + "_live") : c.characterise_out;
-  fs::create_directories(out);
   apps::MaterialCharacterisation program(params, twin.squeeze, *twin.hand, true, out / "contours.avi", 30.0);
   std::unique_ptr<perception::RgbdSource> source = characterise_source(c, false);
   if (!c.kinect && !c.xtion) source = std::make_unique<PacedReplay>(std::move(source));
@@ -200,8 +199,7 @@ int cards_command(const RigCommands& c, const ScenarioHooks& hooks) {
   }
   if (!c.cards_database.empty()) params.card_database = c.cards_database;
   if (params.card_database.empty()) throw std::runtime_error("cards: --database DIR (the card faces, <label>.png) is required");
-  if (!c.grey.empty())
-    params.database_params.grey = c.grey == "luma" ? perception::CardGrey::kLuma : perception::CardGrey::kDarkestChannel;
+  if (!c.grey.empty()) params.database_params.grey = card_grey(c.grey);
   const int given = !c.cards_footage.empty() + c.cards_xtion + c.cards_kinect;
   if (given != 1) throw std::runtime_error("cards: give exactly one source: a footage folder, --xtion or --kinect");
   if (c.webcam_index && !c.webcam_file.empty()) throw std::runtime_error("cards: give --webcam N or --webcam-file F, not both");
@@ -267,7 +265,7 @@ int validate_command(const RigCommands& c, const ScenarioHooks& hooks) {
     r = apps::validate_gestures(c.validate_folder, params.gesture, c.masks ? out / "masks" : fs::path(), c.background);
   } else {
     if (c.database.empty()) throw std::runtime_error("validate --task cards: --database DIR (the card faces, <label>.png) is required");
-    if (!c.grey.empty()) params.database.grey = c.grey == "luma" ? perception::CardGrey::kLuma : perception::CardGrey::kDarkestChannel;
+    if (!c.grey.empty()) params.database.grey = card_grey(c.grey);
     r = apps::validate_cards(c.validate_folder, c.database, params.database, params.recognition);
   }
   std::optional<apps::ClassificationReport> twin;

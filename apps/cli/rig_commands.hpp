@@ -31,7 +31,6 @@ struct ValidationParams {
   perception::CardRecognitionParams recognition;
 };
 
-/// What only the simulator build can do; an empty function means "not in this build".
 /// A hand for the material program with the squeeze it runs (ScenarioHooks::twin_hand).
 struct TwinHand {
   std::unique_ptr<control::HandIO> hand;
@@ -39,12 +38,13 @@ struct TwinHand {
   double control_rate_hz = 1000.0;
 };
 
+/// What only the simulator build can do; an empty function means "not in this build".
 struct ScenarioHooks {
   /// The material program's parameters from a squeeze scenario's task.characterise.
   std::function<apps::MaterialCharacterisationParams(const ScenarioRef&)> characterise_params;
-  /// The squeeze rig's hand of a squeeze scenario's twin (sim::SimulatedHand on its world, one physics
-  /// step per write), the squeeze the program runs and the control rate (1 / the scenario's timestep):
-  /// the hand backend of a live run until a Barrett driver exists.
+  /// The squeeze rig's hand of a squeeze scenario's twin (sim::SimulatedHand on its world, kept on the
+  /// wall clock), the squeeze the program runs and the control rate (1 / the scenario's timestep): the
+  /// hand backend of a live run until a Barrett driver exists.
   std::function<TwinHand(const ScenarioRef&)> twin_hand;
   /// The card program's parameters of a pick_and_place scenario's task.
   std::function<apps::CardPickAndPlaceParams(const ScenarioRef&)> pick_and_place_params;

@@ -480,7 +480,6 @@ FootageCharacterisation characterise_live(MaterialCharacterisation& program, per
   const MaterialTrials& trials = *program.trials();
   FootageCharacterisation out;
   out.frames = run.frames;
-  out.last_t = run.duration_s;
   for (int t = 0; t < trials.trials(); ++t) {
     out.trials.push_back(trials.trial_class(t));
     out.reasons.push_back(out.trials.back() ? std::string() : trials.unclassified_reason(t));
@@ -491,6 +490,7 @@ FootageCharacterisation characterise_live(MaterialCharacterisation& program, per
   std::map<std::string, std::string> labels, outputs;
   program.finish(metrics, labels, timing, output.out_dir, outputs);
   nlohmann::ordered_json report = report_head(output.source_name, fixation_px, out);
+  report.erase("footage_s");  // live: the frames' clock is the device's; the run's wall time is below
   report["live"] = {{"done", run.done}, {"duration_s", run.duration_s}, {"camera_error", run.camera_error},
                     {"grasp_adapted_after_trial", program.adapted_after()}, {"squeeze_torque_final_nm", program.controller().squeeze_torque()}};
   report["trials"] = trial_entries(out, metrics, outputs, nullptr);
