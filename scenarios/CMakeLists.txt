@@ -10,6 +10,8 @@ add_library(scenarios STATIC
   src/batch/sweep.cpp
   src/batch/sweep_run.cpp
   src/batch/sweep_slurm.cpp
+  src/calibration/camera_calibration.cpp
+  src/calibration/camera_calibration_report.cpp
   src/core/model_checks.cpp
   src/core/runner.cpp
   src/core/scenario.cpp
@@ -44,6 +46,7 @@ twinrig_warnings(scenarios)
 
 add_executable(twinrig
   src/cli/bench.cpp
+  src/cli/calibrate.cpp
   src/cli/dataset.cpp
   src/cli/main.cpp
   src/cli/merge.cpp

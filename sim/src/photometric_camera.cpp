@@ -84,6 +84,7 @@ void validate(const PhotometricConfig& c) {
   need(c.read_noise_e >= 0 && c.read_noise_e <= 1e4, "read_noise_e must be in [0, 1e4]");
   need(c.adc_bits >= 8 && c.adc_bits <= 16, "adc_bits must be in 8..16");
   for (double g : c.white_balance_gains) need(g > 0 && g <= 8, "white_balance_gains must be in (0, 8]");
+  for (double r : c.channel_response) need(r > 0 && r <= 4, "channel_response must be in (0, 4]");
   need(c.tone_contrast >= -1 && c.tone_contrast <= 1, "tone_contrast must be in [-1, 1]");
   need(c.tone_knee > 0 && c.tone_knee <= 1, "tone_knee must be in (0, 1]");
   need(c.tone_knee_slope > 0 && c.tone_knee_slope <= 1, "tone_knee_slope must be in (0, 1]");
@@ -132,6 +133,7 @@ struct ExposeParams {
   const float* normals = nullptr;  // the 2^16-entry normal table
   std::uint64_t key = 0;           // counter key of (seed, frame)
   float scale = 1, to_levels = 1, to_raw = 1;
+  std::array<float, 3> response{1, 1, 1};  // raw sensitivity per colour
   BayerPattern pattern = BayerPattern::kRggb;
   int w = 0;
 };
@@ -164,12 +166,13 @@ float expose_row(const ExposeParams& p, int v, const float* in, const float* vig
       // One hash gives the normal draws of four neighbouring samples.
       if constexpr (Noise)
         if ((u & 3) == 0) bits = detail::counter_bits(p.key, (row0 + u) >> 2, 0);
-      out[u] = sample(x[(u & 1) ? col_odd : col_even] * g, normals[(bits >> (16 * (u & 3))) & 0xFFFF]);
+      const int colour = (u & 1) ? col_odd : col_even;
+      out[u] = sample(x[colour] * g * p.response[colour], normals[(bits >> (16 * (u & 3))) & 0xFFFF]);
     } else {
       if constexpr (Noise) bits = detail::counter_bits(p.key, row0 + u, 1);
-      out[3 * u] = sample(x[0] * g, normals[bits & 0xFFFF]);
-      out[3 * u + 1] = sample(x[1] * g, normals[(bits >> 16) & 0xFFFF]);
-      out[3 * u + 2] = sample(x[2] * g, normals[(bits >> 32) & 0xFFFF]);
+      out[3 * u] = sample(x[0] * g * p.response[0], normals[bits & 0xFFFF]);
+      out[3 * u + 1] = sample(x[1] * g * p.response[1], normals[(bits >> 16) & 0xFFFF]);
+      out[3 * u + 2] = sample(x[2] * g * p.response[2], normals[(bits >> 32) & 0xFFFF]);
     }
   }
   return lum;
@@ -200,7 +203,8 @@ PhotometricCamera::PhotometricCamera(PhotometricConfig config, std::uint64_t see
   const double knee = config_.tone_knee, knee_slope = config_.tone_knee_slope;
   const double knee_scale = config_.tone_curve ? 1.0 / (knee + (1 - knee) * knee_slope) : 1.0;
   for (int c = 0; c < 3; ++c) {
-    const double g = config_.white_balance ? config_.white_balance_gains[c] : 1.0;
+    // The white balance divides out the channel's raw response, and applies its own error on top.
+    const double g = (config_.white_balance ? config_.white_balance_gains[c] : 1.0) / config_.channel_response[c];
     encode_lut_[c].resize(kRawMax + 1);
     for (int x = 0; x <= kRawMax; ++x) {
       const double e = linear_to_srgb(g * x / double(kRawMax));
@@ -278,6 +282,7 @@ void PhotometricCamera::apply(perception::ColourImage& image, std::int64_t frame
   ep.scale = static_cast<float>(exposure_ * c.analog_gain);
   ep.to_levels = static_cast<float>(levels), ep.to_raw = static_cast<float>(kRawMax) / levels;
   ep.pattern = c.pattern;
+  for (int i = 0; i < 3; ++i) ep.response[i] = static_cast<float>(c.channel_response[i]);
   ep.w = w;
   // Noise standard deviation tabulated over the signal (4096 steps of full scale, L1-resident): no
   // square root per sample; the variance is within 2 % of the law from 1 % of full scale up.

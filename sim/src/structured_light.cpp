@@ -68,15 +68,15 @@ double counter_normal(std::uint64_t seed, std::uint64_t a, std::uint64_t b, unsi
 // the device has no depth anyway) they are held at their 85-degree value.
 constexpr double kMaxModelIncidence = 85.0 * std::numbers::pi / 180.0;
 
-double axial_noise_sigma(double z, double theta) {
+double axial_noise_sigma(double z, double theta, const StructuredLightConfig& c) {
   const double t = std::min(theta, kMaxModelIncidence);
-  const double r = t / (kHalfPi - t);
-  return 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4) + 0.0001 / std::sqrt(z) * r * r;
+  const double r = t / (kHalfPi - t), d = z - c.axial_vertex_m;
+  return c.axial_sigma_m + c.axial_quadratic_per_m * d * d + c.axial_incidence_m / std::sqrt(z) * r * r;
 }
 
-double lateral_noise_sigma_px(double theta) {
+double lateral_noise_sigma_px(double theta, const StructuredLightConfig& c) {
   const double t = std::min(theta, kMaxModelIncidence);
-  return 0.8 + 0.035 * t / (kHalfPi - t);
+  return c.lateral_sigma_px + c.lateral_incidence_px * t / (kHalfPi - t);
 }
 
 std::uint16_t metres_to_raw_code(double z) {
@@ -99,15 +99,15 @@ namespace {
 inline int round_to_int(float x) { return x >= 0 ? static_cast<int>(x + 0.5f) : -static_cast<int>(0.5f - x); }
 
 // Incidence-dependent model terms tabulated over cos(theta) in [0, 1], so the per-pixel loop needs
-// no acos: lateral sigma in pixels and the axial term theta^2 / (pi/2 - theta)^2.
+// no acos: the incidence ratio theta / (pi/2 - theta) of the lateral sigma and its square (axial term).
 struct IncidenceTables {
   static constexpr int kSize = 4096;
-  std::vector<float> lateral_px, axial_ratio2;
-  IncidenceTables() : lateral_px(kSize + 1), axial_ratio2(kSize + 1) {
+  std::vector<float> lateral_ratio, axial_ratio2;
+  IncidenceTables() : lateral_ratio(kSize + 1), axial_ratio2(kSize + 1) {
     for (int i = 0; i <= kSize; ++i) {
       const double theta = std::acos(static_cast<double>(i) / kSize);
-      lateral_px[i] = static_cast<float>(lateral_noise_sigma_px(theta));
       const double t = std::min(theta, kMaxModelIncidence), r = t / (kHalfPi - t);
+      lateral_ratio[i] = static_cast<float>(r);
       axial_ratio2[i] = static_cast<float>(r * r);
     }
   }
@@ -206,12 +206,15 @@ void incidence_cosines(const perception::CameraIntrinsics& k, const perception::
 
 // Axial noise on the depths z of a row (0: no reading), with the incidence terms r2 and normal draws n2;
 // a depth the noise takes to <= 0 becomes no reading.
+struct AxialCoefficients {
+  float s0, s2, zv, si;
+};
 TWINRIG_VECTOR_CLONES
-void add_axial_noise(float* z, const float* r2, const float* n2, int w) {
+void add_axial_noise(float* z, const float* r2, const float* n2, int w, AxialCoefficients a) {
   for (int u = 0; u < w; ++u) {
-    const float zu = z[u], d = zu - 0.4f;
+    const float zu = z[u], d = zu - a.zv;
     // max and min rather than tests of zu > 0 and noisy > 0: GCC then vectorises the loop.
-    const float sigma = 0.0012f + 0.0019f * d * d + 0.0001f / std::sqrt(std::max(zu, 1e-30f)) * r2[u];
+    const float sigma = a.s0 + a.s2 * d * d + a.si / std::sqrt(std::max(zu, 1e-30f)) * r2[u];
     const float noisy = zu + sigma * n2[u];
     z[u] = std::min(zu, noisy) > 0 ? noisy : 0.0f;
   }
@@ -233,7 +236,8 @@ struct NoiseRows {
   std::uint16_t* raw_out;  // null: no raw codes wanted
   const float* cosine;
   const std::uint8_t* shadow;
-  const float* lateral_px;
+  const float* lateral_ratio;
+  float lateral_sigma, lateral_incidence;
   const float* axial_ratio2;
   const float* normals;
   const float* z_of_steps;
@@ -241,6 +245,7 @@ struct NoiseRows {
   std::uint64_t key;
   int w, h, max_steps;
   bool lateral, axial, grazing, ranged, quantise;
+  AxialCoefficients axial_coefficients;
   float z_min, z_max, fb_over_step, cos_max_incidence;
 
   void operator()(int v) const {
@@ -263,7 +268,7 @@ struct NoiseRows {
       const auto draw = [bits, this](int k) { return normals[(bits >> (16 * k)) & 0xFFFF]; };
       std::size_t j = i;
       if (lateral) {
-        const float s = lateral_px[IncidenceTables::index(cosine[i])];
+        const float s = lateral_sigma + lateral_incidence * lateral_ratio[IncidenceTables::index(cosine[i])];
         const int su = std::clamp(round_to_int(static_cast<float>(u) + s * draw(0)), 0, w - 1);
         const int sv = std::clamp(round_to_int(static_cast<float>(v) + s * draw(1)), 0, h - 1);
         j = static_cast<std::size_t>(sv) * w + su;
@@ -278,7 +283,7 @@ struct NoiseRows {
     }
 
     // 2. Axial noise and the disparity in steps, rounded (0 where there is no reading).
-    if (axial) add_axial_noise(z, r2, n2, w);
+    if (axial) add_axial_noise(z, r2, n2, w, axial_coefficients);
     if (quantise) disparity_steps(z, fb_over_step, w, n);
 
     // 3. The reported depth and raw code.
@@ -357,7 +362,8 @@ void apply_structured_light(const StructuredLightConfig& cfg, const perception::
   rows.raw_out = raw ? raw->data.data() : nullptr;
   rows.cosine = cosines.data();
   rows.shadow = shadow_mask;
-  rows.lateral_px = tables.lateral_px.data();
+  rows.lateral_ratio = tables.lateral_ratio.data();
+  rows.lateral_sigma = static_cast<float>(cfg.lateral_sigma_px), rows.lateral_incidence = static_cast<float>(cfg.lateral_incidence_px);
   rows.axial_ratio2 = tables.axial_ratio2.data();
   rows.normals = normal.data();
   rows.z_of_steps = steps.depth.data();
@@ -367,6 +373,8 @@ void apply_structured_light(const StructuredLightConfig& cfg, const perception::
   rows.max_steps = static_cast<int>(steps.depth.size()) - 1;
   rows.lateral = cfg.lateral_noise, rows.axial = cfg.axial_noise, rows.grazing = cfg.grazing_holes;
   rows.ranged = cfg.range_limits, rows.quantise = quantise;
+  rows.axial_coefficients = {static_cast<float>(cfg.axial_sigma_m), static_cast<float>(cfg.axial_quadratic_per_m),
+                             static_cast<float>(cfg.axial_vertex_m), static_cast<float>(cfg.axial_incidence_m)};
   rows.z_min = static_cast<float>(cfg.min_range_m), rows.z_max = static_cast<float>(cfg.max_range_m);
   rows.fb_over_step = static_cast<float>(fb_over_step);
   rows.cos_max_incidence = cos_max_incidence;

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <filesystem>
 
+#include "calibration/camera_calibration.hpp"
+#include "still_scene.hpp"
 #include "twinrig/scenarios/runner.hpp"
 #include "twinrig/sim/pneumatic_cylinder.hpp"
 
@@ -57,5 +59,20 @@ void BM_CylinderStep(benchmark::State& state) {
 BENCHMARK(BM_CylinderStep)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
+
+// `twinrig calibrate camera` on 40 frames of 640 x 480 (a still twin scene recorded by the twin's Kinect with
+// non-default parameters): measurement, both fits and the twin's curves. Target <= 10 s on 2 cores.
+void BM_CalibrateCamera(benchmark::State& state) {
+  sim::PhotometricConfig truth = sim::photometric_preset("kinect_v1");
+  truth.auto_exposure = false, truth.full_well_e = 4000, truth.read_noise_e = 10, truth.channel_response = {0.7, 1.0, 0.45};
+  sim::StructuredLightConfig sensor;
+  sensor.ir_focal_px = 591;
+  const auto frames = test_scenes::record_still(test_scenes::still_scene(640, 480), truth, sensor, 40, 3);
+  scenarios::CameraCalibrationParams params;
+  params.base_photometric = sim::photometric_preset("kinect_v1");
+  params.base_sensor.ir_focal_px = 591;
+  for (auto _ : state) benchmark::DoNotOptimize(scenarios::calibrate_camera(frames, params, "bench").colour_worst_bin);
+}
+BENCHMARK(BM_CalibrateCamera)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 
 BENCHMARK_MAIN();

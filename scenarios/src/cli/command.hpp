@@ -32,6 +32,7 @@ std::unique_ptr<Command> bench_command();   // bench.cpp
 std::unique_ptr<Command> sweep_command();   // sweep.cpp
 std::unique_ptr<Command> merge_command();   // merge.cpp
 std::unique_ptr<Command> dataset_command(); // dataset.cpp
+std::unique_ptr<Command> calibrate_command(); // calibrate.cpp
 
 /// --slurm and the options that need it (sweep.cpp), for the subcommands that submit job arrays;
 /// `wait_help` says what --wait does after the jobs. Returns the --slurm flag.

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   add(cli::sweep_command());
   add(cli::merge_command());
   add(cli::dataset_command());
+  add(cli::calibrate_command());
 
   try {
     app.parse(argc, argv);

@@ -157,9 +157,16 @@ void read_camera(Section& top, Scenario& sc) {
   cam.render.multisamples = static_cast<int>(c.integer("multisamples", 0, 0, 16));
   cam.render.shadows = c.boolean("shadows", false);
   cam.render.backend = sc.renderer;
+  // `preset`: the device's colour and depth models (a shipped name or a calibrated preset file); the
+  // `photometric` and `sensor` sections then change single keys of it.
+  std::optional<CameraPreset> preset;
+  if (c.has("preset")) {
+    preset = read_camera_preset(c, "preset");
+    cam.photometric = preset->photometric;
+  }
   if (c.has("photometric")) {
     Section p = c.section("photometric");
-    cam.photometric = read_photometric(p);
+    cam.photometric = read_photometric(p, false, preset ? &preset->photometric : nullptr);
   }
   c.finish();
   if (cam.rate_hz * sc.timestep_s > 1.0 + 1e-9) c.fail_key("rate", "camera rate exceeds the physics rate (1 / physics.timestep)");
@@ -167,7 +174,7 @@ void read_camera(Section& top, Scenario& sc) {
   Section s = top.section("sensor");
   cam.sensor_model = s.boolean("enabled", true);
   cam.frame_drop_probability = s.number("frame_drop_probability", 0.0, 0.0, 1.0);
-  cam.sensor = read_sensor(s, {});
+  cam.sensor = read_sensor(s, preset && preset->sensor ? *preset->sensor : sim::StructuredLightConfig{});
   s.finish();
   cam.seed = sc.seed;
 }

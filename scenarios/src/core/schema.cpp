@@ -58,7 +58,13 @@ sim::StructuredLightConfig read_sensor(Section& s, sim::StructuredLightConfig c)
   c.disparity_step_px = s.number("disparity_step", c.disparity_step_px, 0.0, 10.0, true);
   c.ir_focal_px = s.number("ir_focal", c.ir_focal_px, 0.0, 5000.0);
   c.axial_noise = s.boolean("axial_noise", c.axial_noise);
+  c.axial_sigma_m = s.number("axial_sigma", c.axial_sigma_m, 0.0, 0.5);
+  c.axial_quadratic_per_m = s.number("axial_quadratic", c.axial_quadratic_per_m, 0.0, 1.0);
+  c.axial_vertex_m = s.number("axial_vertex", c.axial_vertex_m, 0.0, 10.0);
+  c.axial_incidence_m = s.number("axial_incidence", c.axial_incidence_m, 0.0, 0.1);
   c.lateral_noise = s.boolean("lateral_noise", c.lateral_noise);
+  c.lateral_sigma_px = s.number("lateral_sigma", c.lateral_sigma_px, 0.0, 20.0);
+  c.lateral_incidence_px = s.number("lateral_incidence", c.lateral_incidence_px, 0.0, 5.0);
   c.grazing_holes = s.boolean("grazing_holes", c.grazing_holes);
   c.max_incidence_deg = s.number("max_incidence_deg", c.max_incidence_deg, 0.0, 90.0, true);
   c.shadows = s.boolean("shadows", c.shadows);
@@ -69,9 +75,9 @@ sim::StructuredLightConfig read_sensor(Section& s, sim::StructuredLightConfig c)
   return c;
 }
 
-sim::PhotometricConfig read_photometric(Section& p, bool still_scenes) {
-  sim::PhotometricConfig c;
-  if (p.has("preset")) c = sim::photometric_preset(p.choice("preset", std::nullopt, sim::photometric_preset_names()));
+sim::PhotometricConfig read_photometric(Section& p, bool still_scenes, const sim::PhotometricConfig* base) {
+  sim::PhotometricConfig c = base ? *base : sim::PhotometricConfig{};
+  if (p.has("preset")) c = read_camera_preset(p, "preset").photometric;
   c.enabled = p.boolean("enabled", true);
   c.blur = p.boolean("blur", c.blur);
   c.blur_sigma_px = p.number("blur_sigma", c.blur_sigma_px, 0.0, 20.0);
@@ -95,6 +101,10 @@ sim::PhotometricConfig read_photometric(Section& p, bool still_scenes) {
   for (std::size_t i = 0; i < 3; ++i)
     if (!(wb[i] > 0)) p.fail_key("white_balance_gains", "element " + std::to_string(i) + " must be > 0");
   c.white_balance_gains = wb;
+  const std::array<double, 3> response = p.point("channel_response", c.channel_response, 4.0);
+  for (std::size_t i = 0; i < 3; ++i)
+    if (!(response[i] > 0)) p.fail_key("channel_response", "element " + std::to_string(i) + " must be > 0");
+  c.channel_response = response;
   c.bayer = p.boolean("bayer", c.bayer);
   static const char* kPatterns[] = {"rggb", "bggr", "grbg", "gbrg"};
   const std::string pattern = p.choice("pattern", kPatterns[static_cast<int>(c.pattern)], {"rggb", "bggr", "grbg", "gbrg"});
@@ -116,6 +126,128 @@ sim::PhotometricConfig read_photometric(Section& p, bool still_scenes) {
   c.motion_blur_samples = static_cast<int>(p.integer("motion_blur_samples", c.motion_blur_samples, 2, 32));
   p.finish();
   return c;
+}
+
+CameraPreset read_camera_preset_file(const std::filesystem::path& file) {
+  const std::string f = file.string();
+  if (!path_exists(file)) throw ScenarioError(f + ": no such camera preset file");
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(f);
+  } catch (const YAML::BadFile&) {
+    throw ScenarioError(f + ": cannot read the camera preset file");
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError(f + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
+  }
+  if (!root || root.IsNull()) throw ScenarioError(f + ": the camera preset file is empty");
+  reject_duplicate_keys(root, f);
+  Section top(f, root, "");
+  CameraPreset preset;
+  if (!top.has("photometric") && !top.has("sensor")) top.fail_at(root.Mark().line, "a camera preset needs a photometric or a sensor mapping");
+  if (top.has("photometric")) {
+    Section p = top.section("photometric");
+    if (p.has("preset")) p.fail_key("preset", "a preset file names no other preset");
+    preset.photometric = read_photometric(p);
+  }
+  if (top.has("sensor")) {
+    Section s = top.section("sensor");
+    preset.sensor = read_sensor(s, {});
+    s.finish();
+  }
+  top.finish();
+  return preset;
+}
+
+CameraPreset read_camera_preset(Section& at, const std::string& key) {
+  const std::string name = at.text(key, std::nullopt);
+  if (name.size() > 5 && name.ends_with(".yaml")) {
+    try {
+      return read_camera_preset_file(resolve_against(at.file(), name));
+    } catch (const ScenarioError& e) {
+      at.fail_key(key, e.what());
+    }
+  }
+  const auto& names = sim::photometric_preset_names();
+  if (std::find(names.begin(), names.end(), name) == names.end()) {
+    std::string list;
+    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+    at.fail_key(key, "unknown camera preset '" + name + "': expected one of " + list + ", or a camera preset file (.yaml)");
+  }
+  return {sim::photometric_preset(name), std::nullopt};
+}
+
+namespace {
+std::string yaml_number(double v) {
+  std::ostringstream o;
+  o.precision(6);
+  o << v;
+  return o.str();
+}
+std::string yaml_triple(const std::array<double, 3>& v) {
+  return "[" + yaml_number(v[0]) + ", " + yaml_number(v[1]) + ", " + yaml_number(v[2]) + "]";
+}
+const char* yaml_bool(bool b) { return b ? "true" : "false"; }
+}  // namespace
+
+std::string camera_preset_yaml(const sim::PhotometricConfig& c, const sim::StructuredLightConfig& s, const std::string& comment) {
+  static const char* kPatterns[] = {"rggb", "bggr", "grbg", "gbrg"};
+  std::ostringstream o;
+  std::istringstream lines(comment);
+  for (std::string line; std::getline(lines, line);) o << "# " << line << "\n";
+  o << "photometric:\n";
+  const auto key = [&o](const char* k, const std::string& v) { o << "  " << k << ": " << v << "\n"; };
+  key("enabled", yaml_bool(c.enabled));
+  key("blur", yaml_bool(c.blur));
+  key("blur_sigma", yaml_number(c.blur_sigma_px));
+  key("vignetting", yaml_bool(c.vignetting));
+  key("vignetting_strength", yaml_number(c.vignetting_strength));
+  key("exposure", yaml_number(c.exposure));
+  key("analog_gain", yaml_number(c.analog_gain));
+  key("auto_exposure", yaml_bool(c.auto_exposure));
+  key("ae_target", yaml_number(c.ae_target));
+  key("ae_speed", yaml_number(c.ae_speed));
+  key("exposure_min", yaml_number(c.exposure_min));
+  key("exposure_max", yaml_number(c.exposure_max));
+  key("noise", yaml_bool(c.noise));
+  key("full_well", yaml_number(c.full_well_e));
+  key("read_noise", yaml_number(c.read_noise_e));
+  key("quantise_raw", yaml_bool(c.quantise_raw));
+  key("adc_bits", std::to_string(c.adc_bits));
+  key("channel_response", yaml_triple(c.channel_response));
+  key("white_balance", yaml_bool(c.white_balance));
+  key("white_balance_gains", yaml_triple(c.white_balance_gains));
+  key("bayer", yaml_bool(c.bayer));
+  key("pattern", kPatterns[static_cast<int>(c.pattern)]);
+  key("demosaic", c.demosaic == sim::DemosaicMethod::kBilinear ? "bilinear" : "edge_aware");
+  key("tone_curve", yaml_bool(c.tone_curve));
+  key("tone_contrast", yaml_number(c.tone_contrast));
+  key("tone_knee", yaml_number(c.tone_knee));
+  key("tone_knee_slope", yaml_number(c.tone_knee_slope));
+  key("jpeg", yaml_bool(c.jpeg));
+  key("jpeg_quality", std::to_string(c.jpeg_quality));
+  key("motion_blur", yaml_bool(c.motion_blur));
+  key("exposure_time", yaml_number(c.exposure_time_s));
+  key("motion_blur_samples", std::to_string(c.motion_blur_samples));
+  o << "sensor:\n";
+  key("baseline", yaml_number(s.baseline_m));
+  key("quantise_disparity", yaml_bool(s.quantise_disparity));
+  key("disparity_step", yaml_number(s.disparity_step_px));
+  key("ir_focal", yaml_number(s.ir_focal_px));
+  key("axial_noise", yaml_bool(s.axial_noise));
+  key("axial_sigma", yaml_number(s.axial_sigma_m));
+  key("axial_quadratic", yaml_number(s.axial_quadratic_per_m));
+  key("axial_vertex", yaml_number(s.axial_vertex_m));
+  key("axial_incidence", yaml_number(s.axial_incidence_m));
+  key("lateral_noise", yaml_bool(s.lateral_noise));
+  key("lateral_sigma", yaml_number(s.lateral_sigma_px));
+  key("lateral_incidence", yaml_number(s.lateral_incidence_px));
+  key("grazing_holes", yaml_bool(s.grazing_holes));
+  key("max_incidence_deg", yaml_number(s.max_incidence_deg));
+  key("shadows", yaml_bool(s.shadows));
+  key("range_limits", yaml_bool(s.range_limits));
+  key("min_range", yaml_number(s.min_range_m));
+  key("max_range", yaml_number(s.max_range_m));
+  return o.str();
 }
 
 std::filesystem::path resolve_against(const std::filesystem::path& file, const std::string& text) {

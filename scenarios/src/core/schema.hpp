@@ -216,6 +216,7 @@ class Section {
   }
   const YAML::Node& node() const { return node_; }
   const std::string& path() const { return path_; }
+  const std::string& file() const { return file_; }
 
  private:
   std::string file_;
@@ -245,10 +246,27 @@ struct SchemaContext {
 /// The depth sensor keys (`sensor`, `task.noise_settings.<name>`) over `c`.
 sim::StructuredLightConfig read_sensor(Section& s, sim::StructuredLightConfig c);
 
-/// The photometric colour model of a camera: an optional preset, then any of its keys overridden. A
-/// photometric section switches the model on unless it says `enabled: false`.
+/// The photometric colour model of a camera: `base`, or the section's `preset` (a shipped name or a camera
+/// preset file), then any of its keys overridden. A photometric section switches the model on unless it
+/// says `enabled: false`.
 /// `still_scenes`: the camera renders single states (the gesture webcam), so motion blur is an error.
-sim::PhotometricConfig read_photometric(Section& p, bool still_scenes = false);
+sim::PhotometricConfig read_photometric(Section& p, bool still_scenes = false, const sim::PhotometricConfig* base = nullptr);
+
+/// A camera preset: a shipped device name (its photometric preset; the sensor model's defaults) or a
+/// camera preset file (YAML with `photometric` and `sensor` mappings of those sections' keys, as
+/// `twinrig calibrate camera` writes it).
+struct CameraPreset {
+  sim::PhotometricConfig photometric;
+  std::optional<sim::StructuredLightConfig> sensor;  ///< a file's `sensor` section, when it has one
+};
+/// Reads the preset named by `key` of `at`: a shipped name, or a path ending in .yaml (relative to the
+/// scenario file's folder). @throws ScenarioError naming the key, or the preset file and its line.
+CameraPreset read_camera_preset(Section& at, const std::string& key);
+/// Reads a camera preset file. @throws ScenarioError naming the file and line.
+CameraPreset read_camera_preset_file(const std::filesystem::path& file);
+/// A camera preset file's text: every key of both sections, after `comment` (lines starting '# ').
+std::string camera_preset_yaml(const sim::PhotometricConfig& photometric, const sim::StructuredLightConfig& sensor,
+                               const std::string& comment);
 
 /// The manipulator keys shared by every task that drives it.
 void read_manipulator_rig(Section& t, const std::filesystem::path& file, double timestep_s, ManipulatorRig& rig);

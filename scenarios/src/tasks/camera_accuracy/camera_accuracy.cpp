@@ -90,7 +90,7 @@ void CameraAccuracyScorer::on_frame(const perception::RgbdFrame& frame, const si
         double var = 0;
         if (on && cfg.axial_noise) {
           const double theta = std::acos(std::min(1.0, std::abs(denom) / ray.norm()));
-          const double sz = sim::axial_noise_sigma(z_true, theta);
+          const double sz = sim::axial_noise_sigma(z_true, theta, cfg);
           var += sz * sz;
         }
         if (on && cfg.quantise_disparity && cfg.baseline_m != 0) {

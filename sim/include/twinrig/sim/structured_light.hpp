@@ -17,8 +17,15 @@ struct StructuredLightConfig {
   /// then registers to the colour camera keeps the infrared camera's steps z^2 / (f_ir b / step).
   /// 0: the colour camera's fx (a device whose depth camera is the colour camera).
   double ir_focal_px = 0.0;
-  bool axial_noise = true;          ///< Nguyen, Izadi, Lovell 2012, sigma_z(z, theta)
-  bool lateral_noise = true;        ///< Nguyen 2012, sigma_L(theta) in pixels
+  bool axial_noise = true;          ///< sigma_z(z, theta) = s0 + s2 (z - zv)^2 + si / sqrt(z) theta^2 / (pi/2 - theta)^2
+  // Its coefficients; defaults: Nguyen, Izadi, Lovell 2012 (a Kinect v1). `twinrig calibrate camera` fits s0, s2.
+  double axial_sigma_m = 0.0012;        ///< s0, metres
+  double axial_quadratic_per_m = 0.0019;  ///< s2, 1 / metre
+  double axial_vertex_m = 0.4;          ///< zv, metres
+  double axial_incidence_m = 0.0001;    ///< si, metres x sqrt(metre)
+  bool lateral_noise = true;        ///< sigma_L(theta) = l0 + li theta / (pi/2 - theta) pixels (Nguyen 2012's form)
+  double lateral_sigma_px = 0.8;      ///< l0, pixels (Nguyen 2012)
+  double lateral_incidence_px = 0.035;  ///< li, pixels (Nguyen 2012)
   bool grazing_holes = true;        ///< no depth beyond `max_incidence_deg`
   double max_incidence_deg = 82.0;  ///< ICL-NUIM's limit
   bool shadows = true;              ///< no depth where the projector cannot see the surface
@@ -27,11 +34,13 @@ struct StructuredLightConfig {
   double max_range_m = 4.0;
 };
 
-/// Axial (depth) noise standard deviation, metres, at depth z (m) and incidence theta (rad):
-/// 0.0012 + 0.0019 (z - 0.4)^2 + 0.0001 / sqrt(z) * theta^2 / (pi/2 - theta)^2 (Nguyen 2012).
-double axial_noise_sigma(double z, double theta);
-/// Lateral noise standard deviation in pixels: 0.8 + 0.035 theta / (pi/2 - theta) (Nguyen 2012).
-double lateral_noise_sigma_px(double theta);
+/// Axial (depth) noise standard deviation, metres, at depth z (m) and incidence theta (rad) with the
+/// configuration's coefficients; the defaults give Nguyen 2012's
+/// 0.0012 + 0.0019 (z - 0.4)^2 + 0.0001 / sqrt(z) * theta^2 / (pi/2 - theta)^2.
+double axial_noise_sigma(double z, double theta, const StructuredLightConfig& config = {});
+/// Lateral noise standard deviation in pixels with the configuration's coefficients; the defaults give
+/// Nguyen 2012's 0.8 + 0.035 theta / (pi/2 - theta).
+double lateral_noise_sigma_px(double theta, const StructuredLightConfig& config = {});
 
 /// Applies the sensor model to `ideal` (metres, 0 = nothing) into `out` (same size). Random draws
 /// come from a counter-based generator keyed by (seed, frame, pixel): the result depends on nothing
