@@ -3,6 +3,7 @@
 # (through a module opened on first use) PCL, never on the simulator.
 add_library(perception
   src/atomic_file.cpp
+  src/card_enrolment.cpp
   src/card_recognition.cpp
   src/contour_dtw.cpp
   src/contour_tracker.cpp

@@ -8,6 +8,7 @@ include(GoogleTest)
 # Unit tests of perception/ and control/: these build and pass without MuJoCo (no-sim preset).
 add_executable(test_perception_control
   perception/test_atomic_file.cpp
+  perception/test_card_enrolment.cpp
   perception/test_card_recognition.cpp
   perception/test_contour_dtw.cpp
   perception/test_contour_tracker.cpp

@@ -1,12 +1,17 @@
 #include "rig_commands.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
+#include <cmath>
+#include <map>
 #include <cstdio>
 #include <iostream>
 #include <stdexcept>
 #include <thread>
 
 #include "twinrig/devices/kinect_source.hpp"
+#include "twinrig/perception/card_enrolment.hpp"
 #include "twinrig/devices/webcam.hpp"
 #include "twinrig/perception/image_io.hpp"
 #include "twinrig/devices/xtion_source.hpp"
@@ -185,6 +190,62 @@ int characterise_command(const RigCommands& c, const ScenarioHooks& hooks) {
   return print_characterisation(apps::characterise_footage(*source, params, {c.click[0], c.click[1]}, times, {out, name}), name, out);
 }
 
+// `twinrig cards enrol`: each photo's card found, rectified to a face and written as <label>.png; the photos
+// where none is found are named with the reason. Exit status 0 when every photo gave a face.
+int enrol_command(const RigCommands& c) {
+  std::error_code ec;
+  std::vector<fs::path> photos;
+  for (const auto& e : fs::directory_iterator(c.enrol_photos, ec)) {
+    std::string ext = e.path().extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
+    if (e.is_regular_file() && (ext == ".jpg" || ext == ".jpeg" || ext == ".png")) photos.push_back(e.path());
+  }
+  if (ec) throw std::runtime_error(c.enrol_photos.string() + ": cannot list the folder: " + ec.message());
+  std::sort(photos.begin(), photos.end());
+  if (photos.empty()) throw std::runtime_error(c.enrol_photos.string() + ": no JPEG or PNG photos");
+  // Labels: a CSV of file,label, or the file names.
+  std::map<std::string, std::string> label_of;
+  const fs::path csv = !c.enrol_labels.empty() ? c.enrol_labels : c.enrol_photos / "labels.csv";
+  if (fs::exists(csv, ec)) {
+    for (const apps::LabelledFile& row : apps::read_labels_file(csv, c.enrol_photos)) {
+      std::string label = row.label;
+      if (label == "king" || label == "queen" || label == "jack" || label.size() == 1)
+        label = std::string(1, static_cast<char>(std::toupper(static_cast<unsigned char>(label[0])))) + "_" + fs::path(row.file).stem().string();
+      label_of[row.file] = label;
+    }
+  }
+  const int width = c.enrol_width, height = static_cast<int>(std::lround(width * 88.0 / 63.0));
+  fs::create_directories(c.enrol_out, ec);
+  if (ec) throw std::runtime_error(c.enrol_out.string() + ": cannot create the database folder: " + ec.message());
+  int written = 0;
+  std::vector<std::string> missed;
+  for (const fs::path& photo : photos) {
+    const std::string file = photo.filename().string();
+    std::string label = photo.stem().string();
+    if (!label_of.empty()) {
+      const auto it = label_of.find(file);
+      if (it == label_of.end()) continue;  // not listed: not a card of the deck
+      label = it->second;
+    }
+    if (label.empty() || (label[0] != 'K' && label[0] != 'Q' && label[0] != 'J'))
+      throw std::runtime_error(photo.string() + ": label '" + label + "' does not start with a court rank K, Q or J");
+    std::string why;
+    const perception::ColourImage image = perception::read_colour_image(photo);
+    const auto outline = perception::find_card(image, {}, &why);
+    if (!outline) {
+      std::cout << "  " << file << ": no card (" << why << ")\n";
+      missed.push_back(file);
+      continue;
+    }
+    perception::write_colour_png(c.enrol_out / (label + ".png"), perception::rectify_card(image, *outline, width, height));
+    std::cout << "  " << file << " -> " << label << ".png (card " << std::lround(100 * outline->area_fraction) << " % of the photo)\n";
+    ++written;
+  }
+  std::cout << c.enrol_out.string() << ": " << written << " faces from " << written + missed.size() << " photos"
+            << (missed.empty() ? "" : ", " + std::to_string(missed.size()) + " without a card found") << "\n";
+  return missed.empty() && written > 0 ? 0 : 1;
+}
+
 // `twinrig cards`: the card program's perception on the rig's cameras, without the manipulator (there is
 // no driver for its DAQ here): the survey frame's cards recognised and numbered left to right
 // (cards_labelled.png, as the program draws them) and, with a webcam, one finger count choosing a card
@@ -332,6 +393,16 @@ void add_rig_commands(CLI::App& app, RigCommands& c, bool with_scenarios) {
   k->add_option("--grey", c.grey, "grey image for SURF: darkest_channel or luma (default: the scenario's, else darkest_channel)")
       ->check(CLI::IsMember({"luma", "darkest_channel"}));
   k->add_option("--out", c.cards_out, "output folder (default renders/cards)");
+  c.cards_enrol = k->add_subcommand("enrol", "The user's own deck: the card found in each photo (one a photo), rectified, written as a "
+                                             "card database (<label>.png) that validate, cards and the twin read");
+  c.cards_enrol->add_option("photos", c.enrol_photos, "folder of photos (JPEG or PNG), one card each")->required()->check(CLI::ExistingDirectory);
+  c.cards_enrol->add_option("--out", c.enrol_out, "the database folder to write")->required();
+  c.cards_enrol->add_option("--labels", c.enrol_labels,
+                            "CSV of file,label (label: a rank king / queen / jack or K / Q / J, or a face label such as KH); default: "
+                            "the photos' labels.csv if there is one, else each file name (KH.jpg -> KH)")
+      ->check(CLI::ExistingFile);
+  c.cards_enrol->add_option("--face-width", c.enrol_width, "width of the faces written, px (height x 88 / 63; default 360)")
+      ->check(CLI::Range(64, 2000));
   if (with_scenarios) {
     k->add_option("--scenario", c.cards_scenario.file, "take the parameters from this pick_and_place scenario's task")->check(CLI::ExistingFile);
     k->add_option("--overlay", c.cards_scenario.overlays, "with --scenario: YAML merged over it (repeatable)");
@@ -367,6 +438,7 @@ void add_rig_commands(CLI::App& app, RigCommands& c, bool with_scenarios) {
 std::optional<int> run_rig_command(const RigCommands& c, const ScenarioHooks& hooks) {
   if (*c.replay) return replay_command(c.replay_folder);
   if (*c.characterise) return characterise_command(c, hooks);
+  if (*c.cards_enrol) return enrol_command(c);
   if (*c.cards) return cards_command(c, hooks);
   if (*c.validate) return validate_command(c, hooks);
   return std::nullopt;

@@ -82,6 +82,9 @@ struct RigCommands {
   std::filesystem::path webcam_file;          // --webcam-file F: a video or image
   std::filesystem::path cards_out;
   ScenarioRef cards_scenario;
+  CLI::App* cards_enrol = nullptr;            // cards enrol: the user's own deck from photos
+  std::filesystem::path enrol_photos, enrol_out, enrol_labels;
+  int enrol_width = 360;
 
   CLI::App* validate = nullptr;
   std::filesystem::path validate_folder;

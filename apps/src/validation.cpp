@@ -36,8 +36,9 @@ bool is_number(const std::string& s) {
 
 }  // namespace
 
-std::vector<LabelledFile> read_labels_csv(const fs::path& folder) {
-  const fs::path csv = folder / "labels.csv";
+std::vector<LabelledFile> read_labels_csv(const fs::path& folder) { return read_labels_file(folder / "labels.csv", folder); }
+
+std::vector<LabelledFile> read_labels_file(const fs::path& csv, const fs::path& folder) {
   std::ifstream in(csv);
   if (!in) throw DatasetError(csv.string() + ": cannot open (a labelled folder needs labels.csv: file,label)");
   std::vector<LabelledFile> rows;

@@ -34,6 +34,8 @@ struct LabelledFile {
 /// without two fields, a file listed twice, or a listed file that is not in the folder (with the count
 /// and the first names).
 std::vector<LabelledFile> read_labels_csv(const std::filesystem::path& folder);
+/// The same for a CSV file anywhere whose rows name files of `folder`.
+std::vector<LabelledFile> read_labels_file(const std::filesystem::path& csv, const std::filesystem::path& folder);
 
 /// One file's outcome.
 struct ValidationCase {
