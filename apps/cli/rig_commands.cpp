@@ -219,6 +219,7 @@ int enrol_command(const RigCommands& c) {
   if (ec) throw std::runtime_error(c.enrol_out.string() + ": cannot create the database folder: " + ec.message());
   int written = 0;
   std::vector<std::string> missed;
+  std::vector<perception::ColourImage> thumbnails;  // what the finder saw, for found.png
   for (const fs::path& photo : photos) {
     const std::string file = photo.filename().string();
     std::string label = photo.stem().string();
@@ -232,6 +233,7 @@ int enrol_command(const RigCommands& c) {
     std::string why;
     const perception::ColourImage image = perception::read_colour_image(photo);
     const auto outline = perception::find_card(image, {}, &why);
+    thumbnails.push_back(perception::card_thumbnail(image, outline, 160));
     if (!outline) {
       std::cout << "  " << file << ": no card (" << why << ")\n";
       missed.push_back(file);
@@ -241,8 +243,28 @@ int enrol_command(const RigCommands& c) {
     std::cout << "  " << file << " -> " << label << ".png (card " << std::lround(100 * outline->area_fraction) << " % of the photo)\n";
     ++written;
   }
+  // found.png beside the database (not in it: the database reads every PNG of its folder): the thumbnails
+  // eight a row, in the photos' order.
+  const fs::path found = c.enrol_out.parent_path() / (c.enrol_out.filename().string() + "_found.png");
+  if (!thumbnails.empty()) {
+    int cell_h = 0;
+    for (const auto& t : thumbnails) cell_h = std::max(cell_h, t.height);
+    const int cols = std::min<int>(8, static_cast<int>(thumbnails.size()));
+    const int rows = (static_cast<int>(thumbnails.size()) + cols - 1) / cols;
+    perception::ColourImage mosaic(cols * 164, rows * (cell_h + 4), 3);
+    std::fill(mosaic.data.begin(), mosaic.data.end(), std::uint8_t{255});
+    for (std::size_t i = 0; i < thumbnails.size(); ++i) {
+      const int x0 = static_cast<int>(i % cols) * 164 + 2, y0 = static_cast<int>(i / cols) * (cell_h + 4) + 2;
+      const auto& t = thumbnails[i];
+      for (int v = 0; v < t.height; ++v)
+        for (int u = 0; u < t.width; ++u)
+          for (int ch = 0; ch < 3; ++ch) mosaic.at(x0 + u, y0 + v, ch) = t.at(u, v, ch);
+    }
+    perception::write_colour_png(found, mosaic);
+  }
   std::cout << c.enrol_out.string() << ": " << written << " faces from " << written + missed.size() << " photos"
-            << (missed.empty() ? "" : ", " + std::to_string(missed.size()) + " without a card found") << "\n";
+            << (missed.empty() ? "" : ", " + std::to_string(missed.size()) + " without a card found") << "; what was found: " << found.string()
+            << "\n";
   return missed.empty() && written > 0 ? 0 : 1;
 }
 

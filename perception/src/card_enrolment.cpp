@@ -133,3 +133,26 @@ ColourImage rectify_card(const ColourImage& photo, const CardOutline& outline, i
 }
 
 }  // namespace twinrig::perception
+
+namespace twinrig::perception {
+
+ColourImage card_thumbnail(const ColourImage& photo, const std::optional<CardOutline>& outline, int width) {
+  const double scale = static_cast<double>(width) / photo.width;
+  const int height = std::max(1, static_cast<int>(std::lround(photo.height * scale)));
+  ColourImage out(width, height, 3);
+  cv::Mat dst = mat_view(out);
+  cv::resize(mat_view(photo), dst, dst.size(), 0, 0, cv::INTER_AREA);
+  if (!outline) {
+    cv::line(dst, {0, 0}, {width - 1, height - 1}, cv::Scalar(230, 30, 30), 3);
+    cv::line(dst, {width - 1, 0}, {0, height - 1}, cv::Scalar(230, 30, 30), 3);
+    return out;
+  }
+  for (int i = 0; i < 4; ++i) {
+    const Eigen::Vector2d a = outline->corners[i] * scale, b = outline->corners[(i + 1) % 4] * scale;
+    cv::line(dst, cv::Point(static_cast<int>(std::lround(a.x())), static_cast<int>(std::lround(a.y()))),
+             cv::Point(static_cast<int>(std::lround(b.x())), static_cast<int>(std::lround(b.y()))), cv::Scalar(40, 220, 40), i == 0 ? 4 : 2);
+  }
+  return out;
+}
+
+}  // namespace twinrig::perception

@@ -9,6 +9,7 @@
 
 #include "calibration/camera_calibration.hpp"
 #include "core/schema.hpp"
+#include "run_test_support.hpp"
 #include "still_scene.hpp"
 #include "twinrig/scenarios/scenario.hpp"
 #include "twinrig/sim/photometric_camera.hpp"
@@ -175,5 +176,40 @@ TEST(CameraCalibration, ThePresetFileRoundTripsThroughAScenario) {
   } catch (const scenarios::ScenarioError& e) {
     EXPECT_NE(std::string(e.what()).find("bad.yaml:2: unknown key 'photometric.full_wel'"), std::string::npos) << e.what();
   }
+  fs::remove_all(dir);
+}
+
+// The command on a MuJoCo-rendered still scene: camera_table recorded by the twin's camera as a fakenect dump
+// with a preset file of known, non-default colour and depth parameters, then `twinrig calibrate camera` on
+// the dump: exit 0, every file written, the colour parameters back within 10 %, a bad folder refused.
+TEST(CameraCalibration, TheCommandCalibratesATwinRecordedFakenectDump) {
+  const fs::path dir = test::temp("calibrate", "dump");
+  fs::create_directories(dir);
+  {
+    std::ofstream(dir / "truth.yaml") << "photometric:\n  auto_exposure: false\n  full_well: 3000\n  read_noise: 12\n"
+                                         "  channel_response: [0.8, 1, 0.5]\n  pattern: grbg\n  tone_contrast: -0.3\n"
+                                         "sensor:\n  axial_sigma: 0.0018\n  axial_quadratic: 0.0025\n";
+  }
+  const std::string bin = TWINRIG_BINARY;
+  const auto [run_out, run_status] = test::shell(bin + " run " + (test::kSource / "scenarios/camera_table.yaml").string() + " --set camera.preset=" +
+                                                 (dir / "truth.yaml").string() + " --record-format fakenect --out " + (dir / "run").string());
+  ASSERT_EQ(run_status, 0) << run_out;
+  const auto [out, status] = test::shell(bin + " calibrate camera " + (dir / "run" / "fakenect").string() + " --out " + (dir / "cal").string());
+  ASSERT_EQ(status, 0) << out;
+  for (const char* f : {"preset.yaml", "report.json", "still_pixels.png", "noise_colour.png", "noise_depth.png"})
+    EXPECT_TRUE(fs::exists(dir / "cal" / f)) << f;
+  const scenarios::CameraPreset fitted = scenarios::read_camera_preset_file(dir / "cal" / "preset.yaml");
+  std::cout << out;
+  EXPECT_NEAR(fitted.photometric.full_well_e, 3000, 300);
+  EXPECT_NEAR(fitted.photometric.channel_response[0], 0.8, 0.08);
+  EXPECT_NEAR(fitted.photometric.channel_response[2], 0.5, 0.05);
+  EXPECT_NEAR(fitted.photometric.tone_contrast, -0.3, 0.1);
+  ASSERT_TRUE(fitted.sensor);
+  // One table plane: the depth model's values are reported, within their spread of the truth.
+  EXPECT_NEAR(fitted.sensor->axial_quadratic_per_m, 0.0025, 0.0008);
+
+  const auto [bad, bad_status] = test::shell(bin + " calibrate camera " + dir.string() + " --out " + (dir / "cal2").string());
+  EXPECT_EQ(bad_status, 2);
+  EXPECT_NE(bad.find("neither a fakenect dump (no INDEX.txt) nor a TUM-layout folder (no rgb.txt)"), std::string::npos) << bad;
   fs::remove_all(dir);
 }

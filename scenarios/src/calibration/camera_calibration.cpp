@@ -56,9 +56,26 @@ void measure_depth(const std::vector<perception::DepthImage>& depth, const std::
   std::vector<std::int64_t> full(bins, 0), some(bins, 0);
   std::vector<std::vector<float>> gaps(bins);
   out.mean_depth = perception::DepthImage(w, h, 1);
+  // Depth edges (a neighbour's mean depth more than max(2 cm, 2 %) away) are left out of the curves: their
+  // spread is the lateral flicker between two surfaces, not a surface's noise.
+  const std::size_t n = static_cast<std::size_t>(w) * h;
+  std::vector<float> mean_all(n, 0.0f);
+  for (std::size_t i = 0; i < n; ++i) {
+    double sum = 0;
+    int valid = 0;
+    for (int f = 0; f < k; ++f)
+      if (depth[f].data[i] > 0) sum += depth[f].data[i], ++valid;
+    if (valid) mean_all[i] = static_cast<float>(sum / valid);
+  }
+  const auto edge = [&](std::size_t i) {
+    const int u = static_cast<int>(i % w), v = static_cast<int>(i / w);
+    const float zi = mean_all[i], limit = std::max(0.02f, 0.02f * zi);
+    const auto far = [&](std::size_t j) { return mean_all[j] > 0 && std::abs(mean_all[j] - zi) > limit; };
+    return (u > 0 && far(i - 1)) || (u + 1 < w && far(i + 1)) || (v > 0 && far(i - w)) || (v + 1 < h && far(i + w));
+  };
   std::int64_t still_pixels = 0, never = 0;
   std::vector<float> z;
-  for (std::size_t i = 0; i < static_cast<std::size_t>(w) * h; ++i) {
+  for (std::size_t i = 0; i < n; ++i) {
     if (!still[i]) continue;
     ++still_pixels;
     z.clear();
@@ -72,7 +89,8 @@ void measure_depth(const std::vector<perception::DepthImage>& depth, const std::
     for (float v : z) sum += v;
     const double mean = sum / static_cast<double>(z.size());
     const int b = static_cast<int>(mean / p.depth_bin_m);
-    if (b < 0 || b >= bins) continue;
+    if (static_cast<int>(z.size()) == k) out.mean_depth.data[i] = static_cast<float>(mean);
+    if (b < 0 || b >= bins || edge(i)) continue;
     ++some[b];
     hole_frames[b] += k - static_cast<double>(z.size());
     if (static_cast<int>(z.size()) < k) continue;
@@ -80,7 +98,6 @@ void measure_depth(const std::vector<perception::DepthImage>& depth, const std::
     for (float v : z) ss += (v - mean) * (v - mean);
     var_sum[b] += ss / (k - 1);
     ++full[b];
-    out.mean_depth.data[i] = static_cast<float>(mean);
     std::sort(z.begin(), z.end());
     float gap = std::numeric_limits<float>::infinity();
     for (std::size_t j = 1; j < z.size(); ++j)
@@ -122,9 +139,9 @@ StillRecordingNoise measure_still_recording(const std::vector<perception::RgbdFr
   const std::vector<perception::DepthImage> depth = metric_depths(frames, w, h);
   out.has_depth = !depth.empty();
 
-  // Per pixel and channel: the temporal median, a robust noise figure (MAD) and the largest departure.
+  // Per pixel and channel: the temporal median, standard deviation and the largest departure.
   std::vector<std::uint8_t> med(3 * n), maxdev(3 * n);
-  std::vector<float> mad(3 * n);
+  std::vector<float> spread(3 * n);
   cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& rows) {
     std::vector<int> v(k), d(k);
     for (int y = rows.start; y < rows.end; ++y)
@@ -133,13 +150,16 @@ StillRecordingNoise measure_still_recording(const std::vector<perception::RgbdFr
         std::vector<int> s = v;
         const int m = median_of(s);
         int dmax = 0;
-        for (int f = 0; f < k; ++f) d[f] = std::abs(v[f] - m), dmax = std::max(dmax, d[f]);
+        double sum = 0, sum2 = 0;
+        for (int f = 0; f < k; ++f) d[f] = std::abs(v[f] - m), dmax = std::max(dmax, d[f]), sum += v[f], sum2 += static_cast<double>(v[f]) * v[f];
         med[i] = static_cast<std::uint8_t>(m), maxdev[i] = static_cast<std::uint8_t>(dmax);
-        mad[i] = 1.4826f * static_cast<float>(median_of(d));
+        spread[i] = static_cast<float>(std::sqrt(std::max(0.0, (sum2 - sum * sum / k) / (k - 1))));
       }
   });
 
-  // Still pixels: no sample far from the pixel's median (in noise of its level, or in depth), grown.
+  // Still pixels: no sample far from the pixel's median (in noise of its level -- the bin's median temporal sd,
+  // which motion in part of the view does not move -- or in depth). Motion is a blob: lone pixels over the
+  // limit are the noise's tail and are dropped (an opening) before the rest grows.
   std::vector<std::uint8_t> still(n, 1);
   if (mask) {
     if (mask->size() != n) throw std::runtime_error(who + ": the still-pixel mask is not the frames' size");
@@ -149,10 +169,28 @@ StillRecordingNoise measure_still_recording(const std::vector<perception::RgbdFr
     std::array<std::vector<float>, 3> noise_of_bin;
     std::array<std::vector<std::vector<float>>, 3> by_bin;
     for (int c = 0; c < 3; ++c) by_bin[c].assign(bins, {});
-    for (std::size_t i = 0; i < 3 * n; ++i) by_bin[i % 3][med[i] * bins / 256].push_back(mad[i]);
+    for (std::size_t i = 0; i < 3 * n; ++i) by_bin[i % 3][med[i] * bins / 256].push_back(spread[i]);
     for (int c = 0; c < 3; ++c) {
       noise_of_bin[c].resize(bins);
       for (int b = 0; b < bins; ++b) noise_of_bin[c][b] = median_of(by_bin[c][b]);
+    }
+    // Depth: each pixel's temporal sd over its readings, and the median of them per depth bin.
+    std::vector<float> depth_spread(n, 0.0f), depth_noise_of_bin;
+    if (out.has_depth) {
+      const int dbins = static_cast<int>(std::ceil(p.depth_max_m / p.depth_bin_m));
+      std::vector<std::vector<float>> by_depth(dbins);
+      for (std::size_t i = 0; i < n; ++i) {
+        double sum = 0, sum2 = 0;
+        int valid = 0;
+        for (const auto& d : depth)
+          if (d.data[i] > 0) sum += d.data[i], sum2 += static_cast<double>(d.data[i]) * d.data[i], ++valid;
+        if (valid < 2) continue;
+        const double mean = sum / valid;
+        depth_spread[i] = static_cast<float>(std::sqrt(std::max(0.0, (sum2 - sum * mean) / (valid - 1))));
+        const int b = static_cast<int>(mean / p.depth_bin_m);
+        if (b >= 0 && b < dbins) by_depth[b].push_back(depth_spread[i]);
+      }
+      for (auto& v : by_depth) depth_noise_of_bin.push_back(median_of(v));
     }
     cv::Mat moving(h, w, CV_8U, cv::Scalar(0));
     for (std::size_t i = 0; i < n; ++i) {
@@ -161,7 +199,8 @@ StillRecordingNoise measure_still_recording(const std::vector<perception::RgbdFr
         const std::size_t j = 3 * i + c;
         const double limit = std::max(p.motion_floor_levels,
                                       std::min(p.motion_ceiling_levels, p.motion_sigmas * noise_of_bin[c][med[j] * bins / 256]));
-        m = maxdev[j] > limit;
+        // A slow move (a person sitting, breathing) jumps little but spreads more than the noise.
+        m = maxdev[j] > limit || spread[j] > p.motion_spread_ratio * std::max(0.5f, noise_of_bin[c][med[j] * bins / 256]);
       }
       if (!m && out.has_depth) {
         std::vector<float> z;
@@ -172,10 +211,13 @@ StillRecordingNoise measure_still_recording(const std::vector<perception::RgbdFr
           const float zm = median_of(s);
           const double limit = std::max(p.depth_jump_m, p.depth_jump_fraction * zm);
           for (float v : z) m = m || std::abs(v - zm) > limit;
+          const int b = static_cast<int>(zm / p.depth_bin_m);
+          m = m || (b >= 0 && b < static_cast<int>(depth_noise_of_bin.size()) && depth_spread[i] > p.motion_spread_ratio * 1.5 * depth_noise_of_bin[b]);
         }
       }
       if (m) moving.data[i] = 1;
     }
+    cv::morphologyEx(moving, moving, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
     if (p.motion_dilate_px > 0) {
       const int r = p.motion_dilate_px;
       cv::dilate(moving, moving, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));

@@ -22,9 +22,12 @@ struct StillRecordingParams {
   double motion_floor_levels = 10.0;   ///< ... and at least this many 8-bit levels
   /// ... and at most this many: where everything moves, every pixel's spread (the noise estimate) is motion
   double motion_ceiling_levels = 48.0;
+  /// ... or a pixel spreads over this many times its level's median temporal sd (depth: 1.5 times this
+  /// many times its distance's): a slow move
+  double motion_spread_ratio = 1.5;
   double depth_jump_m = 0.03;          ///< a depth reading this far from its pixel's median (and
   double depth_jump_fraction = 0.05;   ///< this fraction of the depth): motion
-  int motion_dilate_px = 5;            ///< moving pixels grow by this much (blurred edges, shadows)
+  int motion_dilate_px = 5;            ///< moving pixels (after a 3 x 3 opening) grow by this much (blurred edges, shadows)
   int level_bins = 16;                 ///< colour bins over 0..255
   double depth_bin_m = 0.25;           ///< depth bin width
   double depth_max_m = 6.0;
@@ -112,8 +115,9 @@ CameraCalibration calibrate_camera(const std::vector<perception::RgbdFrame>& fra
 namespace twinrig::scenarios {
 
 /// Writes `out`/preset.yaml (the fitted camera preset that a scenario's `camera.preset` names),
-/// report.json (the fitted values with their sd, what was not fitted and why, both measurements) and
-/// noise_colour.png / noise_depth.png (the recording's curves beside the twin's). `source` names the
+/// report.json (the fitted values with their sd, what was not fitted and why, both measurements),
+/// still_pixels.png (the pixels measured; the others dimmed red) and noise_colour.png / noise_depth.png
+/// (the recording's curves beside the twin's). `source` names the
 /// recording in the files. @throws std::runtime_error naming the file that cannot be written.
 void write_camera_calibration(const CameraCalibration& calibration, const std::filesystem::path& out, const std::string& source);
 

@@ -5,6 +5,7 @@
 #include "core/schema.hpp"
 #include "output/plot.hpp"
 #include "twinrig/perception/atomic_file.hpp"
+#include "twinrig/perception/image_io.hpp"
 
 namespace twinrig::scenarios {
 
@@ -62,6 +63,15 @@ void write_camera_calibration(const CameraCalibration& cal, const std::filesyste
   j["recording"] = measurement_json(cal.recording);
   j["twin"] = measurement_json(cal.twin);
   perception::atomic_write_file(out / "report.json", j.dump(2) + "\n");
+
+  // The pixels measured: the recording's mean colour where still, dimmed and reddened where not.
+  perception::ColourImage still = cal.recording.mean_colour;
+  for (std::size_t i = 0; i < cal.recording.static_mask.size(); ++i)
+    if (!cal.recording.static_mask[i]) {
+      std::uint8_t* x = &still.data[3 * i];
+      x[0] = static_cast<std::uint8_t>(96 + x[0] / 4), x[1] = static_cast<std::uint8_t>(x[1] / 4), x[2] = static_cast<std::uint8_t>(x[2] / 4);
+    }
+  perception::write_colour_png(out / "still_pixels.png", still);
 
   // The curves: the recording's beside the twin's (the same measurement on the twin's frames of the scene).
   static const char* kChannels[] = {"red", "green", "blue"};

@@ -136,7 +136,7 @@ class Calibrate : public Command {
     }
     std::cout << std::fixed << std::setprecision(1) << "  colour noise, twin against recording: worst bin " << 100.0 * cal.colour_worst_bin << " %\n";
     if (r.has_depth) std::cout << "  depth noise, twin against recording: worst bin " << 100.0 * cal.depth_worst_bin << " %\n";
-    std::cout << "  " << std::setprecision(2) << cal.seconds << " s -> " << (out / "preset.yaml").string() << ", report.json, noise_colour.png"
+    std::cout << "  " << std::setprecision(2) << cal.seconds << " s -> " << (out / "preset.yaml").string() << ", report.json, still_pixels.png, noise_colour.png"
               << (r.has_depth ? ", noise_depth.png" : "") << "\n";
   }
 

@@ -37,4 +37,8 @@ std::optional<CardOutline> find_card(const ColourImage& photo, const CardFinderP
 /// The card's face, rectified from `photo` by the homography of `outline` onto a width x height image.
 ColourImage rectify_card(const ColourImage& photo, const CardOutline& outline, int width, int height);
 
+/// A `width` px wide thumbnail of `photo` showing what the finder saw: the outline in green with its top
+/// side thicker, or the whole thumbnail crossed out in red when there is none.
+ColourImage card_thumbnail(const ColourImage& photo, const std::optional<CardOutline>& outline, int width);
+
 }  // namespace twinrig::perception
