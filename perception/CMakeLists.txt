@@ -8,12 +8,14 @@ add_library(perception
   src/contour_dtw.cpp
   src/contour_tracker.cpp
   src/fast_level_set.cpp
+  src/file_writer.cpp
   src/gesture.cpp
   src/hand_eye.cpp
   src/homography.cpp
   src/image_codec.cpp
   src/image_io.cpp
   src/log_polar.cpp
+  src/mask_png.cpp
   src/module_loader.cpp
   src/mjpeg_avi.cpp
   src/object_selection.cpp
@@ -27,7 +29,7 @@ set_target_properties(perception PROPERTIES OUTPUT_NAME twinrig_perception EXPOR
                       POSITION_INDEPENDENT_CODE ON)
 target_include_directories(perception PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(perception PUBLIC Eigen3::Eigen PRIVATE ${OpenCV_LIBS} PNG::PNG JPEG::JPEG ${CMAKE_DL_LIBS})
+target_link_libraries(perception PUBLIC Eigen3::Eigen Threads::Threads PRIVATE ${OpenCV_LIBS} PNG::PNG ZLIB::ZLIB JPEG::JPEG ${CMAKE_DL_LIBS})
 target_include_directories(perception SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 twinrig_warnings(perception)
 

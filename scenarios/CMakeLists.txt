@@ -13,6 +13,7 @@ add_library(scenarios STATIC
   src/calibration/camera_calibration.cpp
   src/calibration/camera_calibration_report.cpp
   src/core/model_checks.cpp
+  src/core/record_labels.cpp
   src/core/runner.cpp
   src/core/scenario.cpp
   src/core/schema.cpp

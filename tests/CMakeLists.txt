@@ -17,8 +17,10 @@ add_executable(test_perception_control
   perception/test_hand_eye.cpp
   perception/test_homography.cpp
   perception/test_log_polar.cpp
+  perception/test_mask_png.cpp
   perception/test_module_loader.cpp
   perception/test_object_selection.cpp
+  perception/test_file_writer.cpp
   perception/test_image_codec.cpp
   perception/test_opencv_image.cpp
   perception/test_surf.cpp

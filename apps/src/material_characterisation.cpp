@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "twinrig/perception/atomic_file.hpp"
+#include "twinrig/perception/file_writer.hpp"
 #include "twinrig/perception/mjpeg_avi.hpp"
 #include "twinrig/perception/opencv_image.hpp"
 
@@ -87,18 +88,24 @@ class ContourVideo {
     } catch (...) {
     }
   }
+  /// Encodes and appends `bgr` (not changed after) off this thread.
   void add(const cv::Mat& bgr, double rate) {
     if (!writer_) {
       partial_ = path_;
       partial_.replace_extension(".partial.avi");
       writer_ = std::make_unique<perception::MjpegAviWriter>(partial_, bgr.cols, bgr.rows, rate);
     }
-    cv::Mat rgb;
-    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-    writer_->add_frame(rgb.data, rgb.step);
+    encoder_.give(
+        [this, bgr] {
+          cv::Mat rgb;
+          cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+          writer_->add_frame(rgb.data, rgb.step);
+        },
+        bgr.total() * bgr.elemSize());
   }
   void close() {
     if (!writer_) return;
+    encoder_.drain();
     writer_->finish();
     writer_.reset();
     fs::rename(partial_, path_);
@@ -107,6 +114,7 @@ class ContourVideo {
  private:
   fs::path path_, partial_;
   std::unique_ptr<perception::MjpegAviWriter> writer_;
+  perception::FileWriter encoder_{true, std::size_t(64) << 20};  // last: its jobs go before the writer
 };
 
 MaterialTrials::MaterialTrials(const MaterialCharacterisationParams& params, int trials, const fs::path& video, double rate_hz)

@@ -134,12 +134,14 @@ void png_write_memory(png_structp png, png_bytep data, png_size_t n) {
 void png_flush_nothing(png_structp) {}
 
 bool png_write_all(png_structp png, png_infop info, PngStatus& status, int width, int height, int bits, int colour,
-                   png_bytepp rows) {
+                   PngFilter filter, png_bytepp rows) {
   if (setjmp(status.jump)) return false;
   png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), bits, colour,
                PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_set_compression_level(png, 1);
   png_set_compression_strategy(png, 3);  // Z_RLE: fast, and small on rendered frames
+  if (filter == PngFilter::none) png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
+  if (filter == PngFilter::up) png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_UP);
   png_write_info(png, info);
   if (bits == 16) png_set_swap(png);
   png_write_image(png, rows);
@@ -291,7 +293,8 @@ DecodedImage read_image_file(const std::filesystem::path& path) {
   return decode_image(bytes.data(), bytes.size(), path.string());
 }
 
-std::vector<std::uint8_t> encode_png(const void* samples, int width, int height, int channels, int bits, std::size_t stride) {
+std::vector<std::uint8_t> encode_png(const void* samples, int width, int height, int channels, int bits, std::size_t stride,
+                                     PngFilter filter) {
   check_size(width, height, channels, "encode_png");
   if (bits != 8 && bits != 16) throw std::invalid_argument("encode_png: bits must be 8 or 16");
   if (stride == 0) stride = static_cast<std::size_t>(width) * channels;
@@ -310,7 +313,7 @@ std::vector<std::uint8_t> encode_png(const void* samples, int width, int height,
   }
   PngSink sink{&bytes};
   png_set_write_fn(png, &sink, png_write_memory, png_flush_nothing);
-  const bool ok = png_write_all(png, info, status, width, height, bits, colour_types[channels - 1], rows.data());
+  const bool ok = png_write_all(png, info, status, width, height, bits, colour_types[channels - 1], filter, rows.data());
   png_destroy_write_struct(&png, &info);
   if (!ok) throw std::runtime_error(std::string("PNG encoding failed: ") + status.message);
   return bytes;

@@ -8,40 +8,65 @@
 #include <vector>
 
 #include "twinrig/perception/atomic_file.hpp"
+#include "twinrig/perception/image_codec.hpp"
 #include "twinrig/perception/tum_dataset.hpp"
 #include "twinrig/perception/opencv_image.hpp"
 
 namespace twinrig::perception {
+std::vector<std::uint8_t> colour_png(const ColourImage& rgb) {
+  if (rgb.channels != 3) throw std::invalid_argument("colour image must have 3 channels");
+  return encode_png(rgb.data.data(), rgb.width, rgb.height, 3, 8, 0, PngFilter::up);
+}
+
+std::vector<std::uint8_t> depth_png(const DepthImage& depth) {
+  Image<std::uint16_t> d16(depth.width, depth.height);
+  for (std::size_t i = 0; i < depth.data.size(); ++i) {
+    const double scaled = std::round(depth.data[i] * kTumDepthScale);
+    d16.data[i] = scaled > 0 && scaled < 65536 ? static_cast<std::uint16_t>(scaled) : 0;
+  }
+  return encode_png(d16.data.data(), d16.width, d16.height, 1, 16, 0, PngFilter::none);
+}
+
+std::vector<std::uint8_t> u16_png(const Image<std::uint16_t>& values) {
+  if (values.channels != 1) throw std::invalid_argument("16-bit image must have 1 channel");
+  return encode_png(values.data.data(), values.width, values.height, 1, 16, 0, PngFilter::up);
+}
+
+std::vector<std::uint8_t> grey_png(const Image<std::uint8_t>& values) {
+  if (values.channels != 1) throw std::invalid_argument("grey image must have 1 channel");
+  return encode_png(values.data.data(), values.width, values.height, 1, 8, 0, PngFilter::none);
+}
+
 namespace {
 
-void write_png(const std::filesystem::path& path, const cv::Mat& image) {
-  atomic_write_file(path, png_of(image));
+// The encoders' errors name the image kind; the file's path goes in front.
+template <typename Encode>
+void write_encoded(const std::filesystem::path& path, Encode&& encode) {
+  std::vector<std::uint8_t> bytes;
+  try {
+    bytes = encode();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(path.string() + ": " + e.what());
+  }
+  atomic_write_file(path, bytes);
 }
 
 }  // namespace
 
 void write_colour_png(const std::filesystem::path& path, const ColourImage& rgb) {
-  if (rgb.channels != 3) throw std::invalid_argument(path.string() + ": colour image must have 3 channels");
-  write_png(path, to_bgr(rgb));
+  write_encoded(path, [&] { return colour_png(rgb); });
 }
 
 void write_depth_png(const std::filesystem::path& path, const DepthImage& depth) {
-  cv::Mat d16(depth.height, depth.width, CV_16UC1);
-  for (int v = 0; v < depth.height; ++v)
-    for (int u = 0; u < depth.width; ++u) {
-      const double scaled = std::round(depth.at(u, v) * kTumDepthScale);
-      d16.at<std::uint16_t>(v, u) = scaled > 0 && scaled < 65536 ? static_cast<std::uint16_t>(scaled) : 0;
-    }
-  write_png(path, d16);
+  write_encoded(path, [&] { return depth_png(depth); });
 }
 
 void write_u16_png(const std::filesystem::path& path, const Image<std::uint16_t>& values) {
-  write_png(path, mat_view(values));
+  write_encoded(path, [&] { return u16_png(values); });
 }
 
 void write_grey_png(const std::filesystem::path& path, const Image<std::uint8_t>& values) {
-  if (values.channels != 1) throw std::invalid_argument(path.string() + ": grey image must have 1 channel");
-  write_png(path, mat_view(values));
+  write_encoded(path, [&] { return grey_png(values); });
 }
 
 void depth_preview_range(const DepthImage& depth, double& near_m, double& far_m) {

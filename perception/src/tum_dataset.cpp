@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "twinrig/perception/atomic_file.hpp"
+#include "twinrig/perception/file_writer.hpp"
 #include "twinrig/perception/image_io.hpp"
 #include "twinrig/perception/opencv_image.hpp"
 #include "twinrig/perception/raw_depth.hpp"
@@ -36,8 +37,11 @@ struct TumRecorder::State {
   DepthFormat format;
   double rate;
   bool preview;
+  std::unique_ptr<FileWriter> own_writer;  // when none is given: write in the caller's thread
+  FileWriter* writer = nullptr;
+  // The indexes and the preview are the writer's: touched by its jobs only, until close() drains it.
   std::string rgb_index, depth_index, raw_index, assoc_index;
-  int frames = 0;
+  int frames = 0, frames_done = 0;
   bool closed = false;
   std::unique_ptr<MjpegAviWriter> video;
   double depth_lo = 0, depth_hi = 0;
@@ -53,9 +57,11 @@ struct TumRecorder::State {
 };
 
 TumRecorder::TumRecorder(fs::path folder, const CameraIntrinsics& k, DepthFormat format, double rate,
-                         bool preview)
+                         bool preview, FileWriter* writer)
     : state_(std::make_unique<State>()) {
   State& s = *state_;
+  if (!writer) s.own_writer = std::make_unique<FileWriter>(false);
+  s.writer = writer ? writer : s.own_writer.get();
   s.folder = std::move(folder);
   s.intrinsics = k;
   s.format = format;
@@ -100,50 +106,72 @@ void TumRecorder::write(const RgbdFrame& frame) {
   if (frame.colour.width != k.width || frame.colour.height != k.height || frame.colour.channels != 3)
     throw std::runtime_error(s.folder.string() + ": frame size does not match the camera");
 
-  const std::string t = stamp(frame.timestamp);
-  const std::string rgb_name = "rgb/" + t + ".png", depth_name = "depth/" + t + ".png";
-
-  write_colour_png(s.folder / rgb_name, frame.colour);
-  const DepthImage depth = metric_depth(frame);
-  write_depth_png(s.folder / depth_name, depth);
-  if (s.format == DepthFormat::kRaw11) {
-    write_u16_png(s.folder / ("depth_raw/" + t + ".png"), frame.depth_raw);
-    s.raw_index += t + " depth_raw/" + t + ".png\n";
-  }
-  s.rgb_index += t + " " + rgb_name + "\n";
-  s.depth_index += t + " " + depth_name + "\n";
-  s.assoc_index += t + " " + rgb_name + " " + t + " " + depth_name + "\n";
-
-  if (s.preview) {
-    if (!s.video) {
-      // The depth colour scale is fixed from the first frame so the preview does not flicker.
-      depth_preview_range(depth, s.depth_lo, s.depth_hi);
-      s.video = std::make_unique<MjpegAviWriter>(s.folder / "preview.partial.avi", 2 * k.width, k.height, s.rate > 0 ? s.rate : 30.0);
-    }
-    // Colour beside colour-mapped depth.
-    ColourImage side(2 * k.width, k.height, 3);
-    const ColourImage right = depth_preview(depth, s.depth_lo, s.depth_hi);
-    for (int v = 0; v < k.height; ++v) {
-      std::copy_n(&frame.colour.at(0, v), 3 * k.width, &side.at(0, v));
-      std::copy_n(&right.at(0, v), 3 * k.width, &side.at(k.width, v));
-    }
-    s.video->add_frame(side.data.data());
-  }
+  // The frame's files, index lines and preview frame, in the writer's thread (the state's indexes and
+  // video are its own until close()).
+  auto copy = std::make_shared<const RgbdFrame>(frame);
+  const std::size_t bytes = frame.colour.data.size() + 4 * frame.depth_m.data.size() + 2 * frame.depth_raw.data.size();
   ++s.frames;
-  if (s.rate <= 0 || s.frames % std::max(1, static_cast<int>(std::lround(s.rate))) == 0) s.write_indexes();
+  s.writer->give([&s, copy] {
+    const RgbdFrame& f = *copy;
+    const CameraIntrinsics& k = s.intrinsics;
+    const std::string t = stamp(f.timestamp);
+    const std::string rgb_name = "rgb/" + t + ".png", depth_name = "depth/" + t + ".png";
+    write_colour_png(s.folder / rgb_name, f.colour);
+    const DepthImage depth = metric_depth(f);
+    write_depth_png(s.folder / depth_name, depth);
+    if (s.format == DepthFormat::kRaw11) {
+      write_u16_png(s.folder / ("depth_raw/" + t + ".png"), f.depth_raw);
+      s.raw_index += t + " depth_raw/" + t + ".png\n";
+    }
+    s.rgb_index += t + " " + rgb_name + "\n";
+    s.depth_index += t + " " + depth_name + "\n";
+    s.assoc_index += t + " " + rgb_name + " " + t + " " + depth_name + "\n";
+
+    if (s.preview) {
+      if (!s.video) {
+        // The depth colour scale is fixed from the first frame so the preview does not flicker.
+        depth_preview_range(depth, s.depth_lo, s.depth_hi);
+        s.video = std::make_unique<MjpegAviWriter>(s.folder / "preview.partial.avi", 2 * k.width, k.height, s.rate > 0 ? s.rate : 30.0);
+      }
+      // Colour beside colour-mapped depth.
+      ColourImage side(2 * k.width, k.height, 3);
+      const ColourImage right = depth_preview(depth, s.depth_lo, s.depth_hi);
+      for (int v = 0; v < k.height; ++v) {
+        std::copy_n(&f.colour.at(0, v), 3 * k.width, &side.at(0, v));
+        std::copy_n(&right.at(0, v), 3 * k.width, &side.at(k.width, v));
+      }
+      s.video->add_frame(side.data.data());
+    }
+    ++s.frames_done;
+    if (s.rate <= 0 || s.frames_done % std::max(1, static_cast<int>(std::lround(s.rate))) == 0) s.write_indexes();
+  }, bytes);
 }
 
 void TumRecorder::close() {
   State& s = *state_;
   if (s.closed) return;
   s.closed = true;
-  s.write_indexes();
-  if (s.video) {
+  std::exception_ptr failure;
+  try {
+    s.writer->drain();
+  } catch (...) {
+    failure = std::current_exception();
+  }
+  // The indexes of the frames written, the preview as far as it got.
+  const auto finalise = [&] {
+    s.write_indexes();
+    if (!s.video) return;
     s.video->finish();
     std::error_code ec;
     fs::rename(s.folder / "preview.partial.avi", s.folder / "preview.avi", ec);
     if (ec) throw std::runtime_error((s.folder / "preview.avi").string() + ": " + ec.message());
+  };
+  if (!failure) return finalise();
+  try {
+    finalise();
+  } catch (const std::exception&) {  // the first error is the one to report
   }
+  std::rethrow_exception(failure);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -34,6 +34,7 @@ struct OsMesaApi {
   decltype(&OSMesaCreateContextExt) create_context = nullptr;
   decltype(&OSMesaMakeCurrent) make_current = nullptr;
   decltype(&OSMesaDestroyContext) destroy_context = nullptr;
+  decltype(&OSMesaGetProcAddress) get_proc_address = nullptr;
 
   static const OsMesaApi& get() {
     static std::once_flag once;
@@ -43,6 +44,7 @@ struct OsMesaApi {
       api.create_context = symbol<decltype(&OSMesaCreateContextExt)>(h, kSoname, "OSMesaCreateContextExt");
       api.make_current = symbol<decltype(&OSMesaMakeCurrent)>(h, kSoname, "OSMesaMakeCurrent");
       api.destroy_context = symbol<decltype(&OSMesaDestroyContext)>(h, kSoname, "OSMesaDestroyContext");
+      api.get_proc_address = symbol<decltype(&OSMesaGetProcAddress)>(h, kSoname, "OSMesaGetProcAddress");
     });
     return api;
   }
@@ -61,6 +63,11 @@ class OsMesaContext final : public GlContext {
   void make_current() override {
     if (!api_.make_current(context_, window_.data(), GL_UNSIGNED_BYTE, 1, 1))
       throw std::runtime_error("OSMesa: cannot make the context current");
+  }
+  void* gl_function(const char* name) override {
+    void* f = reinterpret_cast<void*>(api_.get_proc_address(name));
+    if (!f) throw std::runtime_error(std::string("OSMesa: no GL function ") + name);
+    return f;
   }
 
  private:
@@ -141,6 +148,11 @@ class EglContext final : public GlContext {
   void make_current() override {
     if (!api_.make_current(api_.display, EGL_NO_SURFACE, EGL_NO_SURFACE, context_))
       throw std::runtime_error(api_.error("eglMakeCurrent (surfaceless)"));
+  }
+  void* gl_function(const char* name) override {
+    void* f = reinterpret_cast<void*>(api_.get_proc_address(name));
+    if (!f) throw std::runtime_error(std::string("EGL: no GL function ") + name);
+    return f;
   }
 
  private:

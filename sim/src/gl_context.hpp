@@ -12,6 +12,9 @@ class GlContext {
   virtual ~GlContext() = default;
   /// Makes the context current on the calling thread. @throws std::runtime_error if the driver refuses.
   virtual void make_current() = 0;
+  /// A GL function of this context's library (glEnable, ...), for the few state changes the renderer
+  /// makes around MuJoCo's own. @throws std::runtime_error naming the function when the library lacks it.
+  virtual void* gl_function(const char* name) = 0;
 
   /// @throws std::runtime_error naming the library and call that failed (library missing, no display,
   /// no configuration, context refused).

@@ -1,5 +1,8 @@
 #include "twinrig/sim/rgbd_renderer.hpp"
 
+#include <GL/gl.h>
+#include <GL/glext.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -9,6 +12,19 @@
 #include "parallel_rows.hpp"
 
 namespace twinrig::sim {
+
+namespace {
+
+// The GL calls render_coverage() makes around MuJoCo's, from the context's library.
+struct GlState {
+  void (*enable)(GLenum) = nullptr;
+  void (*disable)(GLenum) = nullptr;
+  void (*logic_op)(GLenum) = nullptr;
+};
+// The coverage pass's depth range past the near plane, relative to it: a surface there could hide another.
+constexpr float kCoverageDepthBand = 1e-4f;
+
+}  // namespace
 
 struct RgbdRenderer::Gl {
   std::unique_ptr<GlContext> context;
@@ -21,6 +37,16 @@ struct RgbdRenderer::Gl {
   std::vector<float> seg_depth;   // depth buffer of the segmentation pass
   std::vector<int> skin_geoms;    // geoms of the skins' bone bodies: the ids given to skin pixels
   bool scene_made = false, con_made = false;
+
+  GlState& state() {
+    if (!gl_state.enable) {
+      gl_state.enable = reinterpret_cast<void (*)(GLenum)>(context->gl_function("glEnable"));
+      gl_state.disable = reinterpret_cast<void (*)(GLenum)>(context->gl_function("glDisable"));
+      gl_state.logic_op = reinterpret_cast<void (*)(GLenum)>(context->gl_function("glLogicOp"));
+    }
+    return gl_state;
+  }
+  GlState gl_state;
 
   ~Gl() {
     if (context && con_made) {
@@ -257,36 +283,55 @@ void RgbdRenderer::render(IdealFrame& out, bool with_geom_ids) {
   }
 }
 
-void RgbdRenderer::render_geoms_alone(const std::vector<int>& geoms, perception::Image<std::uint8_t>& covered) {
+void RgbdRenderer::render_coverage(const std::vector<std::vector<int>>& groups, perception::Image<std::uint32_t>& covered) {
+  if (groups.size() > static_cast<std::size_t>(kCoverageGroups))
+    throw std::invalid_argument("render_coverage: at most " + std::to_string(kCoverageGroups) + " groups a pass");
   Gl& g = *gl_;
   g.make_current();
   const int w = k_.width, h = k_.height;
-  if (covered.width != w || covered.height != h || covered.channels != 1) covered = perception::Image<std::uint8_t>(w, h);
-  // The last render's scene (camera, column stretch and all) with only these geoms, drawn in the
-  // segmentation colours: a geom's index + 1 in the compacted list, so any non-black pixel is covered.
+  if (covered.width != w || covered.height != h || covered.channels != 1) covered = perception::Image<std::uint32_t>(w, h);
+  std::vector<int> bit_of(static_cast<std::size_t>(world_.model()->ngeom), -1);
+  for (std::size_t k = 0; k < groups.size(); ++k)
+    for (int geom : groups[k]) bit_of.at(static_cast<std::size_t>(geom)) = static_cast<int>(k);
+  // The last render's scene (camera, column stretch and all) with only the groups' geoms, each drawn in
+  // the segmentation colour 1 << its group, OR-ed into the colour buffer (GL's logic op), and every
+  // fragment on the cleared depth so that none hides another: the far plane a hair past the near one,
+  // depth clamped. The frustum's sides are unchanged, so each group covers the pixels it covers alone.
   std::vector<mjvGeom> all(g.scene.geoms, g.scene.geoms + g.scene.ngeom);
   int n = 0;
   for (const mjvGeom& geom : all)
-    if (geom.objtype == mjOBJ_GEOM && std::find(geoms.begin(), geoms.end(), geom.objid) != geoms.end()) g.scene.geoms[n++] = geom;
+    if (geom.objtype == mjOBJ_GEOM && geom.objid >= 0 && bit_of[static_cast<std::size_t>(geom.objid)] >= 0) {
+      g.scene.geoms[n] = geom;
+      g.scene.geoms[n++].segid = (1 << bit_of[static_cast<std::size_t>(geom.objid)]) - 1;
+    }
+  const mjvGLCamera cameras[2] = {g.scene.camera[0], g.scene.camera[1]};
+  for (mjvGLCamera& c : g.scene.camera) c.frustum_far = c.frustum_near * (1.0f + kCoverageDepthBand);
   const int nskin = g.scene.nskin;
   g.scene.ngeom = n;
   g.scene.nskin = 0;
   g.scene.flags[mjRND_SEGMENT] = 1;
   g.scene.flags[mjRND_IDCOLOR] = 1;
   g.scene.flags[mjRND_SHADOW] = 0;
+  GlState& gl = g.state();
+  gl.enable(GL_DEPTH_CLAMP);
+  gl.enable(GL_COLOR_LOGIC_OP);
+  gl.logic_op(GL_OR);
   const mjrRect viewport{0, 0, w, h};
   mjr_render(viewport, &g.scene, &g.con);
+  gl.disable(GL_COLOR_LOGIC_OP);
+  gl.disable(GL_DEPTH_CLAMP);
   mjr_readPixels(g.rgb.data(), nullptr, viewport, &g.con);
   g.scene.flags[mjRND_SEGMENT] = 0;
   g.scene.flags[mjRND_IDCOLOR] = 0;
   g.scene.nskin = nskin;
   g.scene.ngeom = static_cast<int>(all.size());
   std::copy(all.begin(), all.end(), g.scene.geoms);
-  for (int v = 0; v < h; ++v)
-    for (int u = 0; u < w; ++u) {
-      const unsigned char* c = g.rgb.data() + (static_cast<std::size_t>(h - 1 - v) * w + u) * 3;
-      covered.at(u, v) = (c[0] | c[1] | c[2]) != 0;
-    }
+  g.scene.camera[0] = cameras[0], g.scene.camera[1] = cameras[1];
+  parallel_rows(h, [&](int v) {
+    const unsigned char* c = g.rgb.data() + static_cast<std::size_t>(h - 1 - v) * w * 3;
+    std::uint32_t* out = &covered.at(0, v);
+    for (int u = 0; u < w; ++u, c += 3) out[u] = c[0] | (c[1] << 8) | (static_cast<std::uint32_t>(c[2]) << 16);
+  });
 }
 
 }  // namespace twinrig::sim

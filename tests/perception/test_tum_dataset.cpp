@@ -7,6 +7,7 @@
 #include <opencv2/videoio.hpp>
 #include <opencv2/core.hpp>
 
+#include "twinrig/perception/file_writer.hpp"
 #include "twinrig/perception/raw_depth.hpp"
 #include "twinrig/perception/tum_dataset.hpp"
 
@@ -50,47 +51,91 @@ CameraIntrinsics small_camera() { return {64, 48, 57.7, 58.0, 31.7, 24.3, -0.01,
 
 TEST(TumDataset, ReplayReadsWhatRecordingWroteFrameForFrame) {
   for (DepthFormat format : {DepthFormat::kMetres, DepthFormat::kRaw11}) {
-    const fs::path dir = fresh_folder(format == DepthFormat::kRaw11 ? "raw" : "metres");
-    const CameraIntrinsics k = small_camera();
-    std::vector<RgbdFrame> written;
-    {
-      TumRecorder rec(dir, k, format, 30.0);
-      for (int i = 0; i < 5; ++i) {
-        written.push_back(synthetic_frame(k, i, format));
-        rec.write(written.back());
+    for (bool background : {false, true}) {
+      SCOPED_TRACE(background ? "written off this thread" : "written in this thread");
+      const fs::path dir = fresh_folder(std::string(format == DepthFormat::kRaw11 ? "raw" : "metres") + (background ? "_bg" : ""));
+      const CameraIntrinsics k = small_camera();
+      std::vector<RgbdFrame> written;
+      {
+        FileWriter writer(background);
+        TumRecorder rec(dir, k, format, 30.0, true, &writer);
+        for (int i = 0; i < 5; ++i) {
+          written.push_back(synthetic_frame(k, i, format));
+          rec.write(written.back());
+        }
+        rec.close();
+        EXPECT_EQ(rec.frames_written(), 5);
       }
-      rec.close();
-      EXPECT_EQ(rec.frames_written(), 5);
-    }
-    // The preview video opens and holds every frame, colour beside depth.
-    cv::VideoCapture video((dir / "preview.avi").string());
-    ASSERT_TRUE(video.isOpened());
-    EXPECT_EQ(video.get(cv::CAP_PROP_FRAME_COUNT), 5);
-    cv::Mat first;
-    ASSERT_TRUE(video.read(first));
-    EXPECT_EQ(first.cols, 2 * k.width);
-    EXPECT_EQ(first.rows, k.height);
-    for (const auto& e : fs::recursive_directory_iterator(dir))
-      EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << "left over: " << e.path();
+      // The preview video opens and holds every frame, colour beside depth.
+      cv::VideoCapture video((dir / "preview.avi").string());
+      ASSERT_TRUE(video.isOpened());
+      EXPECT_EQ(video.get(cv::CAP_PROP_FRAME_COUNT), 5);
+      cv::Mat first;
+      ASSERT_TRUE(video.read(first));
+      EXPECT_EQ(first.cols, 2 * k.width);
+      EXPECT_EQ(first.rows, k.height);
+      for (const auto& e : fs::recursive_directory_iterator(dir))
+        EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << "left over: " << e.path();
 
+      TumReplaySource replay(dir);
+      EXPECT_EQ(replay.intrinsics(), k);
+      EXPECT_EQ(replay.size(), 5u);
+      EXPECT_EQ(replay.depth_format(), format);
+      for (const RgbdFrame& w : written) {
+        auto r = replay.next();
+        ASSERT_TRUE(r.has_value());
+        EXPECT_NEAR(r->timestamp, w.timestamp, 1e-6);
+        EXPECT_EQ(r->colour, w.colour);
+        if (format == DepthFormat::kRaw11) {
+          EXPECT_EQ(r->depth_raw, w.depth_raw);
+        } else {
+          ASSERT_EQ(r->depth_m.data.size(), w.depth_m.data.size());
+          for (std::size_t i = 0; i < w.depth_m.data.size(); ++i)
+            ASSERT_NEAR(r->depth_m.data[i], w.depth_m.data[i], 0.5 / kTumDepthScale + 1e-7);
+        }
+      }
+      EXPECT_FALSE(replay.next().has_value());
+      fs::remove_all(dir);
+    }
+  }
+}
+
+// A write failure (a full disk, an unwritable path) is the recorder's error naming the file, from a later
+// write() or close(); the frames written before it stay listed and readable, none after it is listed.
+TEST(TumDataset, AFailedWriteNamesTheFileAndKeepsTheFramesBeforeIt) {
+  for (bool background : {false, true}) {
+    SCOPED_TRACE(background ? "written off this thread" : "written in this thread");
+    const fs::path dir = fresh_folder(background ? "fail_bg" : "fail");
+    const CameraIntrinsics k = small_camera();
+    // Frame 3's depth file cannot be written: a folder stands at its path.
+    const fs::path blocked = dir / "depth" / (tum_stamp(3 / 30.0) + ".png");
+    fs::create_directories(blocked / "in_the_way");
+    FileWriter writer(background);
+    TumRecorder rec(dir, k, DepthFormat::kMetres, 30.0, true, &writer);
+    std::string error;
+    try {
+      for (int i = 0; i < 6; ++i) rec.write(synthetic_frame(k, i, DepthFormat::kMetres));
+    } catch (const std::runtime_error& e) {
+      error = e.what();
+    }
+    try {
+      rec.close();  // finalises what was written, and throws the writer's error again
+      ADD_FAILURE() << "close() after a failed write should throw it";
+    } catch (const std::runtime_error& e) {
+      if (error.empty()) error = e.what();
+    }
+    EXPECT_NE(error.find(blocked.string()), std::string::npos) << error;
+    fs::remove_all(blocked);
     TumReplaySource replay(dir);
-    EXPECT_EQ(replay.intrinsics(), k);
-    EXPECT_EQ(replay.size(), 5u);
-    EXPECT_EQ(replay.depth_format(), format);
-    for (const RgbdFrame& w : written) {
+    EXPECT_EQ(replay.size(), 3u);
+    for (int i = 0; i < 3; ++i) {
       auto r = replay.next();
       ASSERT_TRUE(r.has_value());
-      EXPECT_NEAR(r->timestamp, w.timestamp, 1e-6);
-      EXPECT_EQ(r->colour, w.colour);
-      if (format == DepthFormat::kRaw11) {
-        EXPECT_EQ(r->depth_raw, w.depth_raw);
-      } else {
-        ASSERT_EQ(r->depth_m.data.size(), w.depth_m.data.size());
-        for (std::size_t i = 0; i < w.depth_m.data.size(); ++i)
-          ASSERT_NEAR(r->depth_m.data[i], w.depth_m.data[i], 0.5 / kTumDepthScale + 1e-7);
-      }
+      EXPECT_EQ(r->colour, synthetic_frame(k, i, DepthFormat::kMetres).colour);
     }
-    EXPECT_FALSE(replay.next().has_value());
+    cv::VideoCapture video((dir / "preview.avi").string());
+    ASSERT_TRUE(video.isOpened());
+    EXPECT_EQ(video.get(cv::CAP_PROP_FRAME_COUNT), 3);
     fs::remove_all(dir);
   }
 }

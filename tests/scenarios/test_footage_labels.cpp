@@ -225,6 +225,92 @@ TEST(FootageLabels, TheSameSeedGivesByteIdenticalLabels) {
   fs::remove_all(b);
 }
 
+// Each label set alone writes its own files, the same bytes as a recording of all of them (the PNGs the
+// same pixels), and nothing of the others; a list that names no set, an unknown one or bop without tum
+// is refused naming it.
+TEST(FootageLabels, EachLabelSetWritesItsFilesAndOnlyThose) {
+  const fs::path all = temp("sets_all");
+  ASSERT_TRUE(scenarios::run_scenario(short_table_scenario(), {all, true}).error.empty());
+  const auto pixels = [](const fs::path& png) { return perception::read_image_file(png).samples8; };
+  const auto same_files = [&](const fs::path& a, const fs::path& b, bool png) {
+    std::size_t n = 0;
+    for (const auto& e : fs::recursive_directory_iterator(a)) {
+      if (!e.is_regular_file()) continue;
+      const fs::path rel = fs::relative(e.path(), a);
+      ASSERT_TRUE(fs::exists(b / rel)) << rel;
+      if (png && e.path().extension() == ".png") {
+        EXPECT_EQ(pixels(e.path()), pixels(b / rel)) << rel;
+      } else {
+        EXPECT_EQ(read(e.path()), read(b / rel)) << rel;
+      }
+      ++n;
+    }
+    EXPECT_GT(n, 0u) << a;
+  };
+  struct Case {
+    const char* list;
+    std::vector<const char*> present, absent;
+  };
+  const Case cases[] = {
+      {"tum", {"rgb", "depth", "rgb.txt", "associations.txt", "camera.yaml"}, {"preview.avi", "labels.jsonl", "mask", "mask_full", "coco_instances.json", "bop"}},
+      {"tum,previews", {"rgb", "preview.avi"}, {"labels.jsonl", "mask_preview.avi"}},
+      {"masks", {"mask", "labels.jsonl", "groundtruth.txt", "instances.json", "snapshot_mask.png"}, {"rgb", "mask_full", "coco_instances.json", "bop", "mask_preview.avi"}},
+      {"full_masks", {"mask_full", "labels.jsonl"}, {"rgb", "mask", "coco_instances.json", "bop"}},
+      {"coco", {"coco_instances.json", "labels.jsonl"}, {"rgb", "mask", "mask_full", "bop"}},
+      {"tum,bop", {"rgb", "bop"}, {"mask", "mask_full", "coco_instances.json"}},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.list);
+    const fs::path out = temp(std::string("sets_") + c.list);
+    scenarios::RunOptions opt(out, true);
+    opt.labels = scenarios::RecordLabels::parse(c.list);
+    ASSERT_TRUE(scenarios::run_scenario(short_table_scenario(), opt).error.empty());
+    for (const char* f : c.present) EXPECT_TRUE(fs::exists(out / f)) << f;
+    for (const char* f : c.absent) EXPECT_FALSE(fs::exists(out / f)) << f;
+    for (const char* dir : {"rgb", "depth", "mask", "mask_full", "bop"})
+      if (fs::exists(out / dir)) same_files(out / dir, all / dir, true);
+    if (opt.labels.tum) {
+      EXPECT_EQ(read(out / "rgb.txt"), read(all / "rgb.txt"));
+    }
+    if (fs::exists(out / "labels.jsonl")) {
+      EXPECT_EQ(read(out / "groundtruth.txt"), read(all / "groundtruth.txt"));
+      const auto lines = jsonl(out / "labels.jsonl"), full = jsonl(all / "labels.jsonl");
+      ASSERT_EQ(lines.size(), full.size());
+      for (std::size_t i = 0; i < lines.size(); ++i) {
+        EXPECT_EQ(lines[i].contains("mask"), opt.labels.masks);
+        EXPECT_EQ(lines[i].contains("rgb"), opt.labels.tum);
+        ASSERT_EQ(lines[i]["objects"].size(), full[i]["objects"].size());
+        for (std::size_t o = 0; o < lines[i]["objects"].size(); ++o) {
+          const auto& mine = lines[i]["objects"][o];
+          EXPECT_EQ(mine["bbox"], full[i]["objects"][o]["bbox"]);
+          EXPECT_EQ(mine.contains("mask_full"), opt.labels.full_masks);
+          if (mine.contains("pixels_full")) {
+            EXPECT_EQ(mine["pixels_full"], full[i]["objects"][o]["pixels_full"]);
+          }
+        }
+      }
+    }
+    if (opt.labels.coco) {
+      const auto mine = nlohmann::json::parse(read(out / "coco_instances.json")), theirs = nlohmann::json::parse(read(all / "coco_instances.json"));
+      EXPECT_EQ(mine["annotations"], theirs["annotations"]);
+    }
+    fs::remove_all(out);
+  }
+  fs::remove_all(all);
+
+  EXPECT_EQ(scenarios::RecordLabels::parse("all").to_string(), "tum,masks,full_masks,coco,bop,previews");
+  EXPECT_EQ(scenarios::RecordLabels::parse("coco,masks").to_string(), "masks,coco");
+  for (const char* bad : {"", ",", "mask", "tum,,coco", "bop"}) {
+    try {
+      scenarios::RecordLabels::parse(bad);
+      ADD_FAILURE() << "'" << bad << "' was taken";
+    } catch (const std::invalid_argument& e) {
+      const std::string what = e.what();
+      EXPECT_TRUE(what.find("tum") != std::string::npos) << what;
+    }
+  }
+}
+
 TEST(FootageLabels, TumTrajectoryReaderRejectsBadLinesWithTheirLine) {
   const auto ok = perception::parse_tum_trajectory("# comment\n\n1.5 0 0 1 0 0 0 1\n", "gt.txt");
   ASSERT_EQ(ok.size(), 1u);

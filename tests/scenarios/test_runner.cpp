@@ -96,6 +96,17 @@ TEST(Runner, AModelThatDoesNotFitIsThrownBeforeTheFolderIsMade) {
   EXPECT_FALSE(fs::exists(out));
 }
 
+TEST(Runner, CommandLineRefusesAnUnknownLabelSetBeforeItRuns) {
+  const fs::path out = temp("cli_labels");
+  const auto [text, status] = test::shell(std::string(TWINRIG_BINARY) + " run " + (kSource / "scenarios/camera_table.yaml").string() +
+                                          " --labels tum,depths --out " + out.string());
+  EXPECT_EQ(status, 2);
+  EXPECT_NE(text.find("--labels tum,depths: 'depths' is not a label set (all, tum, masks, full_masks, coco, bop, previews)"),
+            std::string::npos)
+      << text;
+  EXPECT_FALSE(fs::exists(out));
+}
+
 TEST(Runner, CommandLineRunsAScenarioWithFootage) {
   const fs::path out = temp("cli");
   const std::string cmd = std::string(TWINRIG_BINARY) + " run " + (kSource / "scenarios/camera_table.yaml").string() +

@@ -116,6 +116,7 @@ ChildRunResult run_scenario_child(const fs::path& exe, const ChildRun& run, doub
   if (run.seed) argv.insert(argv.end(), {"--seed", std::to_string(*run.seed)});
   argv.insert(argv.end(), {"--out", run.folder.string()});
   if (run.record) argv.push_back("--record");
+  if (run.record && !run.labels.empty()) argv.insert(argv.end(), {"--labels", run.labels});
 
   ChildRunResult r;
   std::error_code ec;

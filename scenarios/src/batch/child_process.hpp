@@ -36,6 +36,7 @@ struct ChildRun {
   std::optional<std::uint64_t> seed;             ///< --seed; none: the scenario's own
   std::filesystem::path folder;                  ///< --out; run.log goes here too
   bool record = false;                           ///< --record (footage)
+  std::string labels;                            ///< --labels (empty: all)
 };
 
 /// How a child run ended. kPassed / kFailed: the run finished and wrote its report (every criterion

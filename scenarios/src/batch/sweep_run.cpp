@@ -184,7 +184,7 @@ SweepTally run_sweep(const Sweep& sw, const SweepOptions& o) {
       const SweepRun& r = *todo[i];
       const fs::path folder = out / "runs" / r.id;
       fs::remove(folder / "outcome.json", ec);
-      ChildRun child{r.scenario, {}, r.settings, r.seed, folder, o.record};
+      ChildRun child{r.scenario, {}, r.settings, r.seed, folder, o.record, o.labels};
       const ChildRunResult res = run_scenario_child(exe, child, timeout);
       json oc = {{"id", r.id},
                  {"index", r.index},

@@ -163,6 +163,7 @@ std::string slurm_script(const Sweep& sw, const SweepOptions& o, const SlurmOpti
           << "\" --out " << quote(out.string()) << " --jobs " << s.jobs_per_task;
   if (o.timeout_s > 0) command << " --timeout " << o.timeout_s;
   if (o.record) command << " --record";
+  if (o.record && !o.labels.empty()) command << " --labels " << o.labels;
   return sbatch_script("twinrig sweep " + sw.name + ": " + std::to_string(sw.runs.size()) + " runs in " + std::to_string(n) +
                            " array tasks; task i runs shard i/" + std::to_string(n) + ".",
                        "twinrig-" + sw.name, out, n, "", s, command.str());

@@ -19,7 +19,10 @@ class Run : public Command {
     run->add_option("scenario", file_, "scenario YAML file")->required();
     run->add_option("--seed", seed_, "override the scenario's seed");
     run->add_option("--out", out_, "run folder (default renders/<scenario>/<date-time>-seed<N>)");
-    run->add_flag("--record", record_, "write footage: TUM RGB-D layout, camera.yaml, preview.avi");
+    run->add_flag("--record", record_, "write footage: TUM RGB-D layout, camera.yaml, preview.avi, and its labels (--labels)");
+    run->add_option("--labels", labels_,
+                    std::string("what --record writes (implies it), comma separated: ") + scenarios::RecordLabels::names() +
+                        " (default all; docs/footage.md)");
     run->add_option("--record-format", record_format_,
                     "footage layout (implies --record): tum (default), fakenect (libfreenect's dump layout in fakenect/, "
                     "a 640 x 480 raw11 camera) or both")
@@ -34,7 +37,14 @@ class Run : public Command {
     scenarios::RunOptions opt;
     opt.seed = seed_;
     // --record-format implies --record; fakenect needs a Kinect-like camera (checked before the run).
-    opt.record = record_ || !record_format_.empty();
+    opt.record = record_ || !record_format_.empty() || !labels_.empty();
+    if (!labels_.empty()) {
+      try {
+        opt.labels = scenarios::RecordLabels::parse(labels_);
+      } catch (const std::invalid_argument& e) {
+        throw std::runtime_error("--labels " + labels_ + ": " + e.what());
+      }
+    }
     opt.footage = record_format_ == "fakenect" ? scenarios::FootageFormat::kFakenect
                   : record_format_ == "both"   ? scenarios::FootageFormat::kBoth
                                                : scenarios::FootageFormat::kTum;
@@ -66,7 +76,7 @@ class Run : public Command {
   fs::path file_, out_;
   std::optional<std::uint64_t> seed_;
   bool record_ = false;
-  std::string record_format_;
+  std::string record_format_, labels_;
   scenarios::ScenarioOverrides overrides_;
 };
 

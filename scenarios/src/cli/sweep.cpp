@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "cli/command.hpp"
+#include "twinrig/scenarios/record_labels.hpp"
 #include "twinrig/scenarios/sweep.hpp"
 
 namespace twinrig::cli {
@@ -21,6 +22,7 @@ class Sweep : public Command {
     sweep->add_option("--out", c_.options.out_dir, "output folder (default renders/sweeps/<name>); finished runs there are not redone");
     sweep->add_option("--timeout", c_.options.timeout_s, "s per run (default: the file's timeout, else 900)");
     sweep->add_flag("--record", c_.options.record, "footage for every run");
+    sweep->add_option("--labels", c_.options.labels, std::string("what --record writes (implies it): ") + scenarios::RecordLabels::names());
     sweep->add_flag("--quiet", c_.options.quiet, "no progress lines");
     sweep->add_flag("--list,--dry-run", c_.list, "print the expansion (validated) and run nothing");
     sweep->add_flag("--check", c_.check, "exit status 1 when a run did not pass");
@@ -30,6 +32,14 @@ class Sweep : public Command {
 
   int run() override {
     c_.slurm_options.submit = !no_submit_;
+    if (!c_.options.labels.empty()) {
+      try {
+        scenarios::RecordLabels::parse(c_.options.labels);  // a bad list is an error before any run
+      } catch (const std::invalid_argument& e) {
+        throw std::runtime_error("--labels " + c_.options.labels + ": " + e.what());
+      }
+      c_.options.record = true;
+    }
     if (!c_.shard.empty()) c_.options.shard = scenarios::parse_shard(c_.shard);
     const scenarios::Sweep sw = scenarios::load_sweep(c_.file);
     if (c_.list) return list(sw);

@@ -12,6 +12,7 @@
 #include "core/task.hpp"
 #include "output/footage_labels.hpp"
 #include "twinrig/devices/fakenect.hpp"
+#include "twinrig/perception/file_writer.hpp"
 #include "twinrig/perception/image_io.hpp"
 #include "twinrig/perception/tum_dataset.hpp"
 #include "twinrig/sim/simulated_camera.hpp"
@@ -92,31 +93,52 @@ Report run_scenario(Scenario sc, const RunOptions& opt) {
   fs::create_directories(opt.out_dir, ec);
   if (ec) throw std::runtime_error(opt.out_dir.string() + ": cannot create run folder: " + ec.message());
 
+  // The recording's files are encoded and written off this thread, in the order given.
+  std::unique_ptr<perception::FileWriter> writer;
   std::unique_ptr<perception::TumRecorder> recorder;
   std::unique_ptr<FootageLabels> labels;
   std::unique_ptr<devices::FakenectRecorder> fakenect;
-  const auto close_footage = [&] {
-    if (recorder) recorder->close();
-    if (labels) labels->close();
-    if (fakenect) fakenect->close();
+  // Each recorder closes (what was written stays readable) even when one before it throws; the first
+  // error is thrown, and a shared writer's failure only once.
+  const auto close_footage = [&](const std::string& error_so_far) {
+    std::string first;
+    const auto close = [&](auto& footage) {
+      if (!footage) return;
+      try {
+        footage->close();
+      } catch (const std::exception& e) {
+        if (first.empty() && e.what() != error_so_far) first = e.what();
+      }
+    };
+    close(recorder);
+    close(labels);
+    close(fakenect);
+    if (!first.empty()) throw std::runtime_error(first);
   };
   double render_s = 0, score_s = 0;
   long long steps = 0;
   try {
     if (!setup_error.empty()) throw std::runtime_error(setup_error);
     task->set_output(opt.out_dir, opt.record);
+    if (opt.record && camera) writer = std::make_unique<perception::FileWriter>();
+    const RecordLabels& sets = opt.labels;
     if (opt.record && camera && opt.footage != FootageFormat::kFakenect) {
-      recorder = std::make_unique<perception::TumRecorder>(opt.out_dir, sc.camera.intrinsics, sc.camera.depth_format,
-                                                           sc.camera.rate_hz);
-      report.outputs["footage"] = ".";
-      report.outputs["preview_video"] = "preview.avi";
-      labels = std::make_unique<FootageLabels>(opt.out_dir, *world, sc.camera.camera, sc.camera.rate_hz);
-      report.outputs["labels"] = "labels.jsonl";
-      report.outputs["ground_truth_trajectory"] = "groundtruth.txt";
-      report.outputs["instance_masks"] = "mask/";
-      report.outputs["mask_preview_video"] = "mask_preview.avi";
-      report.outputs["coco_instances"] = "coco_instances.json";
-      report.outputs["bop_dataset"] = "bop/";
+      if (sets.tum) {
+        recorder = std::make_unique<perception::TumRecorder>(opt.out_dir, sc.camera.intrinsics, sc.camera.depth_format,
+                                                             sc.camera.rate_hz, sets.previews, writer.get());
+        report.outputs["footage"] = ".";
+        if (sets.previews) report.outputs["preview_video"] = "preview.avi";
+      }
+      if (sets.ground_truth()) {
+        labels = std::make_unique<FootageLabels>(opt.out_dir, *world, sc.camera.camera, sc.camera.rate_hz, writer.get(), sets);
+        report.outputs["labels"] = "labels.jsonl";
+        report.outputs["ground_truth_trajectory"] = "groundtruth.txt";
+        if (sets.masks) report.outputs["instance_masks"] = "mask/";
+        if (sets.full_masks) report.outputs["full_masks"] = "mask_full/";
+        if (sets.previews) report.outputs["mask_preview_video"] = "mask_preview.avi";
+        if (sets.coco) report.outputs["coco_instances"] = "coco_instances.json";
+        if (sets.bop) report.outputs["bop_dataset"] = "bop/";
+      }
     }
     if (opt.record && camera && opt.footage != FootageFormat::kTum) {
       if (const std::string why = fakenect_unsupported(sc); !why.empty()) throw std::runtime_error("--record-format fakenect: " + why);
@@ -165,11 +187,11 @@ Report run_scenario(Scenario sc, const RunOptions& opt) {
       report.metrics["frames.captured"] = static_cast<double>(camera->frames_captured());
       report.metrics["frames.dropped"] = static_cast<double>(camera->frames_dropped());
     }
-    close_footage();
+    close_footage("");
   } catch (const std::exception& e) {
     report.error = e.what();
     try {
-      close_footage();
+      close_footage(report.error);
     } catch (const std::exception& e2) {
       report.error += std::string("; also: ") + e2.what();
     }

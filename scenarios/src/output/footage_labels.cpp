@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -9,7 +10,9 @@
 
 #include "instance_mesh.hpp"
 #include "twinrig/perception/atomic_file.hpp"
+#include "twinrig/perception/file_writer.hpp"
 #include "twinrig/perception/image_io.hpp"
+#include "twinrig/perception/mask_png.hpp"
 #include "twinrig/perception/random.hpp"
 #include "twinrig/perception/tum_dataset.hpp"
 #include "twinrig/sim/card_layout.hpp"
@@ -136,10 +139,14 @@ ModelInfo model_info(const mjModel& m, const Instances::Entry& e) {
   return info;
 }
 
-FootageLabels::FootageLabels(fs::path folder, const sim::MujocoWorld& world, const std::string& camera_name, double rate_hz)
-    : folder_(std::move(folder)), instances_(*world.model()), cards_(sim::model_card_labels(world)), rate_hz_(rate_hz) {
+FootageLabels::FootageLabels(fs::path folder, const sim::MujocoWorld& world, const std::string& camera_name, double rate_hz,
+                             perception::FileWriter* writer, const RecordLabels& sets)
+    : folder_(std::move(folder)), sets_(sets), instances_(*world.model()), cards_(sim::model_card_labels(world)), rate_hz_(rate_hz),
+      own_writer_(writer ? nullptr : std::make_unique<perception::FileWriter>(false)),
+      writer_(writer ? writer : own_writer_.get()) {
   std::error_code ec;
-  for (const char* dir : {"mask", "mask_full"}) {
+  for (const auto& [dir, chosen] : {std::pair{"mask", sets_.masks}, std::pair{"mask_full", sets_.full_masks}}) {
+    if (!chosen) continue;
     fs::create_directories(folder_ / dir, ec);
     if (ec) throw std::runtime_error((folder_ / dir).string() + ": cannot create: " + ec.message());
   }
@@ -156,25 +163,29 @@ FootageLabels::FootageLabels(fs::path folder, const sim::MujocoWorld& world, con
   labels_.open(folder_ / "labels.jsonl", std::ios::trunc);
   trajectory_.open(folder_ / "groundtruth.txt", std::ios::trunc);
   if (!labels_ || !trajectory_) throw std::runtime_error(folder_.string() + ": cannot write labels.jsonl / groundtruth.txt");
-  bop_models_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::object());
-  const fs::path models = folder_ / "bop" / "models";
-  fs::create_directories(models, ec);
-  if (ec) throw std::runtime_error(models.string() + ": cannot create: " + ec.message());
-  for (const auto& e : instances_.entries) {
-    if (e.skinned) continue;
-    const ModelInfo i = model_info(*world.model(), e);
-    (*bop_models_)[std::to_string(e.id)] = {{"diameter", i.diameter}, {"min_x", i.min[0]}, {"min_y", i.min[1]}, {"min_z", i.min[2]},
-                                            {"size_x", i.size[0]},    {"size_y", i.size[1]}, {"size_z", i.size[2]}};
-    // Its surface for BOP's pose-error metrics (none for an infinite plane).
-    const TriangleMesh mesh = instance_mesh(*world.model(), e);
-    if (!mesh.faces.empty()) perception::atomic_write_file(models / bop_model_file(e.id), ply_bytes(mesh));
+  if (sets_.bop) {
+    bop_models_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::object());
+    const fs::path models = folder_ / "bop" / "models";
+    fs::create_directories(models, ec);
+    if (ec) throw std::runtime_error(models.string() + ": cannot create: " + ec.message());
+    for (const auto& e : instances_.entries) {
+      if (e.skinned) continue;
+      const ModelInfo i = model_info(*world.model(), e);
+      (*bop_models_)[std::to_string(e.id)] = {{"diameter", i.diameter}, {"min_x", i.min[0]}, {"min_y", i.min[1]}, {"min_z", i.min[2]},
+                                              {"size_x", i.size[0]},    {"size_y", i.size[1]}, {"size_z", i.size[2]}};
+      // Its surface for BOP's pose-error metrics (none for an infinite plane).
+      const TriangleMesh mesh = instance_mesh(*world.model(), e);
+      if (!mesh.faces.empty()) perception::atomic_write_file(models / bop_model_file(e.id), ply_bytes(mesh));
+    }
+    bop_camera_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::object());
+    bop_gt_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::object());
+    bop_gt_info_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::object());
   }
-  bop_camera_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::object());
-  bop_gt_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::object());
-  bop_gt_info_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json::object());
-  coco_images_.open(folder_ / "coco_images.partial.jsonl", std::ios::trunc);
-  coco_annotations_.open(folder_ / "coco_annotations.partial.jsonl", std::ios::trunc);
-  if (!coco_images_ || !coco_annotations_) throw std::runtime_error(folder_.string() + ": cannot write the COCO scratch files");
+  if (sets_.coco) {
+    coco_images_.open(folder_ / "coco_images.partial.jsonl", std::ios::trunc);
+    coco_annotations_.open(folder_ / "coco_annotations.partial.jsonl", std::ios::trunc);
+    if (!coco_images_ || !coco_annotations_) throw std::runtime_error(folder_.string() + ": cannot write the COCO scratch files");
+  }
   trajectory_ << "# ground truth trajectory of the colour camera (twinrig)\n"
               << "# timestamp tx ty tz qx qy qz qw\n";
 }
@@ -189,11 +200,35 @@ FootageLabels::~FootageLabels() {
 void FootageLabels::write(const perception::RgbdFrame& frame, const sim::MujocoWorld& world, sim::SimulatedRgbdCamera& camera,
                           const nlohmann::ordered_json& task) {
   const std::string t = perception::tum_stamp(frame.timestamp);
-  const perception::DepthImage depth = perception::metric_depth(frame);
-  write({frame.colour, camera.last_truth(), frame.intrinsics, frame.index, frame.timestamp, t, "rgb/" + t + ".png",
-         "depth/" + t + ".png", &depth},
+  perception::DepthImage raw_in_metres;
+  if (frame.depth_format != perception::DepthFormat::kMetres) raw_in_metres = perception::metric_depth(frame);
+  write({frame.colour, camera.last_truth(), frame.intrinsics, frame.index, frame.timestamp, t, sets_.tum ? "rgb/" + t + ".png" : "",
+         sets_.tum ? "depth/" + t + ".png" : "", frame.depth_format == perception::DepthFormat::kMetres ? &frame.depth_m : &raw_in_metres},
         world, camera.renderer(), task);
 }
+
+namespace {
+
+// Pixel count and box of an instance's mask.
+struct Extent {
+  long long pixels = 0;
+  int u0 = 1 << 30, v0 = 1 << 30, u1 = -1, v1 = -1;
+  void add(int u, int v) { add_span(u, u + 1, v); }
+  void add_span(int begin, int end, int v) {  // [begin, end) of row v
+    pixels += end - begin;
+    u0 = std::min(u0, begin), v0 = std::min(v0, v), u1 = std::max(u1, end - 1), v1 = std::max(v1, v);
+  }
+  nlohmann::ordered_json box() const { return {u0, v0, u1 - u0 + 1, v1 - v0 + 1}; }
+};
+
+void link_or_copy(const fs::path& from, const fs::path& to) {
+  std::error_code ec;
+  fs::remove(to, ec);
+  fs::create_hard_link(from, to, ec);
+  if (ec) fs::copy_file(from, to, fs::copy_options::overwrite_existing);  // another file system: a copy
+}
+
+}  // namespace
 
 void FootageLabels::write(const LabelledFrame& frame, const sim::MujocoWorld& world, sim::RgbdRenderer& renderer,
                           const nlohmann::ordered_json& task) {
@@ -206,70 +241,114 @@ void FootageLabels::write(const LabelledFrame& frame, const sim::MujocoWorld& wo
   const mjData& d = *world.data();
   const std::string& t = frame.stem;
 
-  // Instance mask and per-instance pixel count and box.
-  struct Seen {
-    long long pixels = 0;
-    int u0 = 1 << 30, v0 = 1 << 30, u1 = -1, v1 = -1;
+  // What needs the world is worked out here; the files are the writer's (Files below).
+  struct Files {
+    perception::Image<std::uint16_t> mask;
+    std::vector<int> full;                                   // the instances with a full mask
+    std::vector<perception::MaskSpans> full_mask, visible;   // theirs
+    std::vector<std::string> bop_gt_names;                   // of `full`'s instances with a BOP GT ("": none)
+    perception::ColourImage colour;                          // for the preview
+    std::string rgb, depth;                                  // footage files to link into bop/ ("": none)
+    std::string im_id;
+    std::string trajectory, labels, coco_image;
+    std::vector<std::string> coco_annotations;
+    nlohmann::ordered_json bop_camera, bop_gt, bop_info;
   };
-  std::vector<Seen> seen(m.nbody + m.ngeom);
-  perception::Image<std::uint16_t> mask(w, h);
-  for (int v = 0; v < h; ++v)
-    for (int u = 0; u < w; ++u) {
-      const int g = truth.geom_id.at(u, v);
+  auto files = std::make_shared<Files>();
+  Files& f = *files;
+
+  // Instance mask and per-instance pixel count and box; BOP's valid (depth) pixels of each.
+  std::vector<Extent> seen(m.nbody + m.ngeom);
+  std::vector<long long> valid(seen.size(), 0);
+  f.mask = perception::Image<std::uint16_t>(w, h);
+  for (int v = 0; v < h; ++v) {
+    const int* geom = &truth.geom_id.at(0, v);
+    std::uint16_t* mask = &f.mask.at(0, v);
+    for (int u = 0; u < w;) {  // a run of one geom at a time
+      const int g = geom[u];
+      const int begin = u;
+      while (u < w && geom[u] == g) ++u;
       if (g < 0 || g >= m.ngeom) continue;
       const int id = instances_.of_geom[g];
-      mask.at(u, v) = static_cast<std::uint16_t>(id);
-      Seen& s = seen[id];
-      ++s.pixels;
-      s.u0 = std::min(s.u0, u), s.v0 = std::min(s.v0, v), s.u1 = std::max(s.u1, u), s.v1 = std::max(s.v1, v);
-    }
-  perception::write_u16_png(folder_ / "mask" / (t + ".png"), mask);
-
-  // Full masks: each visible instance drawn alone (not for skin bones, seen only through their skin).
-  std::vector<Seen> full(seen.size());
-  perception::Image<std::uint8_t> covered;
-  for (const auto& e : instances_.entries) {
-    if (seen[e.id].pixels == 0 || e.skinned) continue;
-    renderer.render_geoms_alone(e.geoms, covered);
-    Seen& s = full[e.id];
-    for (int v = 0; v < h; ++v)
-      for (int u = 0; u < w; ++u) {
-        std::uint8_t& c = covered.at(u, v);
-        if (!c) continue;
-        c = 255;
-        ++s.pixels;
-        s.u0 = std::min(s.u0, u), s.v0 = std::min(s.v0, v), s.u1 = std::max(s.u1, u), s.v1 = std::max(s.v1, v);
+      std::fill(mask + begin, mask + u, static_cast<std::uint16_t>(id));
+      seen[id].add_span(begin, u, v);
+      if (frame.depth_m) {
+        const float* z = &frame.depth_m->at(0, v);
+        valid[id] += std::count_if(z + begin, z + u, [](float d) { return d > 0; });
       }
-    perception::write_grey_png(folder_ / "mask_full" / (t + "_" + std::to_string(e.id) + ".png"), covered);
+    }
   }
+
+  // Full masks of the visible instances (not of skin bones, seen only through their skin), a
+  // coverage pass per kCoverageGroups of them, as spans; their visible masks' spans from the mask.
+  std::vector<Extent> full(seen.size());
+  std::vector<int> index_of(seen.size(), -1);
+  std::vector<std::vector<int>> groups;
+  for (const auto& e : instances_.entries) {
+    if (seen[e.id].pixels == 0 || e.skinned || !(sets_.full_masks || sets_.bop)) continue;
+    index_of[e.id] = static_cast<int>(f.full.size());
+    f.full.push_back(e.id);
+    groups.push_back(e.geoms);
+  }
+  f.full_mask.assign(f.full.size(), perception::MaskSpans(w, h));
+  f.visible.assign(f.full.size(), perception::MaskSpans(w, h));
+  constexpr int kPass = sim::RgbdRenderer::kCoverageGroups;
+  perception::Image<std::uint32_t> covered;
+  for (std::size_t first = 0; first < f.full.size(); first += kPass) {
+    const std::size_t n = std::min<std::size_t>(kPass, groups.size() - first);
+    renderer.render_coverage({groups.begin() + first, groups.begin() + first + n}, covered);
+    std::vector<int> open(n, 0);
+    for (int v = 0; v < h; ++v) {
+      for (std::size_t k = 0; k < n; ++k) f.full_mask[first + k].start_row();
+      std::uint32_t previous = 0;
+      const std::uint32_t* row = &covered.at(0, v);
+      for (int u = 0; u <= w; ++u) {
+        const std::uint32_t bits = u < w ? row[u] : 0;
+        for (std::uint32_t changed = bits ^ previous; changed != 0; changed &= changed - 1) {
+          const int k = std::countr_zero(changed);
+          if (bits >> k & 1u) open[k] = u;
+          else f.full_mask[first + k].add(open[k], u);
+        }
+        previous = bits;
+      }
+    }
+  }
+  for (std::size_t i = 0; i < f.full.size(); ++i) {
+    perception::MaskSpans& m = f.full_mask[i];
+    m.finish();
+    Extent& fe = full[f.full[i]];
+    for (int v = 0; v < h; ++v)
+      for (std::uint32_t j = m.row_begin[v]; j < m.row_begin[v + 1]; ++j) fe.add_span(m.spans[j].begin, m.spans[j].end, v);
+  }
+  for (int v = 0; v < h; ++v) {
+    for (auto& m : f.visible) m.start_row();
+    int previous = 0, open = 0;
+    for (int u = 0; u <= w; ++u) {
+      const int id = u < w ? f.mask.at(u, v) : 0;
+      if (id == previous) continue;
+      if (previous != 0 && index_of[previous] >= 0) f.visible[index_of[previous]].add(open, u);
+      open = u, previous = id;
+    }
+  }
+  for (auto& m : f.visible) m.finish();
 
   // Camera pose in the world, and each visible instance's pose in the camera frame.
   double r[9], p[3];
   renderer.camera_pose(r, p);
   double q[4];
   matrix_to_quaternion(r, q);
-  trajectory_ << perception::tum_stamp(frame.timestamp);
-  for (double x : p) trajectory_ << ' ' << fixed(x, 9);
-  for (double x : q) trajectory_ << ' ' << fixed(x, 9);
-  trajectory_ << '\n' << std::flush;
+  f.trajectory = perception::tum_stamp(frame.timestamp);
+  for (double x : p) f.trajectory += ' ' + fixed(x, 9);
+  for (double x : q) f.trajectory += ' ' + fixed(x, 9);
 
   // BOP (frames with colour and depth files): image IMID = its order; a GT per visible instance with a full mask.
-  const bool bop = frame.depth_m && !frame.rgb.empty() && !frame.depth.empty();
-  const int image = bop_images_;
+  const bool bop = sets_.bop && frame.depth_m && !frame.rgb.empty() && !frame.depth.empty();
   char im_id[16];
-  std::snprintf(im_id, sizeof im_id, "%06d", image);
-  const fs::path scene = folder_ / "bop" / "train" / "000000";
-  nlohmann::ordered_json bop_gt = nlohmann::ordered_json::array(), bop_info = nlohmann::ordered_json::array();
-  const auto link_or_copy = [](const fs::path& from, const fs::path& to) {
-    std::error_code ec;
-    fs::remove(to, ec);
-    fs::create_hard_link(from, to, ec);
-    if (ec) fs::copy_file(from, to, fs::copy_options::overwrite_existing);  // another file system: a copy
-  };
+  std::snprintf(im_id, sizeof im_id, "%06d", bop_images_);
+  f.im_id = im_id;
+  f.bop_gt = nlohmann::ordered_json::array(), f.bop_info = nlohmann::ordered_json::array();
   if (bop) {
-    for (const char* dir : {"rgb", "depth", "mask", "mask_visib"}) fs::create_directories(scene / dir);
-    link_or_copy(folder_ / frame.rgb, scene / "rgb" / (std::string(im_id) + ".png"));
-    link_or_copy(folder_ / frame.depth, scene / "depth" / (std::string(im_id) + ".png"));
+    f.rgb = frame.rgb, f.depth = frame.depth;
     const auto& k = frame.intrinsics;
     if (!bop_dataset_camera_)
       bop_dataset_camera_ = std::make_unique<nlohmann::ordered_json>(nlohmann::ordered_json{
@@ -280,15 +359,17 @@ void FootageLabels::write(const LabelledFrame& frame, const sim::MujocoWorld& wo
       t_w2c[i] = 0;
       for (int j = 0; j < 3; ++j) r_w2c[3 * i + j] = r[3 * j + i], t_w2c[i] -= r[3 * j + i] * p[j];
     }
-    (*bop_camera_)[std::to_string(image)] = {{"cam_K", {k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0}},
-                                             {"depth_scale", 1000.0 / perception::kTumDepthScale},
-                                             {"cam_R_w2c", std::vector<double>(r_w2c, r_w2c + 9)},
-                                             {"cam_t_w2c", {1e3 * t_w2c[0], 1e3 * t_w2c[1], 1e3 * t_w2c[2]}}};
+    f.bop_camera = {{"cam_K", {k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0}},
+                    {"depth_scale", 1000.0 / perception::kTumDepthScale},
+                    {"cam_R_w2c", std::vector<double>(r_w2c, r_w2c + 9)},
+                    {"cam_t_w2c", {1e3 * t_w2c[0], 1e3 * t_w2c[1], 1e3 * t_w2c[2]}}};
+    ++bop_images_;
   }
+  f.bop_gt_names.assign(f.full.size(), "");
 
   nlohmann::ordered_json objects = nlohmann::ordered_json::array();
   for (const auto& e : instances_.entries) {
-    const Seen& s = seen[e.id];
+    const Extent& s = seen[e.id];
     if (s.pixels == 0) continue;
     const double* xpos = e.world_geom ? d.geom_xpos + 3 * e.object : d.xpos + 3 * e.object;
     double xmat[9];
@@ -309,52 +390,39 @@ void FootageLabels::write(const LabelledFrame& frame, const sim::MujocoWorld& wo
     }
     double q_cam[4];
     matrix_to_quaternion(r_cam, q_cam);
-    nlohmann::ordered_json o = {{"id", e.id},
-                                {"name", e.name},
-                                {"pixels", s.pixels},
-                                {"bbox", {s.u0, s.v0, s.u1 - s.u0 + 1, s.v1 - s.v0 + 1}}};
-    if (const Seen& f = full[e.id]; f.pixels > 0) {
-      o["pixels_full"] = f.pixels;
-      o["bbox_full"] = {f.u0, f.v0, f.u1 - f.u0 + 1, f.v1 - f.v0 + 1};
-      o["visible_fraction"] = static_cast<double>(s.pixels) / static_cast<double>(f.pixels);
-      o["mask_full"] = "mask_full/" + t + "_" + std::to_string(e.id) + ".png";
+    nlohmann::ordered_json o = {{"id", e.id}, {"name", e.name}, {"pixels", s.pixels}, {"bbox", s.box()}};
+    const Extent& fe = full[e.id];
+    if (fe.pixels > 0) {
+      o["pixels_full"] = fe.pixels;
+      o["bbox_full"] = fe.box();
+      o["visible_fraction"] = static_cast<double>(s.pixels) / static_cast<double>(fe.pixels);
+      if (sets_.full_masks) o["mask_full"] = "mask_full/" + t + "_" + std::to_string(e.id) + ".png";
     }
     o["t_cam"] = {t_cam[0], t_cam[1], t_cam[2]};
     o["q_cam"] = {q_cam[0], q_cam[1], q_cam[2], q_cam[3]};
     objects.push_back(std::move(o));
 
-    if (bop && full[e.id].pixels > 0) {
+    if (bop && fe.pixels > 0) {
       char gt_name[48];
-      std::snprintf(gt_name, sizeof gt_name, "%s_%06d.png", im_id, static_cast<int>(bop_gt.size()));
-      link_or_copy(folder_ / "mask_full" / (t + "_" + std::to_string(e.id) + ".png"), scene / "mask" / gt_name);
-      perception::Image<std::uint8_t> visib(w, h);
-      long long valid = 0;
-      for (std::size_t i = 0; i < visib.data.size(); ++i)
-        if (mask.data[i] == e.id) visib.data[i] = 255, valid += frame.depth_m->data[i] > 0;
-      perception::write_grey_png(scene / "mask_visib" / gt_name, visib);
-      const Seen& f = full[e.id];
-      bop_gt.push_back({{"cam_R_m2c", std::vector<double>(r_cam, r_cam + 9)},
-                        {"cam_t_m2c", {1e3 * t_cam[0], 1e3 * t_cam[1], 1e3 * t_cam[2]}},
-                        {"obj_id", e.id}});
-      bop_info.push_back({{"bbox_obj", {f.u0, f.v0, f.u1 - f.u0 + 1, f.v1 - f.v0 + 1}},
-                          {"bbox_visib", {s.u0, s.v0, s.u1 - s.u0 + 1, s.v1 - s.v0 + 1}},
-                          {"px_count_all", f.pixels},
-                          {"px_count_valid", valid},
-                          {"px_count_visib", s.pixels},
-                          {"visib_fract", static_cast<double>(s.pixels) / static_cast<double>(f.pixels)}});
+      std::snprintf(gt_name, sizeof gt_name, "%s_%06d.png", im_id, static_cast<int>(f.bop_gt.size()));
+      f.bop_gt_names[std::find(f.full.begin(), f.full.end(), e.id) - f.full.begin()] = gt_name;
+      f.bop_gt.push_back({{"cam_R_m2c", std::vector<double>(r_cam, r_cam + 9)},
+                          {"cam_t_m2c", {1e3 * t_cam[0], 1e3 * t_cam[1], 1e3 * t_cam[2]}},
+                          {"obj_id", e.id}});
+      f.bop_info.push_back({{"bbox_obj", fe.box()},
+                            {"bbox_visib", s.box()},
+                            {"px_count_all", fe.pixels},
+                            {"px_count_valid", valid[e.id]},
+                            {"px_count_visib", s.pixels},
+                            {"visib_fract", static_cast<double>(s.pixels) / static_cast<double>(fe.pixels)}});
     }
-  }
-  if (bop) {
-    (*bop_gt_)[std::to_string(image)] = std::move(bop_gt);
-    (*bop_gt_info_)[std::to_string(image)] = std::move(bop_info);
-    ++bop_images_;
   }
   nlohmann::ordered_json line;
   line["index"] = frame.index;
   line["timestamp"] = frame.timestamp;
   if (!frame.rgb.empty()) line["rgb"] = frame.rgb;
   if (!frame.depth.empty()) line["depth"] = frame.depth;
-  line["mask"] = "mask/" + t + ".png";
+  if (sets_.masks) line["mask"] = "mask/" + t + ".png";
   line["camera"] = {{"t", {p[0], p[1], p[2]}}, {"q", {q[0], q[1], q[2], q[3]}}};
   line["objects"] = objects;
 
@@ -369,59 +437,123 @@ void FootageLabels::write(const LabelledFrame& frame, const sim::MujocoWorld& wo
     };
     nlohmann::ordered_json cards = nlohmann::ordered_json::array();
     for (const std::string& label : cards_) {
-      const sim::CardFaceTruth truth = sim::card_face_truth(world, label);
+      const sim::CardFaceTruth card = sim::card_face_truth(world, label);
       const int body = mj_name2id(&m, mjOBJ_BODY, ("card_" + label).c_str());
       nlohmann::ordered_json corners = nlohmann::ordered_json::array();
-      for (const auto& c : truth.corners) corners.push_back(project(c));
+      for (const auto& c : card.corners) corners.push_back(project(c));
       cards.push_back({{"label", label},
                        {"id", body},
                        {"visible_pixels", body > 0 ? seen[body].pixels : 0},
-                       {"centre_px", project(truth.centre)},
+                       {"centre_px", project(card.centre)},
                        {"corners_px", corners}});
     }
     line["cards"] = cards;
   }
   if (!task.empty()) line["task"] = task;
+  f.labels = line.dump();
 
   // COCO: the frame's image and an annotation per visible instance, the mask as uncompressed RLE.
-  const long long image_id = ++coco_image_count_;
-  coco_images_ << nlohmann::ordered_json{{"id", image_id}, {"file_name", frame.rgb}, {"width", w}, {"height", h},
-                           {"frame_index", frame.index}, {"timestamp", frame.timestamp}}.dump() << '\n';
-  const auto rle = coco_rle(mask, seen.size());
+  const long long image_id = sets_.coco ? ++coco_image_count_ : 0;
+  f.coco_image = nlohmann::ordered_json{{"id", image_id}, {"file_name", frame.rgb}, {"width", w}, {"height", h},
+                                        {"frame_index", frame.index}, {"timestamp", frame.timestamp}}.dump();
+  const auto rle = sets_.coco ? coco_rle(f.mask, seen.size()) : std::vector<std::vector<std::uint32_t>>();
   for (const auto& e : instances_.entries) {
-    const Seen& s = seen[e.id];
-    if (s.pixels == 0) continue;
-    coco_annotations_ << nlohmann::ordered_json{{"id", ++coco_annotation_count_},
-                                  {"image_id", image_id},
-                                  {"category_id", e.id},
-                                  {"segmentation", {{"size", {h, w}}, {"counts", rle[e.id]}}},
-                                  {"area", s.pixels},
-                                  {"bbox", {s.u0, s.v0, s.u1 - s.u0 + 1, s.v1 - s.v0 + 1}},
-                                  {"iscrowd", 0}}.dump() << '\n';
+    const Extent& s = seen[e.id];
+    if (s.pixels == 0 || !sets_.coco) continue;
+    f.coco_annotations.push_back(nlohmann::ordered_json{{"id", ++coco_annotation_count_},
+                                                        {"image_id", image_id},
+                                                        {"category_id", e.id},
+                                                        {"segmentation", {{"size", {h, w}}, {"counts", rle[e.id]}}},
+                                                        {"area", s.pixels},
+                                                        {"bbox", s.box()},
+                                                        {"iscrowd", 0}}
+                                     .dump());
   }
-  labels_ << line.dump() << '\n' << std::flush;
-  if (!labels_ || !trajectory_ || !coco_images_ || !coco_annotations_)
-    throw std::runtime_error(folder_.string() + ": cannot append to labels.jsonl / groundtruth.txt / the COCO scratch files");
+  f.colour = frame.colour;
 
-  // Preview: the colour frame beside the colourised mask.
-  if (!preview_) preview_ = std::make_unique<perception::MjpegAviWriter>(folder_ / "mask_preview.partial.avi", 2 * w, h, rate_hz_ > 0 ? rate_hz_ : 30.0);
-  perception::ColourImage side(2 * w, h, 3);
-  for (int v = 0; v < h; ++v) {
-    std::copy_n(&frame.colour.at(0, v), 3 * w, &side.at(0, v));
-    for (int u = 0; u < w; ++u) instance_colour(mask.at(u, v), &side.at(w + u, v));
-  }
-  preview_->add_frame(side.data.data());
-  if (preview_->frames() == 1) perception::write_colour_png(folder_ / "snapshot_mask.png", side);
+  std::size_t bytes = f.mask.data.size() * 2 + f.colour.data.size() + f.labels.size();
+  for (const auto& m : f.full_mask) bytes += m.spans.size() * sizeof(perception::MaskSpans::Span) + m.row_begin.size() * 4;
+  for (const auto& m : f.visible) bytes += m.spans.size() * sizeof(perception::MaskSpans::Span) + m.row_begin.size() * 4;
+  writer_->give(
+      [this, files, t, bop] {
+        const Files& f = *files;
+        const int w = f.mask.width, h = f.mask.height;
+        if (sets_.masks) perception::write_u16_png(folder_ / "mask" / (t + ".png"), f.mask);
+        const fs::path scene = folder_ / "bop" / "train" / "000000";
+        if (bop) {
+          for (const char* dir : {"rgb", "depth", "mask", "mask_visib"}) fs::create_directories(scene / dir);
+          link_or_copy(folder_ / f.rgb, scene / "rgb" / (f.im_id + ".png"));
+          link_or_copy(folder_ / f.depth, scene / "depth" / (f.im_id + ".png"));
+        }
+        for (std::size_t i = 0; i < f.full.size(); ++i) {
+          const fs::path full_file = folder_ / "mask_full" / (t + "_" + std::to_string(f.full[i]) + ".png");
+          if (sets_.full_masks) perception::atomic_write_file(full_file, perception::encode_mask_png(f.full_mask[i]));
+          if (f.bop_gt_names[i].empty()) continue;
+          if (sets_.full_masks)
+            link_or_copy(full_file, scene / "mask" / f.bop_gt_names[i]);
+          else
+            perception::atomic_write_file(scene / "mask" / f.bop_gt_names[i], perception::encode_mask_png(f.full_mask[i]));
+          perception::atomic_write_file(scene / "mask_visib" / f.bop_gt_names[i], perception::encode_mask_png(f.visible[i]));
+        }
+        if (bop) {
+          const std::string image = std::to_string(std::stoi(f.im_id));
+          (*bop_camera_)[image] = f.bop_camera;
+          (*bop_gt_)[image] = f.bop_gt;
+          (*bop_gt_info_)[image] = f.bop_info;
+          ++bop_images_written_;
+        }
+        trajectory_ << f.trajectory << '\n' << std::flush;
+        if (sets_.coco) {
+          coco_images_ << f.coco_image << '\n';
+          for (const std::string& a : f.coco_annotations) coco_annotations_ << a << '\n';
+        }
+        labels_ << f.labels << '\n' << std::flush;
+        if (!labels_ || !trajectory_ || (sets_.coco && (!coco_images_ || !coco_annotations_)))
+          throw std::runtime_error(folder_.string() + ": cannot append to labels.jsonl / groundtruth.txt / the COCO scratch files");
+
+        // Preview: the colour frame beside the colourised mask; its first frame as snapshot_mask.png.
+        if (!sets_.previews && snapshot_mask_written_) return;
+        perception::ColourImage side(2 * w, h, 3);
+        if (preview_colours_.empty()) {
+          preview_colours_.resize(3 * instances_.entry_of.size());
+          for (std::size_t id = 0; id < instances_.entry_of.size(); ++id) instance_colour(static_cast<int>(id), &preview_colours_[3 * id]);
+        }
+        for (int v = 0; v < h; ++v) {
+          std::copy_n(&f.colour.at(0, v), 3 * w, &side.at(0, v));
+          for (int u = 0; u < w; ++u) std::copy_n(&preview_colours_[3 * f.mask.at(u, v)], 3, &side.at(w + u, v));
+        }
+        if (!snapshot_mask_written_) perception::write_colour_png(folder_ / "snapshot_mask.png", side), snapshot_mask_written_ = true;
+        if (!sets_.previews) return;
+        if (!preview_)
+          preview_ = std::make_unique<perception::MjpegAviWriter>(folder_ / "mask_preview.partial.avi", 2 * w, h, rate_hz_ > 0 ? rate_hz_ : 30.0);
+        preview_->add_frame(side.data.data());
+      },
+      bytes);
 }
 
 void FootageLabels::close() {
   if (closed_) return;
   closed_ = true;
+  std::exception_ptr failure;
+  try {
+    writer_->drain();
+  } catch (...) {
+    failure = std::current_exception();
+  }
+  if (!failure) return finalise();
+  try {
+    finalise();  // what was written stays readable
+  } catch (const std::exception&) {  // the first error is the one to report
+  }
+  std::rethrow_exception(failure);
+}
+
+void FootageLabels::finalise() {
   labels_.close();
   trajectory_.close();
   coco_images_.close();
   coco_annotations_.close();
-  {
+  if (sets_.coco) {
     // {"info": ..., "images": [...], "annotations": [...], "categories": [...]}, streamed from the scratch files.
     const fs::path part = folder_ / "coco_instances.json.partial", done = folder_ / "coco_instances.json";
     std::ofstream out(part, std::ios::trunc);
@@ -448,7 +580,7 @@ void FootageLabels::close() {
     fs::remove(folder_ / "coco_images.partial.jsonl", ec);
     fs::remove(folder_ / "coco_annotations.partial.jsonl", ec);
   }
-  if (bop_images_ > 0) {
+  if (bop_images_written_ > 0) {
     const fs::path scene = folder_ / "bop" / "train" / "000000";
     perception::atomic_write_file(scene / "scene_camera.json", bop_camera_->dump(2) + "\n");
     perception::atomic_write_file(scene / "scene_gt.json", bop_gt_->dump(2) + "\n");

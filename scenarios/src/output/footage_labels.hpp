@@ -2,7 +2,8 @@
 // Ground truth beside recorded footage (docs/footage.md): per frame an instance mask of the colour
 // frame, each visible instance's full (amodal) mask, the camera's pose (TUM groundtruth.txt), one
 // labels.jsonl line with every visible instance's pixel counts, boxes and pose in the camera frame, and
-// COCO instances. Scorer side: it reads the simulator's truth.
+// COCO instances. Scorer side: it reads the simulator's truth. The world is read when a frame is given;
+// the files are written by a FileWriter, off the simulation's thread when it has one.
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -12,7 +13,12 @@
 
 #include "twinrig/perception/mjpeg_avi.hpp"
 #include "twinrig/perception/rgbd_frame.hpp"
+#include "twinrig/scenarios/record_labels.hpp"
 #include "twinrig/sim/simulated_camera.hpp"
+
+namespace twinrig::perception {
+class FileWriter;
+}
 
 namespace twinrig::scenarios {
 
@@ -59,26 +65,33 @@ struct LabelledFrame {
 
 class FootageLabels {
  public:
-  /// Labels of `camera_name`'s frames under `folder`. @throws std::runtime_error naming the folder
-  /// when it cannot be written.
-  FootageLabels(std::filesystem::path folder, const sim::MujocoWorld& world, const std::string& camera_name, double rate_hz);
+  /// Labels of `camera_name`'s frames under `folder`, their files written by `writer` (in this thread
+  /// when none is given). @throws std::runtime_error naming the folder when it cannot be written.
+  /// `sets`: what it writes (tum and previews' preview.avi are TumRecorder's); labels.jsonl,
+  /// groundtruth.txt and instances.json always.
+  FootageLabels(std::filesystem::path folder, const sim::MujocoWorld& world, const std::string& camera_name, double rate_hz,
+                perception::FileWriter* writer = nullptr, const RecordLabels& sets = {});
   ~FootageLabels();
   FootageLabels(const FootageLabels&) = delete;
   FootageLabels& operator=(const FootageLabels&) = delete;
 
   /// The labels of a frame in the world's current state, with the task's own (`task`, an object;
-  /// empty: none). `renderer` (the frame's) draws each visible instance alone for its full mask.
-  /// @throws std::runtime_error on a write failure or a truth without geom ids.
+  /// empty: none). `renderer` (the frame's) draws the visible instances' full masks.
+  /// @throws std::runtime_error on a truth without geom ids, or the writer's first error.
   void write(const LabelledFrame& frame, const sim::MujocoWorld& world, sim::RgbdRenderer& renderer,
              const nlohmann::ordered_json& task);
   /// A delivered frame of a simulated RGB-D camera (its last truth), named as the TUM layout names it.
   void write(const perception::RgbdFrame& frame, const sim::MujocoWorld& world, sim::SimulatedRgbdCamera& camera,
              const nlohmann::ordered_json& task);
-  /// Flushes the files, writes coco_instances.json and finalises the mask preview.
+  /// Waits for the writer, flushes the files, writes coco_instances.json and finalises the mask preview
+  /// (of the frames written, when the writer failed). @throws the writer's first error.
   void close();
 
  private:
+  void finalise();
+
   std::filesystem::path folder_;
+  RecordLabels sets_;
   Instances instances_;
   std::vector<std::string> cards_;  // the model's card labels (card_<label> bodies)
   // coco_instances.json's images and annotations, a JSON object per line, streamed to scratch files and
@@ -88,10 +101,15 @@ class FootageLabels {
   std::unique_ptr<nlohmann::ordered_json> bop_camera_, bop_gt_, bop_gt_info_;  // bop/: frames with depth only
   std::unique_ptr<nlohmann::ordered_json> bop_models_;          // models_info.json, from the model at construction
   std::unique_ptr<nlohmann::ordered_json> bop_dataset_camera_;  // camera.json, from the first frame
-  int bop_images_ = 0;
+  int bop_images_ = 0;          // given to the writer
+  int bop_images_written_ = 0;  // written by it
   std::ofstream labels_, trajectory_;
   std::unique_ptr<perception::MjpegAviWriter> preview_;
+  std::vector<std::uint8_t> preview_colours_;  // instance_colour() of each id
+  bool snapshot_mask_written_ = false;
   double rate_hz_;
+  std::unique_ptr<perception::FileWriter> own_writer_;
+  perception::FileWriter* writer_;
   bool closed_ = false;
 };
 

@@ -33,9 +33,15 @@ DecodedImage decode_image(const std::uint8_t* bytes, std::size_t size, const std
 /// Reads and decodes a file. @throws ImageFileError naming the path (missing, unreadable, corrupt).
 DecodedImage read_image_file(const std::filesystem::path& path);
 
+/// PNG's row filters: `adaptive` tries all five on each row (libpng's default, smallest for photos,
+/// slowest); `none` suits noisy depth and 0 / 255 masks, `up` rendered colour and 16-bit label images
+/// (docs/benchmarks.md, "What each label costs").
+enum class PngFilter { adaptive, none, up };
+
 /// PNG bytes of 8- or 16-bit samples (1-4 channels, grey / grey+alpha / RGB / RGBA order), rows
 /// `stride` samples apart (0 = width * channels). Fast deflate (level 1, run-length strategy).
-std::vector<std::uint8_t> encode_png(const void* samples, int width, int height, int channels, int bits, std::size_t stride = 0);
+std::vector<std::uint8_t> encode_png(const void* samples, int width, int height, int channels, int bits, std::size_t stride = 0,
+                                     PngFilter filter = PngFilter::adaptive);
 /// Baseline JPEG bytes of 8-bit RGB (3 channels) or grey (1), quality 1..100, 4:2:0 chroma subsampling
 /// for colour: libjpeg's defaults, as a UVC camera's MJPEG and OpenCV's imencode write them.
 std::vector<std::uint8_t> encode_jpeg(const std::uint8_t* samples, int width, int height, int channels, int quality,

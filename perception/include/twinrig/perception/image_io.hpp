@@ -1,11 +1,19 @@
 #pragma once
 // PNG files of frame images, written atomically. No OpenCV in this header.
+#include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "twinrig/perception/image.hpp"
 
 namespace twinrig::perception {
+
+/// The PNG bytes the writers below write, each with the row filter that is fast for its content.
+std::vector<std::uint8_t> colour_png(const ColourImage& rgb);
+std::vector<std::uint8_t> depth_png(const DepthImage& depth);
+std::vector<std::uint8_t> u16_png(const Image<std::uint16_t>& values);
+std::vector<std::uint8_t> grey_png(const Image<std::uint8_t>& values);
 
 /// 8-bit RGB image as PNG. @throws std::runtime_error naming the path.
 void write_colour_png(const std::filesystem::path& path, const ColourImage& rgb);

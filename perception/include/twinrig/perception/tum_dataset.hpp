@@ -16,25 +16,30 @@
 
 namespace twinrig::perception {
 
+class FileWriter;
+
 /// TUM depth PNG scale: a 16-bit value of 5000 is one metre.
 inline constexpr double kTumDepthScale = 5000.0;
 
 /// Writes frames in the TUM layout under `folder`, plus a preview video (colour beside colour-mapped
 /// depth). Every file is written atomically; index files are rewritten once a second of footage and
 /// on close(), so a killed run leaves complete frames and indexes that name only complete files.
+/// Frames are encoded and written by `writer` (file_writer.hpp) when one is given, in this thread when not.
 class TumRecorder {
  public:
   /// @throws std::runtime_error when the folder cannot be created.
   TumRecorder(std::filesystem::path folder, const CameraIntrinsics& intrinsics, DepthFormat format,
-              double frame_rate_hz, bool preview_video = true);
+              double frame_rate_hz, bool preview_video = true, FileWriter* writer = nullptr);
   ~TumRecorder();
   TumRecorder(const TumRecorder&) = delete;
   TumRecorder& operator=(const TumRecorder&) = delete;
 
   /// Appends one frame. @throws std::runtime_error on a write failure or a frame of the wrong size.
   void write(const RgbdFrame& frame);
-  /// Writes the indexes and finalises the preview video. Called by the destructor if needed.
+  /// Waits for the writer, writes the indexes of the frames written and finalises the preview video.
+  /// Called by the destructor if needed. @throws the writer's first error, after the indexes.
   void close();
+  /// Frames given to write().
   int frames_written() const;
   const std::filesystem::path& folder() const;
 

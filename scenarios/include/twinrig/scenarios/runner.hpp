@@ -6,6 +6,7 @@
 #include <functional>
 #include <optional>
 
+#include "twinrig/scenarios/record_labels.hpp"
 #include "twinrig/scenarios/report.hpp"
 #include "twinrig/scenarios/scenario.hpp"
 
@@ -17,11 +18,17 @@ namespace twinrig::scenarios {
 enum class FootageFormat { kTum, kFakenect, kBoth };
 
 struct RunOptions {
+  RunOptions() = default;
+  RunOptions(std::filesystem::path out, bool record_footage, bool show_progress = false,
+             std::optional<std::uint64_t> seed_override = std::nullopt, FootageFormat layouts = FootageFormat::kTum)
+      : out_dir(std::move(out)), record(record_footage), progress(show_progress), seed(seed_override), footage(layouts) {}
+
   std::filesystem::path out_dir;       ///< run folder; report.json, junit.xml and footage go here
   bool record = false;                 ///< write TUM-layout footage and the preview video
   bool progress = false;               ///< progress line on stderr
   std::optional<std::uint64_t> seed;   ///< overrides the scenario's seed
   FootageFormat footage = FootageFormat::kTum;  ///< layouts written when `record`
+  RecordLabels labels;                 ///< what a TUM recording writes
 };
 
 /// Why `sc`'s camera cannot be recorded in the fakenect layout (not a 640 x 480 raw 11-bit camera),

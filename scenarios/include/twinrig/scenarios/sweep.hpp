@@ -78,6 +78,7 @@ struct SweepOptions {
   double timeout_s = 0.0;                ///< per run; 0 = the file's `timeout`, else 900 s
   std::filesystem::path executable;      ///< twinrig binary for the runs; empty = this process's
   bool record = false;                   ///< footage for every run
+  std::string labels;                    ///< what it writes (`run --labels`; empty: all)
   bool quiet = false;                    ///< no progress lines
   bool merge = true;                     ///< write summary/junit/html at the end (always skipped for a shard of N > 1)
 };

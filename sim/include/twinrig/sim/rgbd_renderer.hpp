@@ -55,13 +55,17 @@ class RgbdRenderer {
 
   /// Renders the colour alone of another state of the world's model (`d` made with mj_makeData from
   /// it, its positions computed, e.g. an earlier physics state for motion blur), from the same camera
-  /// with the same intrinsics and settings. Call it before render(): render_geoms_alone() uses the
+  /// with the same intrinsics and settings. Call it before render(): render_coverage() uses the
   /// last scene drawn.
   void render_colour(mjData& d, perception::ColourImage& out);
 
-  /// After render(): which pixels the given geoms cover when drawn alone (the others and the skins
-  /// hidden), from the same camera and state: the full (amodal) mask of an object. 1 = covered.
-  void render_geoms_alone(const std::vector<int>& geoms, perception::Image<std::uint8_t>& covered);
+  /// Groups render_coverage() draws in one pass (a bit of the colour buffer's 24 each).
+  static constexpr int kCoverageGroups = 24;
+  /// After render(): which pixels each group of geoms covers when drawn alone (the others and the skins
+  /// hidden), from the same camera and state: the full (amodal) masks of up to kCoverageGroups objects
+  /// at once. Bit k of a pixel of `covered` is set where group k covers it.
+  /// @throws std::invalid_argument for more than kCoverageGroups groups.
+  void render_coverage(const std::vector<std::vector<int>>& groups, perception::Image<std::uint32_t>& covered);
 
   const perception::CameraIntrinsics& intrinsics() const { return k_; }
   /// Camera pose in the world: OpenCV axes (x right, y down, z forward) as columns, and position.
