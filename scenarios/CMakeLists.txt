@@ -5,6 +5,7 @@
 # (report files, plots, HTML), cli (the command line, one file per subcommand).
 add_library(scenarios STATIC
   src/batch/bench_material.cpp
+  src/batch/bench_record.cpp
   src/batch/child_process.cpp
   src/batch/dataset.cpp
   src/batch/sweep.cpp

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <stdexcept>
 #include <vector>
 
@@ -290,48 +291,102 @@ void RgbdRenderer::render_coverage(const std::vector<std::vector<int>>& groups, 
   g.make_current();
   const int w = k_.width, h = k_.height;
   if (covered.width != w || covered.height != h || covered.channels != 1) covered = perception::Image<std::uint32_t>(w, h);
+  std::fill(covered.data.begin(), covered.data.end(), 0u);
   std::vector<int> bit_of(static_cast<std::size_t>(world_.model()->ngeom), -1);
   for (std::size_t k = 0; k < groups.size(); ++k)
     for (int geom : groups[k]) bit_of.at(static_cast<std::size_t>(geom)) = static_cast<int>(k);
-  // The last render's scene (camera, column stretch and all) with only the groups' geoms, each drawn in
-  // the segmentation colour 1 << its group, OR-ed into the colour buffer (GL's logic op), and every
-  // fragment on the cleared depth so that none hides another: the far plane a hair past the near one,
-  // depth clamped. The frustum's sides are unchanged, so each group covers the pixels it covers alone.
-  std::vector<mjvGeom> all(g.scene.geoms, g.scene.geoms + g.scene.ngeom);
-  int n = 0;
-  for (const mjvGeom& geom : all)
-    if (geom.objtype == mjOBJ_GEOM && geom.objid >= 0 && bit_of[static_cast<std::size_t>(geom.objid)] >= 0) {
-      g.scene.geoms[n] = geom;
-      g.scene.geoms[n++].segid = (1 << bit_of[static_cast<std::size_t>(geom.objid)]) - 1;
-    }
+
+  // The last render's scene (camera, column stretch and all) with only some geoms, drawn in segmentation
+  // colours; the scene is put back after.
+  const std::vector<mjvGeom> all(g.scene.geoms, g.scene.geoms + g.scene.ngeom);
   const mjvGLCamera cameras[2] = {g.scene.camera[0], g.scene.camera[1]};
-  for (mjvGLCamera& c : g.scene.camera) c.frustum_far = c.frustum_near * (1.0f + kCoverageDepthBand);
   const int nskin = g.scene.nskin;
-  g.scene.ngeom = n;
-  g.scene.nskin = 0;
-  g.scene.flags[mjRND_SEGMENT] = 1;
-  g.scene.flags[mjRND_IDCOLOR] = 1;
-  g.scene.flags[mjRND_SHADOW] = 0;
-  GlState& gl = g.state();
-  gl.enable(GL_DEPTH_CLAMP);
-  gl.enable(GL_COLOR_LOGIC_OP);
-  gl.logic_op(GL_OR);
   const mjrRect viewport{0, 0, w, h};
-  mjr_render(viewport, &g.scene, &g.con);
-  gl.disable(GL_COLOR_LOGIC_OP);
-  gl.disable(GL_DEPTH_CLAMP);
-  mjr_readPixels(g.rgb.data(), nullptr, viewport, &g.con);
-  g.scene.flags[mjRND_SEGMENT] = 0;
-  g.scene.flags[mjRND_IDCOLOR] = 0;
-  g.scene.nskin = nskin;
-  g.scene.ngeom = static_cast<int>(all.size());
-  std::copy(all.begin(), all.end(), g.scene.geoms);
-  g.scene.camera[0] = cameras[0], g.scene.camera[1] = cameras[1];
-  parallel_rows(h, [&](int v) {
-    const unsigned char* c = g.rgb.data() + static_cast<std::size_t>(h - 1 - v) * w * 3;
-    std::uint32_t* out = &covered.at(0, v);
-    for (int u = 0; u < w; ++u, c += 3) out[u] = c[0] | (c[1] << 8) | (static_cast<std::uint32_t>(c[2]) << 16);
-  });
+  const auto draw = [&](const std::function<int(int group)>& segid_of, bool one_pass) {
+    int n = 0;
+    for (const mjvGeom& geom : all)
+      if (geom.objtype == mjOBJ_GEOM && geom.objid >= 0 && bit_of[static_cast<std::size_t>(geom.objid)] >= 0)
+        if (const int segid = segid_of(bit_of[static_cast<std::size_t>(geom.objid)]); segid >= 0) {
+          g.scene.geoms[n] = geom;
+          g.scene.geoms[n++].segid = segid;
+        }
+    g.scene.ngeom = n;
+    g.scene.nskin = 0;
+    g.scene.flags[mjRND_SEGMENT] = 1;
+    g.scene.flags[mjRND_IDCOLOR] = 1;
+    g.scene.flags[mjRND_SHADOW] = 0;
+    GlState& gl = g.state();
+    if (one_pass) {
+      for (mjvGLCamera& c : g.scene.camera) c.frustum_far = c.frustum_near * (1.0f + kCoverageDepthBand);
+      gl.enable(GL_DEPTH_CLAMP);
+      gl.enable(GL_COLOR_LOGIC_OP);
+      gl.logic_op(GL_OR);
+    }
+    mjr_render(viewport, &g.scene, &g.con);
+    if (one_pass) {
+      gl.disable(GL_COLOR_LOGIC_OP);
+      gl.disable(GL_DEPTH_CLAMP);
+      g.scene.camera[0] = cameras[0], g.scene.camera[1] = cameras[1];
+    }
+    mjr_readPixels(g.rgb.data(), nullptr, viewport, &g.con);
+    g.scene.flags[mjRND_SEGMENT] = 0;
+    g.scene.flags[mjRND_IDCOLOR] = 0;
+    g.scene.nskin = nskin;
+    g.scene.ngeom = static_cast<int>(all.size());
+    std::copy(all.begin(), all.end(), g.scene.geoms);
+  };
+  // The colour buffer's bits OR-ed into `covered`: all of them, or one bit where anything was drawn.
+  const auto read_bits = [&](std::uint32_t only_bit) {
+    parallel_rows(h, [&](int v) {
+      const unsigned char* c = g.rgb.data() + static_cast<std::size_t>(h - 1 - v) * w * 3;
+      std::uint32_t* out = &covered.at(0, v);
+      for (int u = 0; u < w; ++u, c += 3)
+        if (const std::uint32_t bits = c[0] | (c[1] << 8) | (static_cast<std::uint32_t>(c[2]) << 16); bits) out[u] |= only_bit ? only_bit : bits;
+    });
+  };
+
+  // One pass: each group in the colour 1 << its index, OR-ed into the colour buffer (GL's logic op), and
+  // every fragment on the cleared depth so that none hides another: the far plane a hair past the near
+  // one, depth clamped. The frustum's sides are the frame's, so each group covers the pixels it covers
+  // alone. The clamp keeps a surface nearer than the near plane, which would then hide the groups drawn
+  // after it: where a group's geoms may reach that near, each group is drawn alone instead.
+  if (!reaches_near_plane(groups)) {
+    draw([](int group) { return (1 << group) - 1; }, true);
+    read_bits(0);
+    return;
+  }
+  for (std::size_t k = 0; k < groups.size(); ++k) {
+    draw([k](int group) { return group == static_cast<int>(k) ? 0 : -1; }, false);
+    read_bits(1u << k);
+  }
+}
+
+bool RgbdRenderer::reaches_near_plane(const std::vector<std::vector<int>>& groups) const {
+  const mjModel* m = world_.model();
+  const mjData* d = world_.data();
+  const Gl& g = *gl_;
+  const mjvGLCamera& c = g.scene.camera[0];
+  // The near plane's farthest corner from the eye (MuJoCo's frustum: the width from the aspect ratio); a
+  // column stretch can bring a geom nearer by its factor.
+  const double half_width = 0.5 * k_.width / k_.height * (c.frustum_top - c.frustum_bottom);
+  const double corner = std::sqrt(double(c.frustum_near) * c.frustum_near +
+                                  std::pow(std::abs(c.frustum_center) + half_width, 2) +
+                                  std::pow(std::max(std::abs(c.frustum_top), std::abs(c.frustum_bottom)), 2));
+  const double stretch = std::max(k_.fx / k_.fy, k_.fy / k_.fx);
+  for (const auto& group : groups)
+    for (int i : group) {
+      const mjtNum* x = d->geom_xpos + 3 * i;
+      double distance;
+      if (m->geom_type[i] == mjGEOM_PLANE) {  // infinite: its distance from the eye along its normal
+        const mjtNum* r = d->geom_xmat + 9 * i;
+        distance = std::abs(r[2] * (c.pos[0] - x[0]) + r[5] * (c.pos[1] - x[1]) + r[8] * (c.pos[2] - x[2]));
+      } else {  // exact for boxes, spheres and capsules, the bounding sphere for meshes
+        const double eye[3] = {c.pos[0], c.pos[1], c.pos[2]};
+        distance = geom_distance(m, d, i, eye);
+      }
+      if (distance <= stretch * corner) return true;
+    }
+  return false;
 }
 
 }  // namespace twinrig::sim

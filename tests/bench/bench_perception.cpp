@@ -208,4 +208,64 @@ static void BM_SiftDetectDescribe(benchmark::State& state) {
 }
 BENCHMARK(BM_SiftDetectDescribe)->Unit(benchmark::kMillisecond);
 
+// ---- Recording's image files (docs/benchmarks.md, "Recording"): a recorded frame's 0 / 255 mask of one
+// object (an 80 x 60 blob in 640 x 480), through zlib and from its runs; a 640 x 480 rendered-like colour
+// frame and noisy depth with the row filters the recorder uses.
+#include "twinrig/perception/image_codec.hpp"
+#include "twinrig/perception/image_io.hpp"
+#include "twinrig/perception/mask_png.hpp"
+
+namespace {
+
+twinrig::perception::Image<std::uint8_t> blob_mask() {
+  twinrig::perception::Image<std::uint8_t> m(640, 480);
+  for (int v = 200; v < 260; ++v)
+    for (int u = 300 + (v % 7); u < 380 - (v % 5); ++u) m.at(u, v) = 255;
+  return m;
+}
+
+twinrig::perception::MaskSpans blob_spans(const twinrig::perception::Image<std::uint8_t>& mask) {
+  twinrig::perception::MaskSpans s(mask.width, mask.height);
+  for (int v = 0; v < mask.height; ++v) {
+    s.start_row();
+    for (int u = 0; u < mask.width;) {
+      if (!mask.at(u, v)) {
+        ++u;
+        continue;
+      }
+      const int b = u;
+      while (u < mask.width && mask.at(u, v)) ++u;
+      s.add(b, u);
+    }
+  }
+  s.finish();
+  return s;
+}
+
+}  // namespace
+
+static void BM_MaskPngThroughZlib(benchmark::State& state) {
+  const auto mask = blob_mask();
+  for (auto _ : state) benchmark::DoNotOptimize(twinrig::perception::grey_png(mask));
+}
+BENCHMARK(BM_MaskPngThroughZlib)->Unit(benchmark::kMicrosecond);
+
+static void BM_MaskPngFromRuns(benchmark::State& state) {
+  const auto spans = blob_spans(blob_mask());
+  for (auto _ : state) benchmark::DoNotOptimize(twinrig::perception::encode_mask_png(spans));
+}
+BENCHMARK(BM_MaskPngFromRuns)->Unit(benchmark::kMicrosecond);
+
+static void BM_ColourPng(benchmark::State& state) {
+  // Smooth shading with a little noise, as a rendered frame through the camera model.
+  twinrig::perception::ColourImage c(640, 480, 3);
+  std::uint32_t x = 1;
+  for (int v = 0; v < 480; ++v)
+    for (int u = 0; u < 640; ++u)
+      for (int k = 0; k < 3; ++k) x = x * 1664525u + 1013904223u, c.at(u, v, k) = static_cast<std::uint8_t>((u / 3 + v / 5 + 40 * k) % 200 + (x >> 29));
+  const auto filter = static_cast<twinrig::perception::PngFilter>(state.range(0));
+  for (auto _ : state) benchmark::DoNotOptimize(twinrig::perception::encode_png(c.data.data(), 640, 480, 3, 8, 0, filter));
+}
+BENCHMARK(BM_ColourPng)->ArgName("filter_adaptive0_none1_up2")->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+
 BENCHMARK_MAIN();

@@ -1,7 +1,8 @@
 // The performance check of CI: the twin's real-time factors and frame times as ratios to a fixed
-// reference workload measured in the same process, compared with the ratios recorded in
-// tests/bench/perf_baseline.txt. A ratio more than twice its baseline (a 2x slow-down relative to the
-// machine's own speed) fails; wall-clock limits would only say how fast the machine is.
+// reference workload measured in the same process, and a recorded run's time as a ratio to the same run
+// unrecorded, compared with the ratios recorded in tests/bench/perf_baseline.txt. A ratio more than its
+// tolerance times its baseline fails (2x for the physics, 1.25x for the device frame and the recording's
+// cost); wall-clock limits would only say how fast the machine is.
 //
 //   perf_check <baseline file>            check (exit 1 on a regression)
 //   perf_check <baseline file> --record   measure and rewrite the baseline file
@@ -15,6 +16,7 @@
 #include <iostream>
 #include <map>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include "bench_cameras.hpp"
@@ -53,6 +55,8 @@ struct Workload {
   std::string what;
   int repetitions;
   std::function<void()> run;
+  double tolerance = 2.0;             // the ratio may grow to this times its baseline
+  std::function<void()> reference{};  // what `run` is timed against; empty: reference_workload()
 };
 
 std::vector<Workload> workloads() {
@@ -66,6 +70,18 @@ std::vector<Workload> workloads() {
   auto squeeze = std::make_shared<scenarios::Scenario>(scenarios::load_scenario(kSource / "scenarios/squeeze_elasto_plastic.yaml", o));
   w.push_back({"squeeze_physics", "3 s of a squeeze (hand, elasto-plastic object, controller), one frame", 3,
                [squeeze, out] { scenarios::run_scenario(*squeeze, {out / "s", false, false, std::nullopt}); }});
+  // The recording's cost: 3 s of the README's recorded run (91 Kinect frames, every label) against the
+  // same run unrecorded.
+  scenarios::ScenarioOverrides short_squeeze;
+  short_squeeze.settings = {"duration=3"};
+  auto recorded = std::make_shared<scenarios::Scenario>(scenarios::load_scenario(kSource / "scenarios/squeeze_elasto_plastic.yaml", short_squeeze));
+  const auto run_checked = [recorded, out](bool record) {
+    fs::remove_all(out / "r");
+    const scenarios::Report r = scenarios::run_scenario(*recorded, {out / "r", record});
+    if (!r.error.empty()) throw std::runtime_error("recorded_run_cost: " + r.error);
+  };
+  w.push_back({"recorded_run_cost", "3 s of squeeze_elasto_plastic --record (every label) / the same run unrecorded", 3,
+               [run_checked] { run_checked(true); }, 1.25, [run_checked] { run_checked(false); }});
   for (bool shadows : {false, true}) {
     auto world = std::make_shared<sim::MujocoWorld>((kSource / "models/camera_table.xml").string());
     auto camera = std::make_shared<sim::SimulatedRgbdCamera>(*world, bench::xtion_table1_camera(shadows, /*photometric=*/true));
@@ -75,7 +91,8 @@ std::vector<Workload> workloads() {
                  [world, camera] {
                    camera->capture();
                    camera->next();
-                 }});
+                 },
+                 1.25});
   }
   return w;
 }
@@ -119,13 +136,13 @@ int main(int argc, char** argv) {
       // machine slows both at the same moments, and the minimum drops the disturbed repetitions.
       double best_work = 1e9, best_reference = 1e9;
       for (int r = 0; r < w.repetitions; ++r) {
-        best_reference = std::min(best_reference, seconds([&] { sink = sink + reference_workload(); }));
+        best_reference = std::min(best_reference, w.reference ? seconds(w.reference) : seconds([&] { sink = sink + reference_workload(); }));
         best_work = std::min(best_work, seconds(w.run));
       }
       const double ratio = best_work / best_reference;
-      std::printf("%-22s %9.2f ms  reference %7.2f ms  ratio %7.3f", w.name.c_str(), 1e3 * best_work, 1e3 * best_reference, ratio);
+      std::printf("%-22s %9.2f ms  reference %8.2f ms  ratio %7.3f", w.name.c_str(), 1e3 * best_work, 1e3 * best_reference, ratio);
       if (record) {
-        recorded << w.name << " " << ratio << "   # " << w.what << "\n";
+        recorded << w.name << " " << ratio << "   # " << w.what << "; fails above " << w.tolerance << "x\n";
         std::printf("\n");
         continue;
       }
@@ -136,15 +153,16 @@ int main(int argc, char** argv) {
         continue;
       }
       const double factor = ratio / it->second;
-      std::printf("  baseline %7.3f  x%.2f%s\n", it->second, factor, factor > 2.0 ? "  REGRESSION (> 2x)" : "");
-      if (factor > 2.0) ++regressions;
+      const bool regressed = factor > w.tolerance;
+      std::printf("  baseline %7.3f  x%.2f%s\n", it->second, factor, regressed ? "  REGRESSION" : "");
+      if (regressed) ++regressions;
     }
     if (record) {
       std::ofstream(baseline_file) << recorded.str();
       std::printf("wrote %s\n", baseline_file.string().c_str());
       return 0;
     }
-    if (regressions) std::printf("%d workload(s) more than 2x slower than their baseline ratio\n", regressions);
+    if (regressions) std::printf("%d workload(s) slower than their tolerance of their baseline ratio\n", regressions);
     return regressions ? 1 : 0;
   } catch (const std::exception& e) {
     std::cerr << "perf_check: " << e.what() << "\n";

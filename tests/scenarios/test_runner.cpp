@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <sstream>
@@ -118,4 +119,35 @@ TEST(Runner, CommandLineRunsAScenarioWithFootage) {
                         "preview.avi", "snapshot_colour.png", "snapshot_depth.png"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
   fs::remove_all(out);
+}
+
+// `twinrig bench record` runs each label set and says what it wrote: every set's files, more with all of
+// them than with the footage alone; a repeat below 1 and a scenario without a camera are refused.
+TEST(Runner, BenchRecordMeasuresEveryLabelSet) {
+  const fs::path out = temp("bench_record");
+  const std::string table = (kSource / "scenarios/camera_table.yaml").string();
+  const auto [text, status] = test::shell(std::string(TWINRIG_BINARY) + " bench record " + table +
+                                          " --repeat 1 --set duration=0.1 --out " + out.string());
+  ASSERT_EQ(status, 0) << text;
+  const auto doc = nlohmann::json::parse(read(out / "bench_record.json"));
+  std::map<std::string, nlohmann::json> rows;
+  for (const auto& r : doc["rows"]) rows[r["labels"].get<std::string>()] = r;
+  for (const char* name : {"unrecorded", "all", "tum", "tum,previews", "masks", "full_masks", "coco", "tum,bop"}) {
+    ASSERT_TRUE(rows.count(name)) << name;
+    EXPECT_GT(rows[name]["wall_s"].get<double>(), 0) << name;
+  }
+  EXPECT_DOUBLE_EQ(rows["unrecorded"]["ratio"].get<double>(), 1.0);
+  EXPECT_GT(rows["all"]["bytes"].get<double>(), rows["tum,bop"]["bytes"].get<double>());
+  EXPECT_GT(rows["tum,bop"]["bytes"].get<double>(), rows["tum"]["bytes"].get<double>());
+  EXPECT_GT(rows["tum,previews"]["bytes"].get<double>(), rows["tum"]["bytes"].get<double>());
+  EXPECT_GT(rows["tum"]["bytes"].get<double>(), rows["unrecorded"]["bytes"].get<double>());
+  EXPECT_GT(rows["full_masks"]["files"].get<long long>(), rows["masks"]["files"].get<long long>());
+  EXPECT_NE(text.find("MB / sim s"), std::string::npos) << text;
+  fs::remove_all(out);
+
+  EXPECT_EQ(test::shell(std::string(TWINRIG_BINARY) + " bench record " + table + " --repeat 0 --out " + out.string()).second, 2);
+  const auto [no_camera, code] = test::shell(std::string(TWINRIG_BINARY) + " bench record " +
+                                             (kSource / "scenarios/manipulator_tracking.yaml").string() + " --out " + out.string());
+  EXPECT_EQ(code, 2);
+  EXPECT_NE(no_camera.find("no camera"), std::string::npos) << no_camera;
 }

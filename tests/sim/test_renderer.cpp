@@ -173,56 +173,74 @@ TEST(MujocoWorld, NonFiniteStateIsDetected) {
 
 // The coverage pass gives each group the pixels it covers drawn alone: the same pixels as a model holding
 // that object alone, where the one-pass render draws a box over a sphere over a plane and a capsule
-// standing clear of them.
+// standing clear of them; and where a bar reaches nearer than the near plane (drawn group by group).
 TEST(RgbdRenderer, CoverageOfEachGroupIsThatOfTheObjectAlone) {
   const std::string box = "<geom name='box' type='box' size='0.08 0.08 0.02' pos='0.02 0 -0.6' rgba='1 0 0 1'/>";
   const std::string sphere = "<geom name='sphere' type='sphere' size='0.1' pos='0.1 0.05 -0.8' rgba='0 1 0 1'/>";
   const std::string capsule = "<body pos='-0.25 -0.1 -0.9'><geom name='capsule' type='capsule' size='0.03 0.08' euler='30 40 0'/>"
                               "<geom name='cap_end' type='sphere' size='0.04' pos='0 0.09 0'/></body>";
+  const std::string bar = "<geom name='bar' type='box' size='0.01 0.01 0.2' pos='0.04 0.02 -0.21' rgba='0 0 1 1'/>";
+  struct Scene {
+    std::vector<std::string> objects;  // the plane first (always in the model), then one per group
+    std::vector<std::vector<std::string>> names;
+    std::vector<long long> hidden_min;  // pixels of each the one-pass scene hides: occlusion to see through
+    bool near;
+  };
+  const Scene scenes[] = {
+      {{"", sphere, box, capsule}, {{"plane"}, {"sphere"}, {"box"}, {"capsule", "cap_end"}}, {1000, 500, 0, 0}, false},
+      {{"", sphere, bar}, {{"plane"}, {"sphere"}, {"bar"}}, {1000, 100, 0}, true},
+  };
   const auto k = table1();
-  sim::MujocoWorld world(test::write_model("coverage", test::plane_world(1.0, box + sphere + capsule)));
-  world.forward();
+  for (const Scene& scene : scenes) {
+    SCOPED_TRACE(scene.near ? "a bar nearer than the near plane" : "one pass");
+    std::string all;
+    for (const auto& o : scene.objects) all += o;
+    sim::MujocoWorld world(test::write_model("coverage", test::plane_world(1.0, all)));
+    world.forward();
+    sim::RgbdRenderer renderer(world, "cam", k);
+    sim::IdealFrame f;
+    renderer.render(f, /*with_geom_ids=*/true);
+    const mjModel& m = *world.model();
+    std::vector<std::vector<int>> groups;
+    for (const auto& names : scene.names) {
+      groups.emplace_back();
+      for (const auto& name : names) groups.back().push_back(mj_name2id(&m, mjOBJ_GEOM, name.c_str()));
+    }
+    EXPECT_EQ(renderer.reaches_near_plane(groups), scene.near);
+    perception::Image<std::uint32_t> covered;
+    renderer.render_coverage(groups, covered);
+    ASSERT_EQ(covered.width, k.width);
+    for (std::size_t g = 0; g < groups.size(); ++g) {
+      const bool plane = g == 0;
+      sim::MujocoWorld solo(test::write_model("coverage_alone" + std::to_string(g), test::plane_world(1.0, scene.objects[g])));
+      solo.forward();
+      sim::RgbdRenderer solo_renderer(solo, "cam", k);
+      sim::IdealFrame s;
+      solo_renderer.render(s, /*with_geom_ids=*/true);
+      const int plane_id = mj_name2id(solo.model(), mjOBJ_GEOM, "plane");
+      long long differ = 0, pixels = 0, hidden = 0, other_bits = 0;
+      for (int v = 0; v < k.height; ++v)
+        for (int u = 0; u < k.width; ++u) {
+          const int gid = s.geom_id.at(u, v);
+          const bool in_alone = plane ? gid == plane_id : gid >= 0 && gid != plane_id;
+          const bool in_pass = (covered.at(u, v) >> g) & 1u;
+          differ += in_alone != in_pass;
+          pixels += in_alone;
+          const int seen = f.geom_id.at(u, v);
+          hidden += in_pass && std::find(groups[g].begin(), groups[g].end(), seen) == groups[g].end();
+          other_bits += (covered.at(u, v) >> groups.size()) != 0;
+        }
+      EXPECT_GT(pixels, 500) << "group " << g;
+      EXPECT_EQ(differ, 0) << "group " << g << " of " << pixels << " pixels";
+      EXPECT_GE(hidden, scene.hidden_min[g]) << "group " << g;
+      EXPECT_EQ(other_bits, 0);
+    }
+  }
+  sim::MujocoWorld world(test::write_model("coverage_many", test::plane_world(1.0)));
   sim::RgbdRenderer renderer(world, "cam", k);
   sim::IdealFrame f;
-  renderer.render(f, /*with_geom_ids=*/true);
-  const mjModel& m = *world.model();
-  const auto id = [&](const char* name) { return mj_name2id(&m, mjOBJ_GEOM, name); };
-  const std::vector<std::vector<int>> groups = {{id("plane")}, {id("sphere")}, {id("box")}, {id("capsule"), id("cap_end")}};
+  renderer.render(f, true);
   perception::Image<std::uint32_t> covered;
-  renderer.render_coverage(groups, covered);
-  ASSERT_EQ(covered.width, k.width);
-
-  struct Alone {
-    std::string geoms;
-    long long hidden_min;  // pixels of it the one-pass scene hides: occlusion was there to see through
-  };
-  const Alone alone[] = {{"", 1000}, {sphere, 500}, {box, 0}, {capsule, 0}};
-  for (std::size_t g = 0; g < groups.size(); ++g) {
-    const bool plane = g == 0;
-    sim::MujocoWorld solo(test::write_model("coverage_alone" + std::to_string(g),
-                                            plane ? test::plane_world(1.0) : test::plane_world(1.0, alone[g].geoms)));
-    solo.forward();
-    sim::RgbdRenderer solo_renderer(solo, "cam", k);
-    sim::IdealFrame s;
-    solo_renderer.render(s, /*with_geom_ids=*/true);
-    const int plane_id = mj_name2id(solo.model(), mjOBJ_GEOM, "plane");
-    long long differ = 0, pixels = 0, hidden = 0, other_bits = 0;
-    for (int v = 0; v < k.height; ++v)
-      for (int u = 0; u < k.width; ++u) {
-        const int gid = s.geom_id.at(u, v);
-        const bool in_alone = plane ? gid == plane_id : gid >= 0 && gid != plane_id;
-        const bool in_pass = (covered.at(u, v) >> g) & 1u;
-        differ += in_alone != in_pass;
-        pixels += in_alone;
-        const int seen = f.geom_id.at(u, v);
-        hidden += in_pass && std::find(groups[g].begin(), groups[g].end(), seen) == groups[g].end();
-        other_bits += (covered.at(u, v) >> groups.size()) != 0;
-      }
-    EXPECT_GT(pixels, 500) << "group " << g;
-    EXPECT_EQ(differ, 0) << "group " << g << " of " << pixels << " pixels";
-    EXPECT_GE(hidden, alone[g].hidden_min) << "group " << g;
-    EXPECT_EQ(other_bits, 0);
-  }
   EXPECT_THROW(renderer.render_coverage(std::vector<std::vector<int>>(sim::RgbdRenderer::kCoverageGroups + 1), covered),
                std::invalid_argument);
 }

@@ -66,6 +66,9 @@ class RgbdRenderer {
   /// at once. Bit k of a pixel of `covered` is set where group k covers it.
   /// @throws std::invalid_argument for more than kCoverageGroups groups.
   void render_coverage(const std::vector<std::vector<int>>& groups, perception::Image<std::uint32_t>& covered);
+  /// Whether a geom of the groups may come nearer to the camera than its near plane's corners (then
+  /// render_coverage() draws each group alone, as the one pass would draw what the frame clips).
+  bool reaches_near_plane(const std::vector<std::vector<int>>& groups) const;
 
   const perception::CameraIntrinsics& intrinsics() const { return k_; }
   /// Camera pose in the world: OpenCV axes (x right, y down, z forward) as columns, and position.
