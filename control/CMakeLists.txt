@@ -5,6 +5,7 @@ add_library(control
   src/parallel_kinematics.cpp
   src/pneumatic_servo.cpp
   src/quintic_trajectory.cpp
+  src/rig_log.cpp
   src/squeeze_controller.cpp
 )
 add_library(twinrig::control ALIAS control)

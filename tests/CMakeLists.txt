@@ -33,6 +33,7 @@ add_executable(test_perception_control
   control/test_pneumatic_servo.cpp
   control/test_quintic_trajectory.cpp
   control/test_squeeze_controller.cpp
+  control/test_rig_log.cpp
 )
 target_link_libraries(test_perception_control PRIVATE perception control GTest::gtest_main ${OpenCV_LIBS})
 target_compile_definitions(test_perception_control PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

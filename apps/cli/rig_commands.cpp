@@ -152,6 +152,8 @@ int characterise_live_command(const RigCommands& c, const ScenarioHooks& hooks, 
   const std::string name = source_name(c);
   const fs::path out = c.characterise_out.empty() ? fs::path("renders") / "characterise" / (fs::path(name).filename().string() + "_live") : c.characterise_out;
   apps::MaterialCharacterisation program(params, twin.squeeze, *twin.hand, true, out / "contours.avi", 30.0);
+  fs::create_directories(out);
+  program.log_hand(out / "hand_log.csv");
   std::unique_ptr<perception::RgbdSource> source = characterise_source(c, false);
   if (!c.kinect && !c.xtion) source = std::make_unique<PacedReplay>(std::move(source));
   apps::LiveRunParams live;

@@ -110,9 +110,18 @@ CardPickAndPlace::~CardPickAndPlace() = default;
 
 void CardPickAndPlace::set_output(const std::filesystem::path& out_dir) { out_dir_ = out_dir; }
 
+void CardPickAndPlace::log_manipulator(const std::filesystem::path& file) {
+  log_ = std::make_unique<control::RigLogWriter>(file, control::manipulator_log_columns(),
+                                                 "twinrig manipulator log (docs/rig_logs.md): the DAQ sample the controller used, the valve "
+                                                 "command it wrote, its set-points");
+}
+
 void CardPickAndPlace::control_step() {
-  const control::ManipulatorControlSample c = controller_.update(manipulator_.read(), path_);
+  const control::ManipulatorReading reading = manipulator_.read();
+  const control::ManipulatorControlSample c = controller_.update(reading, path_);
   manipulator_.write(c.command);
+  if (log_) log_->row(control::manipulator_log_row(reading, c.command, {c.q_desired[0], c.q_desired[1], c.q_desired[2]},
+                                                   {c.p_desired[0], c.p_desired[1], c.p_desired[2]}));
   if (c.p_measured) measured_ = *c.p_measured;
   now_ = c.time;
   advance();

@@ -383,12 +383,20 @@ MaterialCharacterisation::MaterialCharacterisation(const MaterialCharacterisatio
   if (perceive) trials_ = std::make_unique<MaterialTrials>(params, squeeze.cycles, video, rate_hz);
 }
 
+void MaterialCharacterisation::log_hand(const fs::path& file) {
+  hand_log_ = std::make_unique<control::RigLogWriter>(file, control::hand_log_columns(),
+                                                      "twinrig hand log (docs/rig_logs.md): the Barrett hand's reading and the velocity command written");
+}
+
 void MaterialCharacterisation::control_step() {
   if (controller_.phase() != last_phase_) {
     if (trials_) capture_at_phase_change();
     last_phase_ = controller_.phase();
   }
-  hand_.write(controller_.step(hand_.read()));
+  const control::HandReading reading = hand_.read();
+  const control::HandCommand command = controller_.step(reading);
+  hand_.write(command);
+  if (hand_log_) hand_log_->row(control::hand_log_row(reading, command));
 }
 
 void MaterialCharacterisation::on_frame(const perception::RgbdFrame& frame, const Eigen::Vector2d& fixation_px) {
@@ -422,6 +430,10 @@ void MaterialCharacterisation::adapt_grasp(int trial) {
 void MaterialCharacterisation::finish(std::map<std::string, double>& metrics, std::map<std::string, std::string>& labels,
                                       std::map<std::string, double>& timing, const fs::path& out_dir,
                                       std::map<std::string, std::string>& outputs) {
+  if (hand_log_) {
+    hand_log_->close();
+    outputs["hand_log"] = fs::relative(hand_log_->file(), out_dir).string();
+  }
   if (!trials_) return;
   trials_->finish(metrics, labels, timing, out_dir, outputs);
   metrics["grasp.adapted_after_trial"] = adapted_after_;

@@ -1,8 +1,11 @@
 // The parallel-manipulator paper's tracking test passes in CI, and its figures are written.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 
+#include "twinrig/control/rig_log.hpp"
 #include "twinrig/scenarios/runner.hpp"
 
 using namespace twinrig;
@@ -50,4 +53,39 @@ TEST(ManipulatorTracking, UnreachableStartIsBadInputAndStartsNoRun) {
     EXPECT_NE(std::string(e.what()).find("outside the manipulator's workspace"), std::string::npos) << e.what();
   }
   EXPECT_FALSE(fs::exists(out));
+}
+
+// With --record the test move writes the rig's log (what the controller read and wrote, each control
+// sample) and the twin's truth beside it; the log's encoder counts are the truth's travel at 1 um a count,
+// its valve commands those the truth's spools follow, and the same run without --record writes neither.
+TEST(ManipulatorTracking, ARecordedRunLogsTheRigAndTheTwinsTruth) {
+  const fs::path out = fs::temp_directory_path() / ("twinrig_manip_log_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  const auto sc = scenarios::load_scenario(fs::path(TWINRIG_SOURCE_DIR) / "scenarios/manipulator_tracking.yaml");
+  const scenarios::Report r = scenarios::run_scenario(sc, {out, true});
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  EXPECT_EQ(r.outputs.at("manipulator_log"), "manipulator_log.csv");
+  const auto log = control::read_rig_log(out / "manipulator_log.csv", control::manipulator_log_columns());
+  const auto truth = control::read_rig_log(out / "manipulator_truth.csv", {"time_s", "spool_a_v", "travel_a_m", "p1_a_pa"});
+  ASSERT_EQ(log.rows(), 3500u);
+  ASSERT_EQ(truth.rows(), log.rows());
+  double worst_counts = 0, worst_p1 = 0, spool_lag = 0;
+  for (std::size_t i = 0; i < log.rows(); ++i) {
+    ASSERT_NEAR(log.column("time_s")[i], 1e-3 * static_cast<double>(i), 1e-9);
+    for (const char* axis : {"a", "b", "c"}) {
+      const std::string a = axis;
+      worst_counts = std::max(worst_counts, std::abs(log.column("encoder_" + a + "_counts")[i] - 1e6 * truth.column("travel_" + a + "_m")[i]));
+      worst_p1 = std::max(worst_p1, std::abs(log.column("p1_" + a + "_pa")[i] - truth.column("p1_" + a + "_pa")[i]));
+      if (i > 0) spool_lag = std::max(spool_lag, std::abs(truth.column("spool_" + a + "_v")[i] - log.column("valve_" + a + "_v")[i - 1]));
+    }
+  }
+  EXPECT_LE(worst_counts, 1.0);   // floor of the travel in counts
+  EXPECT_LT(worst_p1, 10e3);      // the pressure sensors' noise
+  EXPECT_GT(worst_p1, 0.0);
+  EXPECT_LT(spool_lag, 10.0);     // within the command's range: the spool follows the command with its lag
+  EXPECT_GT(spool_lag, 1e-3);
+  const fs::path plain = out / "plain";
+  scenarios::run_scenario(sc, {plain, false});
+  EXPECT_FALSE(fs::exists(plain / "manipulator_log.csv"));
+  fs::remove_all(out);
 }

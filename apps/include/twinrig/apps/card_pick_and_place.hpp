@@ -17,6 +17,7 @@
 
 #include "twinrig/control/card_operator_io.hpp"
 #include "twinrig/control/manipulator_controller.hpp"
+#include "twinrig/control/rig_log.hpp"
 #include "twinrig/control/manipulator_io.hpp"
 #include "twinrig/control/parallel_kinematics.hpp"
 #include "twinrig/control/pneumatic_servo.hpp"
@@ -126,6 +127,13 @@ class CardPickAndPlace {
 
   /// One controller sample: read the manipulator, servo along the planned path, run the pick sequence.
   void control_step();
+  /// Logs every control sample from now on to `file` (the manipulator log, control/rig_log.hpp).
+  /// @throws std::runtime_error naming the file when it cannot be created.
+  void log_manipulator(const std::filesystem::path& file);
+  /// Closes the log. @throws std::runtime_error naming it on a write failure.
+  void close_manipulator_log() {
+    if (log_) log_->close();
+  }
   /// One Xtion frame: the calibration marker while calibrating, the card survey when parked after it.
   void on_frame(const perception::RgbdFrame& frame);
 
@@ -159,6 +167,7 @@ class CardPickAndPlace {
   control::CardOperatorIO& person_;
   control::ParallelManipulatorGeometry geometry_;
   control::ManipulatorController controller_;
+  std::unique_ptr<control::RigLogWriter> log_;
   control::CartesianPath path_;
   HandEyeCalibrationRun calibration_;
   perception::CardDatabase database_;

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "twinrig/control/hand_io.hpp"
+#include "twinrig/control/rig_log.hpp"
 #include "twinrig/control/squeeze_controller.hpp"
 #include "twinrig/perception/contour_tracker.hpp"
 #include "twinrig/perception/rgbd_frame.hpp"
@@ -138,8 +139,11 @@ class MaterialCharacterisation {
   MaterialCharacterisation(const MaterialCharacterisationParams& params, const control::SqueezeParams& squeeze, control::HandIO& hand,
                            bool perceive, const std::filesystem::path& video, double rate_hz);
 
+  /// Logs every control sample from now on to `file` (the hand log, control/rig_log.hpp: the reading
+  /// and the command written). @throws std::runtime_error naming the file when it cannot be created.
+  void log_hand(const std::filesystem::path& file);
   /// One hand controller sample: the captures due at the controller's last phase change, then read, step,
-  /// write.
+  /// write (and log).
   void control_step();
   /// A Kinect frame; `fixation_px` is the user's click (used until the object is selected).
   void on_frame(const perception::RgbdFrame& frame, const Eigen::Vector2d& fixation_px);
@@ -168,6 +172,7 @@ class MaterialCharacterisation {
   std::unique_ptr<MaterialTrials> trials_;
   control::SqueezePhase last_phase_ = control::SqueezePhase::kClosing;
   int adapted_after_ = 0;
+  std::unique_ptr<control::RigLogWriter> hand_log_;
 };
 
 /// How a live run paces the program on real devices.

@@ -6,6 +6,7 @@
 
 #include "output/plot.hpp"
 #include "core/task.hpp"
+#include "tasks/manipulator_truth_log.hpp"
 #include "twinrig/control/manipulator_controller.hpp"
 #include "twinrig/sim/simulated_manipulator.hpp"
 
@@ -31,6 +32,13 @@ class ManipulatorTracking : public Task {
     path_.move_to(vec(task_.goal), task_.move_time_s);
     device_.place_at(geometry_, vec(task_.start));
     tcp_site_ = world_.id(mjOBJ_SITE, "tcp");
+  }
+
+  void set_output(const std::filesystem::path& out_dir, bool record) override {
+    if (!record) return;
+    log_file_ = std::make_unique<control::RigLogWriter>(out_dir / "manipulator_log.csv", control::manipulator_log_columns(),
+                                                        "twinrig manipulator log (docs/rig_logs.md): manipulator_tracking's test move");
+    truth_file_ = std::make_unique<ManipulatorTruthLog>(out_dir / "manipulator_truth.csv");
   }
 
   void before_step(long long step) override {
@@ -70,6 +78,12 @@ class ManipulatorTracking : public Task {
     metrics["end_effector_true.max_error_mm"] = n ? 1e3 * true_worst : nan;
     metrics["valve.saturated_fraction"] = n ? saturated / n : nan;
     metrics["controller.steps"] = static_cast<double>(log_.size());
+    if (log_file_) {
+      log_file_->close();
+      truth_file_->close();
+      outputs["manipulator_log"] = "manipulator_log.csv";
+      outputs["manipulator_truth"] = "manipulator_truth.csv";
+    }
     write_plots(out_dir, outputs);
   }
 
@@ -82,8 +96,14 @@ class ManipulatorTracking : public Task {
 
   // One DAQ sample: read, the Cartesian servo (inverse kinematics and one pneumatic servo per axis), write.
   void control() {
-    const control::ManipulatorControlSample c = controller_.update(device_.read(), path_);
+    const control::ManipulatorReading reading = device_.read();
+    const control::ManipulatorControlSample c = controller_.update(reading, path_);
     device_.write(c.command);
+    if (log_file_) {
+      log_file_->row(control::manipulator_log_row(reading, c.command, {c.q_desired[0], c.q_desired[1], c.q_desired[2]},
+                                                  {c.p_desired[0], c.p_desired[1], c.p_desired[2]}));
+      truth_file_->row(world_.time(), device_);
+    }
     log_.push_back({c.time, c.q_desired, c.q_measured, c.p_desired, c.p_measured ? *c.p_measured : Eigen::Vector3d::Constant(std::nan("")),
                     Eigen::Vector3d(world_.data()->site_xpos + 3 * tcp_site_), c.command.valve_volts});
   }
@@ -122,6 +142,8 @@ class ManipulatorTracking : public Task {
   sim::SimulatedManipulator device_;
   control::CartesianPath path_;
   control::ManipulatorController controller_;
+  std::unique_ptr<control::RigLogWriter> log_file_;  // with --record: the rig's log and the twin's truth
+  std::unique_ptr<ManipulatorTruthLog> truth_file_;
   long long control_every_ = 1;
   int tcp_site_ = 0;
   std::vector<Sample> log_;

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "core/task.hpp"
+#include "tasks/manipulator_truth_log.hpp"
 #include "twinrig/perception/random.hpp"
 #include "twinrig/apps/card_pick_and_place.hpp"
 #include "twinrig/sim/card_layout.hpp"
@@ -227,7 +228,12 @@ class PickAndPlace : public Task {
     manipulator_.place_at(program_->geometry(), vec(params_.park));
   }
 
-  void set_output(const std::filesystem::path& out_dir, bool) override { program_->set_output(out_dir); }
+  void set_output(const std::filesystem::path& out_dir, bool record) override {
+    program_->set_output(out_dir);
+    if (!record) return;
+    program_->log_manipulator(out_dir / "manipulator_log.csv");
+    truth_log_ = std::make_unique<ManipulatorTruthLog>(out_dir / "manipulator_truth.csv");
+  }
 
   // The manipulator's true state at the frame: rails, chambers and valves, the tool point, the cup.
   void frame_labels(nlohmann::ordered_json& labels) const override {
@@ -255,6 +261,7 @@ class PickAndPlace : public Task {
   void before_step(long long step) override {
     if (step % control_every_ == 0) {
       program_->control_step();
+      if (truth_log_) truth_log_->row(world_.time(), manipulator_);
       observe_truth();
     }
     manipulator_.before_step();
@@ -270,6 +277,12 @@ class PickAndPlace : public Task {
   void finish(std::map<std::string, double>& metrics, const std::filesystem::path&, std::map<std::string, std::string>& outputs) override {
     scorer_.score(*program_, person_, truth_, metrics);
     for (const auto& [k, v] : program_->images()) outputs[k] = v;
+    if (truth_log_) {
+      program_->close_manipulator_log();
+      truth_log_->close();
+      outputs["manipulator_log"] = "manipulator_log.csv";
+      outputs["manipulator_truth"] = "manipulator_truth.csv";
+    }
   }
 
   void annotate(std::map<std::string, std::string>& labels, std::map<std::string, double>&) override {
@@ -314,6 +327,7 @@ class PickAndPlace : public Task {
   sim::SimulatedWebcam webcam_;
   sim::SimulatedCardOperator person_;
   std::unique_ptr<apps::CardPickAndPlace> program_;
+  std::unique_ptr<ManipulatorTruthLog> truth_log_;  // with --record: the twin's truth beside the program's log
   PickAndPlaceScorer scorer_;
   PickAndPlaceTruth truth_;
   long long control_every_ = 1;

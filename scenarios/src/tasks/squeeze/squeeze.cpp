@@ -28,6 +28,7 @@ class Squeeze : public Task {
   void set_output(const std::filesystem::path& out_dir, bool record) override {
     program_ = std::make_unique<apps::MaterialCharacterisation>(task_.characterise, task_.controller, plant_.hand(), task_.characterise.enabled,
                                                                 record ? out_dir / "contours.avi" : std::filesystem::path(), rate_hz_);
+    if (record) program_->log_hand(out_dir / "hand_log.csv");
   }
 
   void on_frame(const perception::RgbdFrame& frame, const sim::SimulatedRgbdCamera& camera) override {
