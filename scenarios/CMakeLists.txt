@@ -12,6 +12,7 @@ add_library(scenarios STATIC
   src/batch/sweep_run.cpp
   src/batch/sweep_slurm.cpp
   src/calibration/camera_calibration.cpp
+  src/identification/identify_manipulator.cpp
   src/calibration/camera_calibration_report.cpp
   src/core/model_checks.cpp
   src/core/record_labels.cpp
@@ -49,6 +50,7 @@ twinrig_warnings(scenarios)
 add_executable(twinrig
   src/cli/bench.cpp
   src/cli/calibrate.cpp
+  src/cli/identify.cpp
   src/cli/dataset.cpp
   src/cli/main.cpp
   src/cli/merge.cpp

@@ -97,7 +97,7 @@ if(TWINRIG_WITH_SIM)
   add_executable(test_scenarios scenarios/test_scenario_files.cpp scenarios/test_runner.cpp
                  scenarios/test_manipulator_tracking.cpp scenarios/test_squeeze.cpp scenarios/test_gesture_counting.cpp
                  scenarios/test_card_recognition.cpp scenarios/test_pick_and_place.cpp scenarios/test_model_checks.cpp
-                 scenarios/test_footage_labels.cpp scenarios/test_camera_calibration.cpp)
+                 scenarios/test_footage_labels.cpp scenarios/test_camera_calibration.cpp scenarios/test_identify.cpp)
   target_link_libraries(test_scenarios PRIVATE scenarios GTest::gtest_main)
   target_include_directories(test_scenarios PRIVATE ${PROJECT_SOURCE_DIR}/scenarios/src)
   target_compile_definitions(test_scenarios PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

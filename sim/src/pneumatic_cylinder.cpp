@@ -159,6 +159,12 @@ void PneumaticCylinder::reset(double x, double p1, double p2) {
   spool_ = command_ = params_.centre_volts;
 }
 
+void PneumaticCylinder::reset(double x, double p1, double p2, double spool_volts) {
+  reset(x, p1, p2);
+  set_command(spool_volts);
+  spool_ = command_;
+}
+
 void PneumaticCylinder::set_command(double volts) {
   if (!std::isfinite(volts)) bad_input("set_command", "volts", volts, "a finite voltage");
   command_ = std::clamp(volts, params_.command_min_volts, params_.command_max_volts);

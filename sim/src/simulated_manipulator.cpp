@@ -36,6 +36,13 @@ void SimulatedManipulator::reset_pneumatics() {
     cylinders_[i].reset(travel(i) - 0.5 * config_.cylinder.stroke, config_.initial_pressure_pa, config_.initial_pressure_pa);
 }
 
+void SimulatedManipulator::set_chambers(const std::array<double, 3>& p1, const std::array<double, 3>& p2, const std::array<double, 3>& volts) {
+  const PneumaticCylinderParams& c = config_.cylinder;
+  for (int i = 0; i < 3; ++i)  // a sensor's reading may lie past the model's supply: clamped into its range
+    cylinders_[i].reset(travel(i) - 0.5 * c.stroke, std::clamp(p1[i], c.exhaust_pressure, c.supply_pressure),
+                        std::clamp(p2[i], c.exhaust_pressure, c.supply_pressure), volts[i]);
+}
+
 void SimulatedManipulator::place_at(const control::ParallelManipulatorGeometry& geometry, const Eigen::Vector3d& p) {
   const mjModel* m = world_.model();
   mjData* d = world_.mutable_data();

@@ -1,6 +1,6 @@
 // The performance check of CI: the twin's real-time factors and frame times as ratios to a fixed
-// reference workload measured in the same process, and a recorded run's time as a ratio to the same run
-// unrecorded, compared with the ratios recorded in tests/bench/perf_baseline.txt. A ratio more than its
+// reference workload measured in the same process (on every core at once for the device frames, which
+// use every core), and a recorded run's time as a ratio to the same run unrecorded, compared with the ratios recorded in tests/bench/perf_baseline.txt. A ratio more than its
 // tolerance times its baseline fails (2x for the physics, 1.25x for the device frame and the recording's
 // cost); wall-clock limits would only say how fast the machine is.
 //
@@ -18,6 +18,8 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "bench_cameras.hpp"
 #include "twinrig/scenarios/runner.hpp"
@@ -50,6 +52,19 @@ double reference_workload() {
   return sink;
 }
 
+// The reference workload on every hardware thread at once, for workloads that use every core (the
+// device frame: llvmpipe's threads and the row pool): load from elsewhere on the machine slows both alike.
+double parallel_reference_workload() {
+  const unsigned n = std::max(1u, std::thread::hardware_concurrency());
+  std::vector<std::thread> threads;
+  std::vector<double> sinks(n);
+  for (unsigned i = 0; i < n; ++i) threads.emplace_back([&sinks, i] { sinks[i] = reference_workload(); });
+  for (auto& t : threads) t.join();
+  double sum = 0;
+  for (double x : sinks) sum += x;
+  return sum;
+}
+
 struct Workload {
   std::string name;
   std::string what;
@@ -80,7 +95,7 @@ std::vector<Workload> workloads() {
     const scenarios::Report r = scenarios::run_scenario(*recorded, {out / "r", record});
     if (!r.error.empty()) throw std::runtime_error("recorded_run_cost: " + r.error);
   };
-  w.push_back({"recorded_run_cost", "3 s of squeeze_elasto_plastic --record (every label) / the same run unrecorded", 3,
+  w.push_back({"recorded_run_cost", "3 s of squeeze_elasto_plastic --record (every label) / the same run unrecorded", 5,
                [run_checked] { run_checked(true); }, 1.25, [run_checked] { run_checked(false); }});
   for (bool shadows : {false, true}) {
     auto world = std::make_shared<sim::MujocoWorld>((kSource / "models/camera_table.xml").string());
@@ -92,7 +107,10 @@ std::vector<Workload> workloads() {
                    camera->capture();
                    camera->next();
                  },
-                 1.25});
+                 1.25, [] {
+                   volatile double sink = parallel_reference_workload();
+                   (void)sink;
+                 }});
   }
   return w;
 }

@@ -33,6 +33,7 @@ std::unique_ptr<Command> sweep_command();   // sweep.cpp
 std::unique_ptr<Command> merge_command();   // merge.cpp
 std::unique_ptr<Command> dataset_command(); // dataset.cpp
 std::unique_ptr<Command> calibrate_command(); // calibrate.cpp
+std::unique_ptr<Command> identify_command();  // identify.cpp
 
 /// --slurm and the options that need it (sweep.cpp), for the subcommands that submit job arrays;
 /// `wait_help` says what --wait does after the jobs. Returns the --slurm flag.

@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   add(cli::merge_command());
   add(cli::dataset_command());
   add(cli::calibrate_command());
+  add(cli::identify_command());
 
   try {
     app.parse(argc, argv);

@@ -175,6 +175,8 @@ class PneumaticCylinder {
   /// @throws std::invalid_argument if x, p1 or p2 is non-finite or a pressure lies outside
   ///         [exhaust_pressure, supply_pressure].
   void reset(double x, double p1, double p2);
+  /// The same with the spool and the command at `spool_volts` (clamped to the command range).
+  void reset(double x, double p1, double p2, double spool_volts);
 
   /// Sets the valve command, V; it is held until the next call and clamped to
   /// [command_min_volts, command_max_volts] (the valve's saturation).

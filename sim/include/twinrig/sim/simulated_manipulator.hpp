@@ -48,6 +48,9 @@ class SimulatedManipulator : public control::ManipulatorIO {
   /// the platform at p, each leg's ball joint turned to point from its slider to its platform anchor;
   /// then restarts the pneumatics. @throws ModelError if p is out of reach.
   void place_at(const control::ParallelManipulatorGeometry& geometry, const Eigen::Vector3d& p);
+  /// Sets each cylinder's chamber pressures (Pa, absolute), spool and command at `volts` (a replay's
+  /// start from a logged sample).
+  void set_chambers(const std::array<double, 3>& p1_pa, const std::array<double, 3>& p2_pa, const std::array<double, 3>& volts);
 
  private:
   MujocoWorld& world_;

@@ -1,0 +1,132 @@
+// Identification checked on the twin: the test move recorded with known, non-default pneumatic
+// parameters (5 sets drawn from what a real rig could have), its log identified back starting from the
+// scenario's values; and logs the model cannot use refused naming the file, line and column.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "identification/identify_manipulator.hpp"
+#include "run_test_support.hpp"
+#include "twinrig/scenarios/runner.hpp"
+
+using namespace twinrig;
+namespace fs = std::filesystem;
+using test::kSource;
+
+namespace {
+
+fs::path temp(const std::string& name) { return test::temp("identify", name); }
+
+struct Truth {
+  double supply, coulomb, stick, spool, dead;
+};
+
+// A twin's log of the test move with `t` as its pneumatics.
+fs::path twin_log(const Truth& t, const std::string& name) {
+  scenarios::ScenarioOverrides o;
+  char buf[64];
+  const auto set = [&](const char* key, double v) {
+    std::snprintf(buf, sizeof buf, "%.9g", v);
+    o.settings.push_back(std::string("task.pneumatics.") + key + "=" + buf);
+  };
+  set("supply_pressure", t.supply), set("coulomb_friction", t.coulomb), set("static_friction", t.stick);
+  set("spool_time_constant", t.spool), set("dead_volume", t.dead);
+  const fs::path out = temp(name);
+  const auto r = scenarios::run_scenario(scenarios::load_scenario(kSource / "scenarios/manipulator_tracking.yaml", o), {out, true});
+  EXPECT_TRUE(r.error.empty()) << r.error;
+  return out / "manipulator_log.csv";
+}
+
+}  // namespace
+
+TEST(IdentifyManipulator, RecoversKnownPneumaticsFromTheTwinsLogs) {
+  const auto nominal = scenarios::load_scenario(kSource / "scenarios/manipulator_tracking.yaml");
+  std::mt19937 rng(2026);
+  const auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
+  int identified = 0;
+  for (int set = 0; set < 5; ++set) {
+    Truth t;
+    t.supply = uniform(5.0e5, 8.0e5);      // Pa absolute: a 4-7 bar gauge supply
+    t.coulomb = uniform(12.0, 40.0);       // N
+    t.stick = t.coulomb * uniform(1.15, 1.6);
+    t.spool = uniform(1.0e-3, 4.0e-3);     // s: 40-160 Hz valves
+    t.dead = uniform(2.0e-6, 1.2e-5);      // m^3
+    SCOPED_TRACE("set " + std::to_string(set));
+    const fs::path log = twin_log(t, "set" + std::to_string(set));
+    const auto table = control::read_rig_log(log, scenarios::identify_manipulator_columns());
+    const scenarios::ManipulatorIdentification id = scenarios::identify_manipulator(nominal, table);
+    const double truth[] = {t.supply, t.coulomb, t.stick, t.spool, t.dead};
+    ASSERT_EQ(id.parameters.size(), 5u);
+    for (std::size_t j = 0; j < 5; ++j) {
+      const auto& p = id.parameters[j];
+      if (!p.identifiable) {
+        std::printf("set %d  %-20s truth %-12.6g kept: %s\n", set, p.key.c_str(), truth[j], p.why.c_str());
+        EXPECT_FALSE(p.why.empty());
+        EXPECT_DOUBLE_EQ(p.value, j == 2 ? std::max(p.nominal, id.parameters[1].value) : p.nominal) << p.key;
+        continue;
+      }
+      ++identified;
+      std::printf("set %d  %-20s truth %-12.6g identified %-12.6g (%+.2f %%) +- %.3g\n", set, p.key.c_str(), truth[j], p.value,
+                  100 * (p.value / truth[j] - 1), p.half_width_95);
+      EXPECT_NEAR(p.value, truth[j], 0.05 * truth[j]) << p.key << " +- " << p.half_width_95;
+      EXPECT_GT(p.half_width_95, 0) << p.key;
+    }
+    // The fit explains the log to its sensors: pressures to their noise, travel far better than the start.
+    std::printf("set %d  residual rms %.3g um, %.4g Pa (from %.3g um, %.4g Pa); %d replays\n", set, 1e6 * id.rms_travel_m, id.rms_pressure_pa,
+                1e6 * id.nominal_rms_travel_m, id.nominal_rms_pressure_pa, id.evaluations);
+    EXPECT_LT(id.rms_pressure_pa, 1.2 * nominal.manipulator_tracking.rig.pressure_noise_pa);
+    EXPECT_LT(id.rms_travel_m, 0.1 * id.nominal_rms_travel_m);
+    fs::remove_all(log.parent_path());
+  }
+  EXPECT_GE(identified, 20);  // of 25: the supply, the frictions and the dead volume in every set
+}
+
+TEST(IdentifyManipulator, LogsTheModelCannotUseAreRefusedNamingFileLineAndColumn) {
+  const auto nominal = scenarios::load_scenario(kSource / "scenarios/manipulator_tracking.yaml");
+  const fs::path log = twin_log({7.013e5, 25, 35, 1.0 / (2 * M_PI * 100), 5e-6}, "bad");
+  std::ifstream in(log);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  const fs::path bad = log.parent_path() / "bad.csv";
+  const auto write = [&](const std::vector<std::string>& ls) {
+    std::ofstream out(bad);
+    for (const auto& l : ls) out << l << "\n";
+  };
+  const auto error = [&] {
+    try {
+      const auto table = control::read_rig_log(bad, scenarios::identify_manipulator_columns());
+      scenarios::IdentifyManipulatorOptions few;
+      few.max_evaluations = 40;
+      scenarios::identify_manipulator(nominal, table, few);
+    } catch (const control::RigLogError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  // A sample missing: a step of two control periods.
+  auto gap = lines;
+  gap.erase(gap.begin() + 500);
+  write(gap);
+  EXPECT_EQ(error(), bad.string() + ":501: column 'time_s': a step of 0.002000 s; the rig's control period is 0.001000 s");
+  // A column missing (named in other units).
+  auto renamed = lines;
+  renamed[1].replace(renamed[1].find("p1_a_pa"), 7, "p1_a_kpa");
+  write(renamed);
+  EXPECT_EQ(error(), bad.string() + ":2: no column 'p1_a_pa' (the header has 19 columns)");
+  // Commands the model cannot reproduce: one valve's command swapped to its mirror for the move.
+  auto mirrored = lines;
+  for (std::size_t i = 1500; i < mirrored.size(); ++i) {
+    const auto a = mirrored[i].find(','), b = mirrored[i].find(',', a + 1);
+    const double v = std::stod(mirrored[i].substr(a + 1, b - a - 1));
+    mirrored[i] = mirrored[i].substr(0, a + 1) + std::to_string(10.0 - v) + mirrored[i].substr(b);
+  }
+  write(mirrored);
+  const std::string why = error();
+  EXPECT_NE(why.find("the model cannot reproduce the log"), std::string::npos) << why;
+  EXPECT_NE(why.find("column 'encoder_"), std::string::npos) << why;
+  fs::remove_all(log.parent_path());
+}
