@@ -191,6 +191,26 @@ long long MaskSpans::pixels() const {
   return n;
 }
 
+MaskSpans spans_of(const Image<std::uint8_t>& mask) {
+  if (mask.channels != 1) throw std::invalid_argument("spans_of: a one-channel mask is needed");
+  MaskSpans m(mask.width, mask.height);
+  for (int v = 0; v < mask.height; ++v) {
+    m.start_row();
+    const std::uint8_t* row = &mask.at(0, v);
+    for (int u = 0; u < mask.width;) {
+      if (!row[u]) {
+        ++u;
+        continue;
+      }
+      const int begin = u;
+      while (u < mask.width && row[u]) ++u;
+      m.add(begin, u);
+    }
+  }
+  m.finish();
+  return m;
+}
+
 std::vector<std::uint8_t> encode_mask_png(const MaskSpans& m) {
   if (m.width <= 0 || m.height <= 0 || m.width > (1 << 24) || m.height > (1 << 24))
     throw std::invalid_argument("encode_mask_png: size " + std::to_string(m.width) + " x " + std::to_string(m.height) + " out of range");

@@ -224,24 +224,6 @@ twinrig::perception::Image<std::uint8_t> blob_mask() {
   return m;
 }
 
-twinrig::perception::MaskSpans blob_spans(const twinrig::perception::Image<std::uint8_t>& mask) {
-  twinrig::perception::MaskSpans s(mask.width, mask.height);
-  for (int v = 0; v < mask.height; ++v) {
-    s.start_row();
-    for (int u = 0; u < mask.width;) {
-      if (!mask.at(u, v)) {
-        ++u;
-        continue;
-      }
-      const int b = u;
-      while (u < mask.width && mask.at(u, v)) ++u;
-      s.add(b, u);
-    }
-  }
-  s.finish();
-  return s;
-}
-
 }  // namespace
 
 static void BM_MaskPngThroughZlib(benchmark::State& state) {
@@ -251,7 +233,7 @@ static void BM_MaskPngThroughZlib(benchmark::State& state) {
 BENCHMARK(BM_MaskPngThroughZlib)->Unit(benchmark::kMicrosecond);
 
 static void BM_MaskPngFromRuns(benchmark::State& state) {
-  const auto spans = blob_spans(blob_mask());
+  const auto spans = twinrig::perception::spans_of(blob_mask());
   for (auto _ : state) benchmark::DoNotOptimize(twinrig::perception::encode_mask_png(spans));
 }
 BENCHMARK(BM_MaskPngFromRuns)->Unit(benchmark::kMicrosecond);

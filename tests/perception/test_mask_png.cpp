@@ -10,27 +10,6 @@
 
 using namespace twinrig::perception;
 
-namespace {
-
-MaskSpans spans_of(const Image<std::uint8_t>& mask) {
-  MaskSpans m(mask.width, mask.height);
-  for (int v = 0; v < mask.height; ++v) {
-    m.start_row();
-    for (int u = 0; u < mask.width;) {
-      if (!mask.at(u, v)) {
-        ++u;
-        continue;
-      }
-      const int begin = u;
-      while (u < mask.width && mask.at(u, v)) ++u;
-      m.add(begin, u);
-    }
-  }
-  m.finish();
-  return m;
-}
-
-}  // namespace
 
 // Runs of every length around deflate's match limits (1, 2, 3, 258, 259, 260, 261, whole rows and
 // more), empty and full masks, a 1-pixel mask and random ones decode, by libpng and by OpenCV, to the mask.

@@ -69,12 +69,14 @@ struct Replay {
 
 class Replayer {
  public:
-  Replayer(const Scenario& sc, const LoggedRun& run, int steps_per_sample)
+  /// `where_first`: "file:line" of the log's first sample, for its errors.
+  Replayer(const Scenario& sc, const LoggedRun& run, int steps_per_sample, const std::string& where_first)
       : sc_(sc), run_(run), steps_(steps_per_sample), geometry_(control::load_parallel_manipulator(sc.manipulator_tracking.rig.urdf)) {
     const Eigen::Vector3d q0(run.travel[0][0], run.travel[0][1], run.travel[0][2]);
     const auto p0 = control::forward_kinematics(geometry_, q0);
-    if (!p0) throw control::RigLogError("the log's first sample: encoders (" + std::to_string(q0[0]) + ", " + std::to_string(q0[1]) + ", " +
-                                        std::to_string(q0[2]) + ") m are no pose of the manipulator");
+    if (!p0)
+      throw control::RigLogError(where_first + ": column 'encoder_a_counts': the first sample's encoders (" + std::to_string(q0[0]) + ", " +
+                                 std::to_string(q0[1]) + ", " + std::to_string(q0[2]) + ") m are no pose of the manipulator");
     start_ = *p0;
     p1_ = run.p1[0], p2_ = run.p2[0];
   }
@@ -163,7 +165,7 @@ ManipulatorIdentification identify_manipulator(const Scenario& sc, const control
     throw ScenarioError(sc.file.string() + ": physics.timestep: the control period " + std::to_string(h) + " s is no whole number of steps");
 
   const LoggedRun run = logged(log);
-  Replayer replayer(sc, run, steps);
+  Replayer replayer(sc, run, steps, log.file.string() + ":" + std::to_string(log.lines[0]));
   // Each residual in units of its channel's scale: the sensor's noise, or the scenario's replay error
   // where that is larger (an open-loop replay drifts by more than the encoder's quantisation), so that
   // travel and pressure both weigh in.

@@ -4,6 +4,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "twinrig/perception/image.hpp"
+
 namespace twinrig::perception {
 
 /// A mask by rows of spans of 255 (the rest 0): row v's spans are spans[row_begin[v] .. row_begin[v + 1]),
@@ -25,6 +27,9 @@ struct MaskSpans {
   void finish() { row_begin.push_back(static_cast<std::uint32_t>(spans.size())); }
   long long pixels() const;
 };
+
+/// The spans of a one-channel image's non-zero pixels. @throws std::invalid_argument for more channels.
+MaskSpans spans_of(const Image<std::uint8_t>& mask);
 
 /// The 8-bit grey PNG (filter none, one deflate block with codes made for masks) of a mask, 255 inside its spans.
 /// @throws std::invalid_argument for a size out of range, spans out of the row or out of order.
