@@ -32,12 +32,14 @@ SimulatedManipulator::SimulatedManipulator(MujocoWorld& world, SimulatedManipula
 }
 
 void SimulatedManipulator::reset_pneumatics() {
+  pending_.clear();
   for (int i = 0; i < 3; ++i)
     cylinders_[i].reset(travel(i) - 0.5 * config_.cylinder.stroke, config_.initial_pressure_pa, config_.initial_pressure_pa);
 }
 
 void SimulatedManipulator::set_chambers(const std::array<double, 3>& p1, const std::array<double, 3>& p2, const std::array<double, 3>& volts) {
   const PneumaticCylinderParams& c = config_.cylinder;
+  pending_.clear();
   for (int i = 0; i < 3; ++i)  // a sensor's reading may lie past the model's supply: clamped into its range
     cylinders_[i].reset(travel(i) - 0.5 * c.stroke, std::clamp(p1[i], c.exhaust_pressure, c.supply_pressure),
                         std::clamp(p2[i], c.exhaust_pressure, c.supply_pressure), volts[i]);
@@ -89,11 +91,26 @@ control::ManipulatorReading SimulatedManipulator::read() {
 }
 
 void SimulatedManipulator::write(const control::ManipulatorCommand& command) {
-  for (int i = 0; i < 3; ++i) cylinders_[i].set_command(std::isfinite(command.valve_volts[i]) ? command.valve_volts[i] : kValveCentreVolts);
+  std::array<double, 3> volts;
+  for (int i = 0; i < 3; ++i) volts[i] = std::isfinite(command.valve_volts[i]) ? command.valve_volts[i] : kValveCentreVolts;
+  if (config_.command_delay_s > 0.0)
+    pending_.push_back({world_.time() + config_.command_delay_s, volts});
+  else
+    apply(volts);
+}
+
+void SimulatedManipulator::apply(const std::array<double, 3>& volts) {
+  for (int i = 0; i < 3; ++i) cylinders_[i].set_command(volts[i]);
 }
 
 void SimulatedManipulator::before_step() {
   const double dt = world_.timestep();
+  // A delayed command reaches the valves at the first step at or after its due time (half a step of slack
+  // for the clock's round-off).
+  while (!pending_.empty() && pending_.front().due_s <= world_.time() + 0.5 * dt) {
+    apply(pending_.front().volts);
+    pending_.pop_front();
+  }
   const PneumaticCylinderParams& p = config_.cylinder;
   mjData* d = world_.mutable_data();
   for (int i = 0; i < 3; ++i) {

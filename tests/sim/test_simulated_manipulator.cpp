@@ -86,6 +86,37 @@ TEST(SimulatedManipulator, ClosedValvesTrapTheAir) {
   }
 }
 
+// The loop's latency: with command_delay 3 ms a command acts exactly as the same command written three
+// physics steps later to a rig without delay; until then the valves keep the previous command.
+TEST(SimulatedManipulator, ADelayedCommandActsAsTheSameCommandWrittenThatMuchLater) {
+  sim::MujocoWorld world_delayed(kModel), world_late(kModel);
+  sim::SimulatedManipulatorConfig cfg;
+  cfg.pressure_noise_pa = 0;
+  sim::SimulatedManipulator late(world_late, cfg);
+  cfg.command_delay_s = 0.003;
+  sim::SimulatedManipulator delayed(world_delayed, cfg);
+  control::ManipulatorCommand cmd;
+  cmd.valve_volts = {8.0, 3.0, 5.5};
+  bool differed_before = false;
+  for (int step = 0; step < 200; ++step) {
+    if (step % 10 == 0) {
+      cmd.valve_volts[0] = step % 20 == 0 ? 8.0 : 2.0;
+      delayed.write(cmd);
+    }
+    if (step % 10 == 3) late.write(cmd);
+    delayed.before_step();
+    late.before_step();
+    world_delayed.step();
+    world_late.step();
+    for (int i = 0; i < 3; ++i) {
+      ASSERT_EQ(delayed.cylinder(i).p1(), late.cylinder(i).p1()) << "axis " << i << " step " << step;
+      ASSERT_EQ(delayed.travel(i), late.travel(i)) << "axis " << i << " step " << step;
+    }
+    differed_before = differed_before || late.cylinder(0).p1() != late.cylinder(1).p1();
+  }
+  EXPECT_TRUE(differed_before) << "the commands must have moved the chambers";
+}
+
 TEST(SimulatedManipulator, MissingJointIsNamed) {
   sim::MujocoWorld world(kModel);
   sim::SimulatedManipulatorConfig cfg;

@@ -28,6 +28,7 @@ void read_manipulator_rig(Section& t, const std::filesystem::path& file, double 
   if (rig.control_rate_hz * timestep_s > 1.0 + 1e-9)
     t.fail_key("control_rate", "control rate exceeds the physics rate (1 / physics.timestep)");
   rig.pressure_noise_pa = t.number("pressure_noise", rig.pressure_noise_pa, 0.0, 1e5);
+  rig.command_delay_s = t.number("command_delay", rig.command_delay_s, 0.0, 0.1);
   Section g = t.section("gains");
   control::PneumaticServoGains& k = rig.gains;
   k.kp = g.number("kp", k.kp, 0.0, 1e6);

@@ -39,6 +39,7 @@ sim::SimulatedManipulatorConfig manipulator_device_config(const ManipulatorRig& 
   sim::SimulatedManipulatorConfig c;
   c.cylinder = rig.cylinder;
   c.pressure_noise_pa = rig.pressure_noise_pa;
+  c.command_delay_s = rig.command_delay_s;
   c.seed = seed;
   return c;
 }

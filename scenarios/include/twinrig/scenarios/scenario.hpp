@@ -57,13 +57,15 @@ struct CameraAccuracyTask {
 };
 
 /// The pneumatic manipulator as a scenario drives it: its kinematic description, the DAQ rate, the
-/// servo gains and the cylinders (task keys urdf, control_rate, gains, pneumatics, pressure_noise).
+/// servo gains and the cylinders (task keys urdf, control_rate, gains, pneumatics, pressure_noise,
+/// command_delay).
 struct ManipulatorRig {
   std::filesystem::path urdf;                 ///< kinematic description read by control/
   double control_rate_hz = 1000.0;            ///< DAQ / controller rate (paper sec. 2.2: 1 kHz)
   control::PneumaticServoGains gains;
   sim::PneumaticCylinderParams cylinder;
   double pressure_noise_pa = 500.0;
+  double command_delay_s = 0.0;               ///< from the controller's write to the valves
 };
 
 /// The manipulator-tracking task: the parallel-manipulator paper's test move under the pneumatic

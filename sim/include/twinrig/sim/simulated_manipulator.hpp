@@ -4,6 +4,7 @@
 // (1 um encoders, chamber pressure sensors) through control::ManipulatorIO.
 #include <array>
 #include <cstdint>
+#include <deque>
 #include <string>
 
 #include "twinrig/control/manipulator_io.hpp"
@@ -19,6 +20,7 @@ struct SimulatedManipulatorConfig {
   PneumaticCylinderParams cylinder;  ///< the same cylinder and valve on every axis
   double pressure_noise_pa = 500.0;  ///< standard deviation of each pressure sensor, Pa
   double initial_pressure_pa = 4.0e5;  ///< absolute pressure of both chambers at start
+  double command_delay_s = 0.0;  ///< the loop's latency: a written command reaches the valves this much later
   std::uint64_t seed = 0;
 };
 
@@ -59,6 +61,12 @@ class SimulatedManipulator : public control::ManipulatorIO {
   std::array<double, 3> travel_offset_{};
   std::array<PneumaticCylinder, 3> cylinders_;
   std::uint64_t sample_ = 0;
+  struct PendingCommand {
+    double due_s;
+    std::array<double, 3> volts;
+  };
+  std::deque<PendingCommand> pending_;  // written, not yet at the valves (command_delay_s > 0)
+  void apply(const std::array<double, 3>& volts);
 };
 
 /// The manipulator held still at its home pose (rail travel 0) by a stiff position loop on the cylinders'
