@@ -39,6 +39,7 @@ add_library(scenarios STATIC
   src/tasks/squeeze/squeeze.cpp
   src/tasks/squeeze/squeeze_plant.cpp
   src/tasks/squeeze/squeeze_schema.cpp
+  src/tuning/ensemble.cpp
   src/tuning/tune.cpp
 )
 add_library(twinrig::scenarios ALIAS scenarios)

@@ -1,6 +1,8 @@
 // `twinrig tune`: it improves deliberately poor gains of the manipulator-tracking scenario, its best
 // overlay reproduces the best trial exactly, the same inputs give the same trials whatever --jobs,
 // a crashing or hanging trial is that trial's failure, and bad input is one line and exit status 2.
+// Robust tuning: an ensemble's plants are drawn within their ranges from the seed alone, and the
+// comparison of nominal- and robust-tuned values on unseen plants is what their runs say.
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -9,9 +11,12 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
+#include "tuning/ensemble.hpp"
 #include "tuning/tune.hpp"
+#include "twinrig/scenarios/scenario.hpp"
 
 using namespace twinrig;
 namespace fs = std::filesystem;
@@ -291,5 +296,262 @@ awk -v v="$kvff" -v out="$out/report.json" 'BEGIN {
   EXPECT_GT(best_kvff, 4.5);
   EXPECT_LT(best_kvff, 8.5);
   EXPECT_NE(read_text(dir / "tune" / "best_overlay.yaml").find("kvff: "), std::string::npos);
+  fs::remove_all(dir);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Robust tuning: the ensemble's plants and the nominal / robust comparison on unseen plants
+
+namespace {
+
+fs::path write_file(const fs::path& p, const std::string& text) {
+  std::ofstream(p) << text;
+  return p;
+}
+
+double value_of(const scenarios::EnsemblePlant& p, const std::string& key) {
+  for (const auto& [k, v] : p.values)
+    if (k == key) return std::stod(v);
+  ADD_FAILURE() << key << " not drawn";
+  return 0;
+}
+
+const char* kRigRanges = R"(
+ranges:
+  task.pneumatics.supply_pressure: {uniform: [5.0e5, 8.0e5]}
+  task.pneumatics.coulomb_friction: {uniform: [12, 40]}
+  task.pneumatics.static_friction: {uniform: [1.15, 1.6], times: task.pneumatics.coulomb_friction}
+  task.command_delay: {uniform: [0, 0.003]}
+)";
+
+}  // namespace
+
+TEST(TuneEnsemble, PlantsAreDrawnWithinTheRangesFromTheSeedAloneAndEachLoads) {
+  const fs::path dir = scratch("ensemble_draws");
+  const fs::path scenario = poor_scenario(dir);
+  const fs::path file = write_file(dir / "e.yaml", std::string("plants: 6\nvalidation_plants: 9\nseed: 4\n") + kRigRanges);
+  const scenarios::Ensemble e = scenarios::load_ensemble(file, scenario, {}, 1);
+  ASSERT_EQ(e.tuning.size(), 6u);
+  ASSERT_EQ(e.validation.size(), 9u);
+  EXPECT_EQ(e.seed, 4u);
+  EXPECT_EQ(e.aggregate, scenarios::EnsembleAggregate::kWorst);
+  std::set<std::uint64_t> seeds;
+  std::set<double> supplies;
+  for (const auto* plants : {&e.tuning, &e.validation})
+    for (const auto& p : *plants) {
+      const double supply = value_of(p, "task.pneumatics.supply_pressure"), coulomb = value_of(p, "task.pneumatics.coulomb_friction");
+      const double ratio = value_of(p, "task.pneumatics.static_friction") / coulomb;
+      EXPECT_GE(supply, 5e5);
+      EXPECT_LE(supply, 8e5);
+      EXPECT_GE(coulomb, 12);
+      EXPECT_LE(coulomb, 40);
+      EXPECT_GE(ratio, 1.15 - 1e-5) << "static friction drawn relative to the plant's own Coulomb friction";
+      EXPECT_LE(ratio, 1.6 + 1e-5);
+      EXPECT_GE(value_of(p, "task.command_delay"), 0.0);
+      EXPECT_LE(value_of(p, "task.command_delay"), 0.003);
+      seeds.insert(p.seed);
+      supplies.insert(supply);
+      // Each plant is a scenario the parser takes.
+      EXPECT_NO_THROW(scenarios::load_scenario(scenario, scenarios::ScenarioOverrides{{}, p.settings()}));
+    }
+  EXPECT_EQ(seeds.size(), 15u) << "each plant has its own noise seed";
+  EXPECT_EQ(supplies.size(), 15u);
+  // The supply pressures cover the range, not one corner of it.
+  EXPECT_LT(*supplies.begin(), 6e5);
+  EXPECT_GT(*supplies.rbegin(), 7e5);
+
+  // The same file gives the same plants; another seed others; the keys' order in the file does not matter.
+  const scenarios::Ensemble again = scenarios::load_ensemble(file, scenario, {}, 1);
+  for (std::size_t i = 0; i < e.tuning.size(); ++i) {
+    EXPECT_EQ(again.tuning[i].values, e.tuning[i].values);
+    EXPECT_EQ(again.tuning[i].seed, e.tuning[i].seed);
+  }
+  const std::string reordered = std::string("plants: 6\nvalidation_plants: 9\nseed: 4\nranges:\n") +
+                                "  task.command_delay: {uniform: [0, 0.003]}\n"
+                                "  task.pneumatics.coulomb_friction: {uniform: [12, 40]}\n"
+                                "  task.pneumatics.supply_pressure: {uniform: [5.0e5, 8.0e5]}\n"
+                                "  task.pneumatics.static_friction: {uniform: [1.15, 1.6], times: task.pneumatics.coulomb_friction}\n";
+  const scenarios::Ensemble other_order = scenarios::load_ensemble(write_file(dir / "r.yaml", reordered), scenario, {}, 1);
+  for (std::size_t i = 0; i < e.tuning.size(); ++i)
+    for (const char* key : {"task.pneumatics.supply_pressure", "task.pneumatics.static_friction", "task.command_delay"})
+      EXPECT_EQ(value_of(other_order.tuning[i], key), value_of(e.tuning[i], key)) << key;
+  const scenarios::Ensemble seed5 =
+      scenarios::load_ensemble(write_file(dir / "s.yaml", std::string("plants: 6\nseed: 5\n") + kRigRanges), scenario, {}, 1);
+  EXPECT_NE(seed5.tuning[0].values, e.tuning[0].values);
+  // The validation plants do not depend on how many plants the tuning has.
+  const scenarios::Ensemble fewer = scenarios::load_ensemble(
+      write_file(dir / "f.yaml", std::string("plants: 2\nvalidation_plants: 9\nseed: 4\n") + kRigRanges), scenario, {}, 1);
+  for (std::size_t i = 0; i < e.validation.size(); ++i) {
+    EXPECT_EQ(fewer.validation[i].values, e.validation[i].values) << i;
+    EXPECT_EQ(fewer.validation[i].seed, e.validation[i].seed) << i;
+  }
+  // Without a seed in the file, the tuning's.
+  EXPECT_EQ(scenarios::load_ensemble(write_file(dir / "n.yaml", std::string("plants: 2\n") + kRigRanges), scenario, {}, 77).seed, 77u);
+
+  // The aggregates.
+  EXPECT_EQ(e.objective({1.0, 3.0, 2.0}), 3.0);
+  scenarios::Ensemble m = e;
+  m.aggregate = scenarios::EnsembleAggregate::kMeanPlusKSd;
+  m.k = 2.0;
+  EXPECT_NEAR(m.objective({1.0, 3.0, 2.0}), 2.0 + 2.0 * 1.0, 1e-12) << "sample sd of 1, 2, 3 is 1";
+  fs::remove_all(dir);
+}
+
+TEST(TuneEnsemble, IdentifiedParametersAreDrawnWithinTheirIntervalsAndRangesReplaceThem) {
+  const fs::path dir = scratch("ensemble_identified");
+  const fs::path scenario = poor_scenario(dir);
+  write_file(dir / "identify_report.json", R"({"parameters": [
+    {"key": "task.pneumatics.supply_pressure", "unit": "Pa", "scenario": 700000, "value": 650000, "half_width_95": 5000,
+     "identifiable": true, "why": ""},
+    {"key": "task.pneumatics.coulomb_friction", "unit": "N", "scenario": 25, "value": 30, "half_width_95": 0.6,
+     "identifiable": true, "why": ""},
+    {"key": "task.pneumatics.spool_time_constant", "unit": "s", "scenario": 0.002, "value": 0.002, "half_width_95": 0.003,
+     "identifiable": false, "why": "wider than half its value"}]})");
+  const scenarios::Ensemble e = scenarios::load_ensemble(
+      write_file(dir / "e.yaml", "plants: 8\nvalidation_plants: 0\nidentified: identify_report.json\n"), scenario, {}, 1);
+  ASSERT_EQ(e.keys.size(), 2u);
+  ASSERT_EQ(e.kept.size(), 1u);
+  EXPECT_NE(e.kept[0].find("task.pneumatics.spool_time_constant: not identifiable"), std::string::npos) << e.kept[0];
+  EXPECT_TRUE(e.validation.empty());
+  for (const auto& p : e.tuning) {
+    EXPECT_GE(value_of(p, "task.pneumatics.supply_pressure"), 645000);
+    EXPECT_LE(value_of(p, "task.pneumatics.supply_pressure"), 655000);
+    EXPECT_GE(value_of(p, "task.pneumatics.coulomb_friction"), 29.4);
+    EXPECT_LE(value_of(p, "task.pneumatics.coulomb_friction"), 30.6);
+  }
+  // A range for the parameter the log could not tell draws it; one for an identified key replaces its interval.
+  const scenarios::Ensemble r = scenarios::load_ensemble(
+      write_file(dir / "r.yaml", "plants: 8\nidentified: identify_report.json\nranges:\n"
+                                 "  task.pneumatics.spool_time_constant: {uniform: [0.001, 0.004]}\n"
+                                 "  task.pneumatics.coulomb_friction: {uniform: [20, 21]}\n"),
+      scenario, {}, 1);
+  EXPECT_TRUE(r.kept.empty());
+  ASSERT_EQ(r.keys.size(), 3u);
+  for (const auto& p : r.tuning) {
+    EXPECT_GE(value_of(p, "task.pneumatics.coulomb_friction"), 20);
+    EXPECT_LE(value_of(p, "task.pneumatics.coulomb_friction"), 21);
+    EXPECT_GE(value_of(p, "task.pneumatics.spool_time_constant"), 0.001);
+  }
+  fs::remove_all(dir);
+}
+
+TEST(TuneEnsemble, BadEnsembleFilesAreOneLineNamingTheFileTheLineAndTheKey) {
+  const fs::path dir = scratch("ensemble_bad");
+  const fs::path scenario = poor_scenario(dir);
+  write_file(dir / "not_a_report.json", "{\"parameters\": 3}");
+  struct Case {
+    std::string text, expected;
+  };
+  const std::vector<Case> cases = {
+      {"plants: 4\nplantz: 3\n", "e.yaml:2: plantz: unknown key"},
+      {"plants: 0\nranges: {task.command_delay: {uniform: [0, 0.003]}}\n", "e.yaml:1: plants: expected an integer 1..1000"},
+      {"plants: 4\n", "nothing to draw"},
+      {"ranges:\n  task.command_delay: {uniform: [0.003, 0]}\n", "e.yaml:2: ranges.task.command_delay.uniform: lower end 0.003 must be below"},
+      {"ranges:\n  task.command_delay: [0, 0.003]\n", "e.yaml:2: ranges.task.command_delay: expected {uniform: [lo, hi]}"},
+      {"ranges:\n  task.command_delay: {uniform: [0, 0.003], normal: 1}\n", "ranges.task.command_delay.normal: unknown"},
+      {"ranges:\n  task.command_delay: {uniform: [0, 0.3]}\n", "task.command_delay: upper end 0.3"},
+      {"ranges:\n  task.gains.kpp: {uniform: [1, 2]}\n", "unknown key 'task.gains.kpp'"},
+      {"ranges:\n  task.pneumatics.static_friction: {uniform: [1, 2], times: task.pneumatics.static_friction}\n",
+       "relative to itself"},
+      {"ranges:\n  seed: {uniform: [1, 2]}\n", "e.yaml:2: ranges.seed: each plant has its own seed"},
+      {"objective: best\nranges: {task.command_delay: {uniform: [0, 0.003]}}\n", "e.yaml:1: objective: expected worst or mean_plus_k_sd"},
+      {"k: 2\nranges: {task.command_delay: {uniform: [0, 0.003]}}\n", "e.yaml:1: k: only for objective: mean_plus_k_sd"},
+      {"identified: missing.json\n", "e.yaml:1: identified: cannot read the identify report"},
+      {"identified: not_a_report.json\n", "no 'parameters' list"},
+      {"plants: 3\nranges:\n  task.pneumatics.coulomb_friction: {uniform: [100, 200]}\n",
+       "task.pneumatics.static_friction: must not be below coulomb_friction"},
+  };
+  for (const Case& c : cases) {
+    const fs::path file = write_file(dir / "e.yaml", c.text);
+    try {
+      scenarios::load_ensemble(file, scenario, {}, 1);
+      ADD_FAILURE() << c.text << ": accepted";
+    } catch (const scenarios::ScenarioError& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find(c.expected), std::string::npos) << c.text << ": " << msg;
+      EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+    }
+  }
+  // Through the command line: a key both tuned and drawn, exit status 2 before anything runs.
+  write_file(dir / "e.yaml", "ranges:\n  task.gains.kv: {uniform: [5, 9]}\n");
+  const fs::path never = dir / "never";
+  const Cli r = run_cli("tune " + scenario.string() + " --param task.gains.kv=2:20 --ensemble " + (dir / "e.yaml").string() +
+                            " --out " + never.string(), dir);
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("task.gains.kv is both tuned (--param) and drawn"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(never));
+  fs::remove_all(dir);
+}
+
+// A short robust tuning end to end: the nominal and the robust tuning, then the scenario's, nominal-tuned and
+// robust-tuned values on plants neither tuning saw; every number in the report is what its runs' reports say,
+// and the result does not depend on --jobs.
+TEST(TuneEnsemble, RobustTuningComparesNominalAndRobustGainsOnUnseenPlants) {
+  const fs::path dir = scratch("ensemble_run");
+  const fs::path scenario = poor_scenario(dir);
+  const fs::path ensemble = write_file(dir / "e.yaml", std::string("plants: 2\nvalidation_plants: 3\nseed: 2\n") + kRigRanges);
+  // Half a second of the move is enough to tell gains apart, and keeps the test's 50 runs short.
+  const fs::path shorter = write_file(dir / "shorter.yaml", "duration: 1.5\n");
+  const std::string common = "tune " + scenario.string() + " --overlay " + shorter.string() +
+                             " --param task.gains.kvff=2:12 --budget 5 --ensemble " + ensemble.string();
+  const Cli tune = run_cli(common + " --jobs 2 --out " + (dir / "t").string(), dir);
+  ASSERT_EQ(tune.status, 0) << tune.err;
+  EXPECT_NE(tune.out.find("validation on 3 plants not used in the tuning"), std::string::npos) << tune.out;
+  const json r = read_json(dir / "t" / "tune_report.json");
+  ASSERT_EQ(r["ensemble"]["tuning_plants"].size(), 2u);
+  ASSERT_EQ(r["ensemble"]["validation_plants"].size(), 3u);
+  EXPECT_EQ(r["ensemble"]["objective"], "worst case");
+
+  // The robust tuning's trials: each the worst of its plants' objectives, each plant a run of its own.
+  const json robust = read_json(dir / "t" / "robust" / "tune_report.json");
+  ASSERT_EQ(robust["trials"].size(), 5u);
+  for (const json& t : robust["trials"]) {
+    ASSERT_EQ(t["status"], "ok") << t.dump();
+    ASSERT_EQ(t["plants"].size(), 2u);
+    double worst = 0;
+    for (std::size_t p = 0; p < 2; ++p) {
+      const json plant_report = read_json(dir / "t" / "robust" / t["folder"].get<std::string>() / ("plant_0" + std::to_string(p)) / "report.json");
+      EXPECT_EQ(t["plants"][p]["objective"].get<double>(), objective_of(plant_report));
+      EXPECT_EQ(plant_report["seed"], r["ensemble"]["tuning_plants"][p]["seed"]);
+      worst = std::max(worst, objective_of(plant_report));
+    }
+    EXPECT_EQ(t["objective"].get<double>(), worst);
+  }
+  // The nominal tuning is an ordinary tuning on the scenario's plant.
+  const json nominal = read_json(dir / "t" / "nominal" / "tune_report.json");
+  EXPECT_FALSE(nominal.contains("ensemble"));
+  EXPECT_EQ(r["nominal"]["objective"], nominal["best"]["objective"]);
+  EXPECT_EQ(r["robust"]["objective"], robust["best"]["objective"]);
+
+  // Validation: three value sets on the same three unseen plants, the worst case as the runs say.
+  const json& sets = r["validation"]["sets"];
+  ASSERT_EQ(sets.size(), 3u);
+  EXPECT_EQ(sets[0]["name"], "scenario");
+  EXPECT_EQ(sets[1]["values"], r["nominal"]["values"]);
+  EXPECT_EQ(sets[2]["values"], r["robust"]["values"]);
+  for (const json& set : sets) {
+    ASSERT_EQ(set["plants"].size(), 3u) << set.dump();
+    double worst = 0;
+    for (std::size_t p = 0; p < 3; ++p) {
+      const json run = read_json(dir / "t" / "validation" / set["name"].get<std::string>() / ("plant_0" + std::to_string(p)) / "report.json");
+      EXPECT_EQ(run["seed"], r["ensemble"]["validation_plants"][p]["seed"]);
+      worst = std::max(worst, run["metrics"]["end_effector.rms_error_mm"].get<double>());
+    }
+    EXPECT_EQ(set["metrics"]["end_effector.rms_error_mm"]["worst"].get<double>(), worst);
+  }
+  const double n = sets[1]["metrics"]["end_effector.rms_error_mm"]["worst"], rb = sets[2]["metrics"]["end_effector.rms_error_mm"]["worst"];
+  EXPECT_NEAR(r["validation"]["robust_worst_case_lower_than_nominal_percent"]["end_effector.rms_error_mm"].get<double>(),
+              100.0 * (n - rb) / n, 1e-9);
+  // The overlay is the robust-tuned values.
+  EXPECT_NE(read_text(dir / "t" / "best_overlay.yaml").find("kvff: " + sets[2]["values"]["task.gains.kvff"].dump()), std::string::npos)
+      << read_text(dir / "t" / "best_overlay.yaml");
+
+  // Another number of jobs: the same trials, the same comparison.
+  const Cli again = run_cli(common + " --jobs 3 --out " + (dir / "t3").string(), dir);
+  ASSERT_EQ(again.status, 0) << again.err;
+  const json r3 = read_json(dir / "t3" / "tune_report.json");
+  EXPECT_EQ(r3["validation"]["robust_worst_case_lower_than_nominal_percent"], r["validation"]["robust_worst_case_lower_than_nominal_percent"]);
+  EXPECT_EQ(r3["robust"], r["robust"]);
+  EXPECT_EQ(r3["nominal"], r["nominal"]);
   fs::remove_all(dir);
 }

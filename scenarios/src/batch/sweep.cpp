@@ -61,17 +61,10 @@ bool is_key_path(const std::string& k) {
   return std::all_of(k.begin(), k.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == '-'; });
 }
 
-std::uint64_t fnv1a(const std::string& s) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
-  return h;
-}
+using perception::fnv1a;
 
 // Uniform in [0, 1) for (sweep seed, draw, key): independent of the order of the keys in the file.
-double draw_unit(std::uint64_t seed, std::size_t draw, const std::string& key) {
-  const std::uint64_t x = splitmix64(splitmix64(seed ^ fnv1a(key)) + 0x632BE59BD9B4E019ull * (draw + 1));
-  return static_cast<double>(x >> 11) * 0x1.0p-53;
-}
+double draw_unit(std::uint64_t seed, std::size_t draw, const std::string& key) { return perception::keyed_unit(seed, draw, key); }
 
 // The shortest text that reads back as v.
 std::string shortest(double v) {

@@ -13,6 +13,10 @@ class Tune : public Command {
     tune->add_option("--param", opt_.params, "key=lo:hi: a numeric key and its interval (repeatable), e.g. task.gains.kp=100:600")
         ->required()
         ->allow_extra_args(false);
+    tune->add_option("--overlay", opt_.overlays, "overlay YAML applied to every trial (repeatable), e.g. identified.yaml")
+        ->allow_extra_args(false);
+    tune->add_option("--ensemble", opt_.ensemble,
+                     "robust tuning: the ensemble file of plants every trial is scored on (docs/tuning.md)");
     tune->add_option("--budget", opt_.budget, "trials in all, the baseline included (default 60)");
     tune->add_option("--jobs", opt_.jobs, "trials run at once (default: one per hardware thread)");
     tune->add_option("--objective", opt_.objective, "metric to minimise (default: sum over the criteria of value / max)");

@@ -31,6 +31,7 @@
 #include <thread>
 
 #include "batch/child_process.hpp"
+#include "tuning/ensemble.hpp"
 #include "core/yaml_paths.hpp"
 #include "twinrig/scenarios/runner.hpp"
 #include "twinrig/perception/atomic_file.hpp"
@@ -148,6 +149,7 @@ struct ObjectiveTerm {
 
 struct Plan {
   fs::path scenario_file;            ///< absolute, as handed to every trial
+  std::vector<fs::path> overlays;    ///< absolute, handed to every trial
   Scenario scenario;
   std::vector<TunedKey> keys;
   std::string objective_metric;      ///< empty: the sum of `terms`
@@ -160,6 +162,8 @@ struct Plan {
   fs::path executable;
   double trial_timeout_s = 0.0;      ///< 0: automatic
   bool quiet = false;
+  std::optional<Ensemble> ensemble;  ///< robust tuning: every trial scored on its tuning plants
+  std::string label;                 ///< "nominal" or "robust" in the progress lines of a robust tuning
   // The search design.
   int screening = 0;                 ///< trials 1 .. screening: shifted Halton points
   std::vector<int> shares;           ///< trials per local search
@@ -168,22 +172,25 @@ struct Plan {
 // Checks that `key` is a real-valued scenario key taking every value of [lo, hi]; returns the file's
 // value of it. The scenario parser is the judge: it rejects unknown keys, wrong types and values out
 // of range, so the key is loaded set to lo, to hi and to an inner non-round value.
-std::optional<double> check_key(const fs::path& file, const YAML::Node& root, const TuneParam& p,
-                                const std::string& option) {
+std::optional<double> check_key(const fs::path& file, const std::vector<fs::path>& overlays, const std::vector<YAML::Node>& sources,
+                                const TuneParam& p, const std::string& option) {
   const auto loads = [&](const std::string& value) -> std::optional<std::string> {
     try {
-      load_scenario(file, ScenarioOverrides{{}, {p.key + "=" + value}});
+      load_scenario(file, ScenarioOverrides{overlays, {p.key + "=" + value}});
       return std::nullopt;
     } catch (const ScenarioError& e) {
       return std::string(e.what());
     }
   };
   std::optional<double> baseline;
-  if (const auto node = find_key(root, p.key)) {
+  for (const YAML::Node& root : sources) {  // the last overlay that sets the key, else the scenario file
+    const auto node = find_key(root, p.key);
+    if (!node) continue;
     double v = 0.0;
     if (!node->IsScalar() || !YAML::convert<double>::decode(*node, v) || !std::isfinite(v))
       throw TuneError(option + ": " + p.key + " is not a number: the scenario has " + describe(*node));
     baseline = v;
+    break;
   }
   for (const double v : {p.lo, p.hi})
     if (auto error = loads(shortest(v))) throw TuneError(option + ": " + *error);
@@ -201,8 +208,9 @@ std::optional<double> check_key(const fs::path& file, const YAML::Node& root, co
 
 Plan make_plan(const TuneOptions& o) {
   Plan plan;
-  plan.scenario = load_scenario(o.scenario);
+  plan.scenario = load_scenario(o.scenario, ScenarioOverrides{o.overlays, {}});
   plan.scenario_file = fs::absolute(o.scenario).lexically_normal();
+  for (const fs::path& overlay : o.overlays) plan.overlays.push_back(fs::absolute(overlay).lexically_normal());
 
   if (o.budget < 1 || o.budget > kMaxBudget)
     throw TuneError("--budget " + std::to_string(o.budget) + ": expected 1.." + std::to_string(kMaxBudget) + " trials");
@@ -214,12 +222,14 @@ Plan make_plan(const TuneOptions& o) {
   if (o.params.empty()) throw TuneError("--param: give at least one key=lo:hi to tune");
 
   // Every key: well formed, once, a number in the scenario's schema over the whole interval.
-  const YAML::Node root = YAML::LoadFile(o.scenario.string());
+  std::vector<YAML::Node> sources;
+  for (auto it = o.overlays.rbegin(); it != o.overlays.rend(); ++it) sources.push_back(YAML::LoadFile(it->string()));
+  sources.push_back(YAML::LoadFile(o.scenario.string()));
   for (const std::string& text : o.params) {
     const TuneParam p = parse_tune_param(text);
     for (const auto& k : plan.keys)
       if (k.param.key == p.key) throw TuneError("--param '" + text + "': " + p.key + " is given twice");
-    plan.keys.push_back({p, check_key(o.scenario, root, p, "--param '" + text + "'")});
+    plan.keys.push_back({p, check_key(o.scenario, o.overlays, sources, p, "--param '" + text + "'")});
   }
 
   // The objective.
@@ -253,6 +263,13 @@ Plan make_plan(const TuneOptions& o) {
   }
   plan.trial_timeout_s = o.trial_timeout_s;
   plan.quiet = o.quiet;
+  if (!o.ensemble.empty()) {
+    plan.ensemble = load_ensemble(o.ensemble, o.scenario, o.overlays, plan.seed);
+    for (const EnsembleKey& k : plan.ensemble->keys)
+      for (const TunedKey& t : plan.keys)
+        if (t.param.key == k.key)
+          throw TuneError("--ensemble " + o.ensemble.string() + ": " + k.key + " is both tuned (--param) and drawn for the plants");
+  }
 
   // The search design: baseline, screening, then local searches of near-equal shares.
   const long long rest = plan.budget - 1;
@@ -281,6 +298,17 @@ const char* status_name(TrialStatus s) {
   return "failed";
 }
 
+// One child `twinrig run` of a trial's values, on the scenario's plant or on one plant of an ensemble.
+struct PlantRun {
+  int plant = -1;                           ///< ensemble plant index; -1: the scenario's own
+  std::uint64_t seed = 0;
+  TrialStatus status = TrialStatus::kFailed;
+  double objective = std::numeric_limits<double>::quiet_NaN();
+  std::map<std::string, double> metrics;
+  std::string message;
+  double wall_s = 0.0;
+};
+
 struct Trial {
   int index = 0;
   std::string phase;                        ///< baseline, screening or search
@@ -291,11 +319,173 @@ struct Trial {
   double objective = std::numeric_limits<double>::quiet_NaN();  ///< minimised; NaN unless ok
   std::map<std::string, double> metrics;    ///< from the trial's report.json (NaN for null)
   std::string message;                      ///< why a trial failed
-  double wall_s = 0.0;                      ///< wall-clock time of the child process, s
+  double wall_s = 0.0;                      ///< wall-clock time of the trial (its plants' runs overlap), s
+  double longest_run_s = 0.0;               ///< its slowest child process, s (sets the timeout)
+  std::vector<PlantRun> plants;             ///< robust tuning: each tuning plant's run
+  int worst_plant = -1;                     ///< robust tuning: the plant of the highest objective (its metrics are the trial's)
   bool done = false;
 
   double optimiser_value() const { return status == TrialStatus::kOk ? objective : kFailurePenalty; }
 };
+
+// ---------------------------------------------------------------------------------------------
+// Child runs of a trial's values
+
+using Slots = std::counting_semaphore<kMaxJobs>;
+
+// The objective of one run's metrics (NaN with `undefined` set when a metric it needs is missing).
+double objective_of(const Plan& plan, const std::map<std::string, double>& metrics, std::string& undefined) {
+  const auto metric = [&](const std::string& name) {
+    const auto it = metrics.find(name);
+    return it == metrics.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
+  };
+  if (!plan.objective_metric.empty()) {
+    const double v = metric(plan.objective_metric);
+    if (!std::isfinite(v)) undefined = plan.objective_metric;
+    return v;
+  }
+  double sum = 0.0;
+  for (const auto& term : plan.terms) {
+    const double v = metric(term.metric);
+    if (!std::isfinite(v) && undefined.empty()) undefined = term.metric;
+    sum += v / term.bound;
+  }
+  return sum;
+}
+
+// Runs the tuned keys' values `texts` (empty text: the scenario's own value) on one plant (none: the
+// scenario's) in `folder`, in a child process once a job slot is free, and scores it.
+PlantRun run_on_plant(const Plan& plan, Slots& slots, const std::vector<std::string>& texts, const EnsemblePlant* plant,
+                      const fs::path& folder, double timeout_s) {
+  ChildRun run;
+  run.scenario = plan.scenario_file;
+  run.overlays = plan.overlays;
+  if (plant)
+    run.seed = plant->seed;
+  else if (plan.seed_overridden)
+    run.seed = plan.seed;
+  for (std::size_t k = 0; k < plan.keys.size(); ++k)
+    if (!texts[k].empty()) run.settings.push_back(plan.keys[k].param.key + "=" + texts[k]);
+  if (plant)
+    for (const std::string& setting : plant->settings()) run.settings.push_back(setting);
+  run.folder = folder;
+
+  PlantRun r;
+  r.plant = plant ? plant->index : -1;
+  r.seed = run.seed.value_or(plan.scenario.seed);
+  // The same child-run code as every sweep: a crash, an error or a hang is this run's result.
+  slots.acquire();
+  const ChildRunResult child = run_scenario_child(plan.executable, run, timeout_s);
+  slots.release();
+  r.wall_s = child.wall_s;
+  r.metrics = child.metrics;
+  if (child.status == ChildStatus::kTimeout) {
+    r.status = TrialStatus::kTimeout;
+    r.message = child.reason;
+    return r;
+  }
+  if (child.status != ChildStatus::kPassed && child.status != ChildStatus::kFailed) {
+    r.message = child.reason;
+    return r;
+  }
+  std::string undefined;
+  const double objective = objective_of(plan, r.metrics, undefined);
+  if (!undefined.empty()) {
+    r.message = "objective undefined: metric " + undefined + " is missing or not finite";
+    return r;
+  }
+  r.status = TrialStatus::kOk;
+  r.objective = objective;
+  return r;
+}
+
+std::string plant_folder(int plant) {
+  std::ostringstream name;
+  name << "plant_" << std::setw(2) << std::setfill('0') << plant;
+  return name.str();
+}
+
+// Runs `texts` on every plant of `plants`, in folder/plant_NN/, as many at once as there are job slots.
+std::vector<PlantRun> run_on_plants(const Plan& plan, Slots& slots, const std::vector<std::string>& texts,
+                                    const std::vector<EnsemblePlant>& plants, const fs::path& folder, double timeout_s) {
+  std::vector<PlantRun> runs(plants.size());
+  for (const EnsemblePlant& p : plants) fs::create_directories(folder / plant_folder(p.index));
+  std::atomic<std::size_t> next{0};
+  {
+    std::vector<std::jthread> workers;
+    for (int w = 0; w < std::min<int>(plan.jobs, static_cast<int>(plants.size())); ++w)
+      workers.emplace_back([&] {
+        for (std::size_t i = next++; i < plants.size(); i = next++)
+          runs[i] = run_on_plant(plan, slots, texts, &plants[i], folder / plant_folder(plants[i].index), timeout_s);
+      });
+  }
+  return runs;
+}
+
+// A trial's result from its plants' runs: failed (or timed out) when any run did, else the ensemble's
+// aggregate of their objectives, with the worst plant's metrics.
+void combine(const Ensemble& ensemble, Trial& t) {
+  t.longest_run_s = 0.0;
+  for (const PlantRun& r : t.plants) t.longest_run_s = std::max(t.longest_run_s, r.wall_s);
+  for (const PlantRun& r : t.plants)
+    if (r.status != TrialStatus::kOk) {
+      t.status = r.status;
+      t.message = "plant " + std::to_string(r.plant) + ": " + r.message;
+      t.metrics = r.metrics;
+      t.worst_plant = r.plant;
+      return;
+    }
+  std::vector<double> objectives;
+  std::size_t worst = 0;
+  for (std::size_t i = 0; i < t.plants.size(); ++i) {
+    objectives.push_back(t.plants[i].objective);
+    if (t.plants[i].objective > t.plants[worst].objective) worst = i;
+  }
+  t.status = TrialStatus::kOk;
+  t.objective = ensemble.objective(objectives);
+  t.metrics = t.plants[worst].metrics;
+  t.worst_plant = t.plants[worst].plant;
+}
+
+nlohmann::json json_number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+nlohmann::json plants_json(const std::vector<PlantRun>& runs) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const PlantRun& r : runs) {
+    nlohmann::json e = {{"plant", r.plant}, {"seed", r.seed}, {"status", status_name(r.status)}, {"objective", json_number(r.objective)},
+                        {"wall_s", r.wall_s}};
+    if (!r.message.empty()) e["message"] = r.message;
+    a.push_back(e);
+  }
+  return a;
+}
+
+nlohmann::json ensemble_json(const Ensemble& e) {
+  using nlohmann::json;
+  json keys = json::array();
+  for (const EnsembleKey& k : e.keys) {
+    json j = {{"key", k.key}, {"uniform", {k.lo, k.hi}}, {"source", k.source}};
+    if (!k.times.empty()) j["times"] = k.times;
+    keys.push_back(j);
+  }
+  const auto plants = [](const std::vector<EnsemblePlant>& ps) {
+    json a = json::array();
+    for (const EnsemblePlant& p : ps) {
+      json values = json::object();
+      for (const auto& [key, value] : p.values) values[key] = *parse_number(value);
+      a.push_back({{"plant", p.index}, {"seed", p.seed}, {"values", values}, {"redraws", p.redraws}});
+    }
+    return a;
+  };
+  return {{"file", e.file.string()},
+          {"objective", e.objective_name()},
+          {"seed", e.seed},
+          {"identified", e.identified.empty() ? json(nullptr) : json(e.identified.string())},
+          {"keys", keys},
+          {"kept", e.kept},
+          {"tuning_plants", plants(e.tuning)},
+          {"validation_plants", plants(e.validation)}};
+}
 
 // ---------------------------------------------------------------------------------------------
 // The tuner
@@ -315,7 +505,22 @@ class Tuner {
 
   int run();
 
+  const Trial* best() const { return best_trial(); }
+  const Trial& baseline() const { return trials_[0]; }
+  double trial_timeout() const { return timeout_s(); }
+  std::string overlay_text() const { return best_trial() ? overlay_yaml(*best_trial()) : ""; }
+  nlohmann::json report() const { return nlohmann::json::parse(report_json(true, wall_s_)); }
+
  private:
+  // The scenario's name, and for a robust tuning which of its tunings this is.
+  std::string title() const {
+    if (plan_.label.empty()) return plan_.scenario.name;
+    std::string t = plan_.scenario.name + " (" + plan_.label;
+    if (plan_.ensemble)
+      t += ": " + std::to_string(plan_.ensemble->tuning.size()) + " plants, " + plan_.ensemble->objective_name();
+    return t + ")";
+  }
+
   // Scenario values for a normalised point, to kValueDigits significant digits, within [lo, hi].
   std::vector<std::string> texts_of(const std::vector<double>& u) const {
     std::vector<std::string> texts;
@@ -349,7 +554,7 @@ class Tuner {
     if (plan_.trial_timeout_s > 0) return plan_.trial_timeout_s;
     std::lock_guard lock(mutex_);
     if (!trials_[0].done) return kFirstTrialTimeout_s;
-    return std::max(kMinTrialTimeout_s, kTimeoutFactor * trials_[0].wall_s);
+    return std::max(kMinTrialTimeout_s, kTimeoutFactor * trials_[0].longest_run_s);
   }
 
   Trial evaluate(Trial t);
@@ -371,7 +576,7 @@ class Tuner {
   ShiftedHalton halton_;
   mutable std::mutex mutex_;
   std::vector<Trial> trials_;  // by index; guarded by mutex_
-  std::counting_semaphore<kMaxJobs> slots_;
+  Slots slots_;
   bool tty_ = false;
   int index_digits_ = 4;
   Clock::time_point start_ = Clock::now();
@@ -379,59 +584,28 @@ class Tuner {
   int last_decile_ = 0;        // guarded by mutex_
   std::atomic<bool> abort_{false};
   std::exception_ptr error_;   // guarded by mutex_: the first tuner (not trial) failure
+  double wall_s_ = 0.0;        // of the whole tuning, once it ran
 };
 
-// Runs one trial in a child process and scores it. Waits for a free job slot.
+// Runs one trial (a child process, or one per ensemble plant) and scores it. Waits for free job slots.
 Trial Tuner::evaluate(Trial t) {
   const fs::path folder = trial_folder(t.index);
   fs::create_directories(folder);
-  ChildRun run;
-  run.scenario = plan_.scenario_file;
-  if (plan_.seed_overridden) run.seed = plan_.seed;
-  for (std::size_t k = 0; k < plan_.keys.size(); ++k)
-    if (!t.texts[k].empty()) run.settings.push_back(plan_.keys[k].param.key + "=" + t.texts[k]);
-  run.folder = folder;
-
-  // The same child-run code as every sweep: a crash, an error or a hang is this trial's result.
   const double timeout = timeout_s();
-  slots_.acquire();
-  const ChildRunResult child = run_scenario_child(plan_.executable, run, timeout);
-  slots_.release();
-  t.wall_s = child.wall_s;
-  t.done = true;
-  t.metrics = child.metrics;
-  if (child.status == ChildStatus::kTimeout) {
-    t.status = TrialStatus::kTimeout;
-    t.message = child.reason;
-    return t;
-  }
-  if (child.status != ChildStatus::kPassed && child.status != ChildStatus::kFailed) {
-    t.message = child.reason;
-    return t;
-  }
-
-  const auto metric = [&](const std::string& name) {
-    const auto it = t.metrics.find(name);
-    return it == t.metrics.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
-  };
-  double objective = 0.0;
-  std::string undefined;
-  if (!plan_.objective_metric.empty()) {
-    objective = metric(plan_.objective_metric);
-    if (!std::isfinite(objective)) undefined = plan_.objective_metric;
+  if (!plan_.ensemble) {
+    const PlantRun r = run_on_plant(plan_, slots_, t.texts, nullptr, folder, timeout);
+    t.status = r.status;
+    t.objective = r.objective;
+    t.metrics = r.metrics;
+    t.message = r.message;
+    t.wall_s = t.longest_run_s = r.wall_s;
   } else {
-    for (const auto& term : plan_.terms) {
-      const double v = metric(term.metric);
-      if (!std::isfinite(v) && undefined.empty()) undefined = term.metric;
-      objective += v / term.bound;
-    }
+    const auto t0 = Clock::now();
+    t.plants = run_on_plants(plan_, slots_, t.texts, plan_.ensemble->tuning, folder, timeout);
+    combine(*plan_.ensemble, t);
+    t.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
   }
-  if (!undefined.empty()) {
-    t.message = "objective undefined: metric " + undefined + " is missing or not finite";
-    return t;
-  }
-  t.status = TrialStatus::kOk;
-  t.objective = objective;
+  t.done = true;
   return t;
 }
 
@@ -467,7 +641,7 @@ void Tuner::progress_line(bool final) {
   const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
   const double rate = elapsed > 0 ? finished_ / elapsed : 0.0;
   std::ostringstream line;
-  line << "tune " << plan_.scenario.name << ": trial " << finished_ << "/" << plan_.budget;
+  line << "tune " << title() << ": trial " << finished_ << "/" << plan_.budget;
   if (const Trial* best = best_trial())
     line << ", best " << std::setprecision(6) << best->objective << " (trial " << best->index << ")";
   else
@@ -612,7 +786,7 @@ std::string Tuner::report_json(bool complete, double wall_s) const {
   j["jobs"] = plan_.jobs;
   j["seed"] = plan_.seed;
   j["trial_timeout_s"] = number(plan_.trial_timeout_s > 0 ? plan_.trial_timeout_s
-                                : trials_[0].done ? std::max(kMinTrialTimeout_s, kTimeoutFactor * trials_[0].wall_s)
+                                : trials_[0].done ? std::max(kMinTrialTimeout_s, kTimeoutFactor * trials_[0].longest_run_s)
                                                   : kFirstTrialTimeout_s);
   if (!plan_.objective_metric.empty()) {
     j["objective"] = {{"metric", plan_.objective_metric}, {"description", "the metric's value, minimised"}};
@@ -626,6 +800,11 @@ std::string Tuner::report_json(bool complete, double wall_s) const {
     params.push_back({{"key", k.param.key}, {"lo", k.param.lo}, {"hi", k.param.hi},
                       {"baseline", k.baseline ? json(*k.baseline) : json(nullptr)}});
   j["parameters"] = params;
+  if (plan_.ensemble) j["ensemble"] = ensemble_json(*plan_.ensemble);
+  if (!plan_.overlays.empty()) {
+    j["overlays"] = json::array();
+    for (const fs::path& o : plan_.overlays) j["overlays"].push_back(o.string());
+  }
 
   const auto values_of = [&](const Trial& t) {
     json values = json::object();
@@ -657,6 +836,10 @@ std::string Tuner::report_json(bool complete, double wall_s) const {
     e["metrics"] = metrics;
     e["folder"] = fs::relative(trial_folder(t.index), plan_.out_dir).string();
     e["wall_s"] = t.wall_s;
+    if (!t.plants.empty()) {
+      e["worst_plant"] = t.worst_plant;
+      e["plants"] = plants_json(t.plants);
+    }
     trials.push_back(e);
   }
   j["trials"] = trials;
@@ -692,7 +875,9 @@ std::string Tuner::overlay_yaml(const Trial& best) const {
   y << "# twinrig tune: best of " << finished_ << " trials of " << plan_.scenario.name << " (trial " << best.index
     << "), objective " << std::setprecision(6) << best.objective;
   if (trials_[0].status == TrialStatus::kOk) y << " (baseline " << trials_[0].objective << ")";
-  y << "\n# use: twinrig run " << plan_.scenario_file.string() << " --overlay best_overlay.yaml\n";
+  y << "\n# use: twinrig run " << plan_.scenario_file.string();
+  for (const fs::path& o : plan_.overlays) y << " --overlay " << o.string();
+  y << " --overlay best_overlay.yaml\n";
   YAML::Emitter out;
   out << root;
   y << out.c_str() << "\n";
@@ -704,7 +889,7 @@ int Tuner::run() {
   fs::create_directories(plan_.out_dir / "trials", ec);
   if (ec) throw std::runtime_error(plan_.out_dir.string() + ": cannot create the tuning folder: " + ec.message());
   if (!plan_.quiet) {
-    std::cerr << "tune " << plan_.scenario.name << ": " << plan_.keys.size() << (plan_.keys.size() == 1 ? " key, " : " keys, ") << plan_.budget
+    std::cerr << "tune " << title() << ": " << plan_.keys.size() << (plan_.keys.size() == 1 ? " key, " : " keys, ") << plan_.budget
               << " trials (baseline, " << plan_.screening << " screening, " << plan_.shares.size() << " "
               << kLocalAlgorithmName << " searches), " << plan_.jobs << (plan_.jobs == 1 ? " job" : " jobs") << ", seed " << plan_.seed << " -> "
               << plan_.out_dir.string() << "\n";
@@ -764,6 +949,7 @@ int Tuner::run() {
 
   // 4. Outputs and the summary.
   const double wall = std::chrono::duration<double>(Clock::now() - start_).count();
+  wall_s_ = wall;
   if (!plan_.quiet) progress_line(true);
   perception::atomic_write_file(plan_.out_dir / "tune_report.json", report_json(true, wall));
   const Trial* best = best_trial();
@@ -774,7 +960,7 @@ int Tuner::run() {
     failed += t.done && t.status == TrialStatus::kFailed;
     timeout += t.done && t.status == TrialStatus::kTimeout;
   }
-  std::cout << plan_.scenario.name << ": " << finished_ << " trials in " << std::fixed << std::setprecision(1) << wall
+  std::cout << title() << ": " << finished_ << " trials in " << std::fixed << std::setprecision(1) << wall
             << " s (" << std::setprecision(2) << (wall > 0 ? finished_ / wall : 0.0) << " trials/s, " << plan_.jobs
             << (plan_.jobs == 1 ? " job): " : " jobs): ") << ok << " ok, " << failed << " failed, " << timeout << " timed out\n"
             << std::defaultfloat << std::setprecision(6);
@@ -806,6 +992,188 @@ int Tuner::run() {
   return 0;
 }
 
+// ---------------------------------------------------------------------------------------------
+// Robust tuning: nominal and robust tunings, then both (and the scenario's values) on unseen plants
+
+struct ValidationSet {
+  std::string name;                // scenario, nominal, robust
+  std::string description;
+  std::vector<std::string> texts;  // empty text: the scenario's value
+  bool available = false;          // the tuning it comes from found a best trial
+  Trial result;                    // the validation plants' runs, combined
+};
+
+// Worst (largest) and mean of `metric` over the runs that succeeded.
+std::pair<double, double> worst_and_mean(const std::vector<PlantRun>& runs, const std::string& metric) {
+  double worst = -std::numeric_limits<double>::infinity(), sum = 0.0;
+  int n = 0;
+  for (const PlantRun& r : runs) {
+    if (r.status != TrialStatus::kOk) continue;
+    const auto it = r.metrics.find(metric);
+    const double v = metric.empty() ? r.objective : it == r.metrics.end() ? std::nan("") : it->second;
+    if (!std::isfinite(v)) continue;
+    worst = std::max(worst, v), sum += v, ++n;
+  }
+  return n ? std::pair{worst, sum / n} : std::pair{std::nan(""), std::nan("")};
+}
+
+int robust_tune(const Plan& plan) {
+  using nlohmann::json;
+  const Ensemble& ensemble = *plan.ensemble;
+  const fs::path out = plan.out_dir;
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec) throw std::runtime_error(out.string() + ": cannot create the tuning folder: " + ec.message());
+  const auto t0 = Clock::now();
+
+  Plan nominal_plan = plan, robust_plan = plan;
+  nominal_plan.ensemble.reset();
+  nominal_plan.out_dir = out / "nominal";
+  nominal_plan.label = "nominal";
+  robust_plan.out_dir = out / "robust";
+  robust_plan.label = "robust";
+  Tuner nominal(nominal_plan);
+  nominal.run();
+  Tuner robust(robust_plan);
+  const int status = robust.run();
+
+  // The three value sets on the validation plants.
+  std::vector<ValidationSet> sets(3);
+  sets[0] = {"scenario", "the scenario's values", std::vector<std::string>(plan.keys.size()), true, {}};
+  sets[1] = {"nominal", "nominal-tuned", {}, nominal.best() != nullptr, {}};
+  sets[2] = {"robust", "robust-tuned", {}, robust.best() != nullptr, {}};
+  if (nominal.best()) sets[1].texts = nominal.best()->texts;
+  if (robust.best()) sets[2].texts = robust.best()->texts;
+  Slots slots(plan.jobs);
+  const double timeout = robust.trial_timeout();
+  if (!ensemble.validation.empty() && !plan.quiet)
+    std::cerr << "tune " << plan.scenario.name << ": the scenario's, nominal-tuned and robust-tuned values on "
+              << ensemble.validation.size() << " validation plants -> " << (out / "validation").string() << "\n";
+  for (ValidationSet& set : sets) {
+    if (!set.available || ensemble.validation.empty()) continue;
+    set.result.plants = run_on_plants(plan, slots, set.texts, ensemble.validation, out / "validation" / set.name, timeout);
+    combine(ensemble, set.result);
+    set.result.done = true;
+  }
+
+  // What is compared: the objective, and each metric it is built from.
+  std::vector<std::string> metrics;
+  if (!plan.objective_metric.empty())
+    metrics.push_back(plan.objective_metric);
+  else
+    for (const ObjectiveTerm& t : plan.terms) metrics.push_back(t.metric);
+
+  json report;
+  report["scenario"] = plan.scenario.name;
+  report["scenario_file"] = plan.scenario_file.string();
+  report["overlays"] = json::array();
+  for (const fs::path& o : plan.overlays) report["overlays"].push_back(o.string());
+  report["ensemble"] = ensemble_json(ensemble);
+  report["parameters"] = json::array();
+  for (const TunedKey& k : plan.keys)
+    report["parameters"].push_back({{"key", k.param.key}, {"lo", k.param.lo}, {"hi", k.param.hi},
+                                    {"baseline", k.baseline ? json(*k.baseline) : json(nullptr)}});
+  const auto values_json = [&](const std::vector<std::string>& texts) {
+    json v = json::object();
+    for (std::size_t k = 0; k < plan.keys.size(); ++k)
+      v[plan.keys[k].param.key] = k < texts.size() && !texts[k].empty() ? json(*parse_number(texts[k]))
+                                  : plan.keys[k].baseline              ? json(*plan.keys[k].baseline)
+                                                                      : json(nullptr);
+    return v;
+  };
+  for (const auto& [name, tuner] : {std::pair<const char*, const Tuner*>{"nominal", &nominal}, {"robust", &robust}}) {
+    const Trial* best = tuner->best();
+    report[name] = {{"report", std::string(name) + "/tune_report.json"},
+                    {"best_trial", best ? json(best->index) : json(nullptr)},
+                    {"objective", best ? json(best->objective) : json(nullptr)},
+                    {"objective_kind", std::string(name) == "robust" ? ensemble.objective_name() : "the scenario's plant"},
+                    {"values", best ? values_json(best->texts) : json(nullptr)}};
+  }
+  json validation = {{"plants", ensemble.validation.size()}, {"metrics", metrics}, {"sets", json::array()}};
+  for (const ValidationSet& set : sets) {
+    json j = {{"name", set.name}, {"description", set.description}, {"available", set.available}};
+    if (set.available) j["values"] = values_json(set.texts);
+    if (set.result.done) {
+      j["status"] = status_name(set.result.status);
+      if (!set.result.message.empty()) j["message"] = set.result.message;
+      json plants = plants_json(set.result.plants);
+      for (std::size_t i = 0; i < plants.size(); ++i) {
+        json m = json::object();
+        for (const auto& [name, v] : set.result.plants[i].metrics) m[name] = json_number(v);
+        plants[i]["metrics"] = m;
+      }
+      j["plants"] = plants;
+      const auto [worst, mean] = worst_and_mean(set.result.plants, "");
+      j["objective"] = {{"worst", json_number(worst)}, {"mean", json_number(mean)},
+                        {"ensemble", json_number(set.result.status == TrialStatus::kOk ? set.result.objective : std::nan(""))}};
+      json per_metric = json::object();
+      for (const std::string& m : metrics) {
+        const auto [w, a] = worst_and_mean(set.result.plants, m);
+        per_metric[m] = {{"worst", json_number(w)}, {"mean", json_number(a)}};
+      }
+      j["metrics"] = per_metric;
+    }
+    validation["sets"].push_back(j);
+  }
+  // Robust-tuned against nominal-tuned: the worst case over the validation plants, lower by this many percent.
+  const auto lower_by = [&](const std::string& metric) {
+    if (!sets[1].result.done || !sets[2].result.done) return std::nan("");
+    const double n = worst_and_mean(sets[1].result.plants, metric).first, r = worst_and_mean(sets[2].result.plants, metric).first;
+    return n > 0 ? 100.0 * (n - r) / n : std::nan("");
+  };
+  json gain = {{"objective", json_number(lower_by(""))}};
+  for (const std::string& m : metrics) gain[m] = json_number(lower_by(m));
+  validation["robust_worst_case_lower_than_nominal_percent"] = gain;
+  report["validation"] = validation;
+  report["outputs"] = {{"best_overlay", "best_overlay.yaml"}, {"nominal", "nominal"}, {"robust", "robust"}, {"validation", "validation"}};
+  const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+  report["timing"] = {{"wall_s", wall}};
+  perception::atomic_write_file(out / "tune_report.json", report.dump(2) + "\n");
+  if (robust.best()) perception::atomic_write_file(out / "best_overlay.yaml", robust.overlay_text());
+
+  // The comparison on stdout.
+  if (!ensemble.validation.empty()) {
+    std::size_t width = std::string("objective").size();
+    for (const std::string& m : metrics) width = std::max(width, m.size());
+    std::cout << "validation on " << ensemble.validation.size() << " plants not used in the tuning, worst / mean:\n";
+    std::cout << "  " << std::left << std::setw(static_cast<int>(width)) << "" << std::right;
+    for (const ValidationSet& set : sets) std::cout << std::setw(24) << set.description;
+    std::cout << "\n";
+    std::vector<std::string> rows{""};
+    rows.insert(rows.end(), metrics.begin(), metrics.end());
+    for (const std::string& m : rows) {
+      std::cout << "  " << std::left << std::setw(static_cast<int>(width)) << (m.empty() ? "objective" : m) << std::right;
+      for (const ValidationSet& set : sets) {
+        std::ostringstream cell;
+        if (!set.result.done) {
+          cell << "-";
+        } else {
+          const auto [w, a] = worst_and_mean(set.result.plants, m);
+          cell << std::setprecision(4) << w << " / " << a;
+          if (set.result.status != TrialStatus::kOk) cell << " (" << status_name(set.result.status) << ")";
+        }
+        std::cout << std::setw(24) << cell.str();
+      }
+      std::cout << "\n";
+    }
+    std::cout << "  robust-tuned worst case against nominal-tuned:";
+    for (const std::string& m : rows) {
+      const double g = lower_by(m);
+      std::cout << " " << (m.empty() ? "objective" : m) << " ";
+      if (std::isfinite(g))
+        std::cout << std::fixed << std::setprecision(1) << -g << " %" << std::defaultfloat;
+      else
+        std::cout << "-";
+      if (&m != &rows.back()) std::cout << ",";
+    }
+    std::cout << "\n";
+  }
+  if (robust.best()) std::cout << "  overlay -> " << (out / "best_overlay.yaml").string() << " (robust-tuned)\n";
+  std::cout << "  report  -> " << (out / "tune_report.json").string() << " (" << std::fixed << std::setprecision(1) << wall << " s in all)\n"
+            << std::defaultfloat;
+  return status;
+}
+
 }  // namespace
 
 TuneParam parse_tune_param(const std::string& text) {
@@ -835,7 +1203,9 @@ TuneParam parse_tune_param(const std::string& text) {
 void check_tune_options(const TuneOptions& options) { make_plan(options); }
 
 int tune_command(const TuneOptions& options) {
-  Tuner tuner(make_plan(options));
+  const Plan plan = make_plan(options);
+  if (plan.ensemble) return robust_tune(plan);
+  Tuner tuner(plan);
   return tuner.run();
 }
 

@@ -32,6 +32,8 @@ TuneParam parse_tune_param(const std::string& text);
 /// What `twinrig tune` was asked to do.
 struct TuneOptions {
   std::filesystem::path scenario;       ///< scenario YAML file
+  std::vector<std::filesystem::path> overlays;  ///< --overlay files applied to every trial, in order
+  std::filesystem::path ensemble;       ///< robust tuning's ensemble file (docs/tuning.md); empty: the nominal plant
   std::vector<std::string> params;      ///< "key=lo:hi", one per tuned key, as given on the command line
   long long budget = 60;                ///< trials in all, the baseline included; >= 1
   long long jobs = 0;                   ///< trial processes running at once; 0 = hardware concurrency
@@ -53,6 +55,10 @@ void check_tune_options(const TuneOptions& options);
 /// and concurrent NLopt local searches, `options.budget` trials in all, at most `options.jobs` at a
 /// time. Writes tune_report.json, best_overlay.yaml and trials/<NNNN>/ under the output folder, prints
 /// progress on stderr and a summary on stdout.
+/// With an ensemble: a nominal tuning (out/nominal/), a robust one scoring every trial on the ensemble's
+/// plants (out/robust/), then the scenario's, the nominal-tuned and the robust-tuned values each run on the
+/// validation plants (out/validation/); out/tune_report.json compares them, out/best_overlay.yaml is the
+/// robust-tuned values.
 /// @returns 0 when at least one trial succeeded, 1 when every trial failed.
 /// @throws TuneError or ScenarioError for bad input (before any trial runs); std::runtime_error when
 ///         the output folder cannot be written.

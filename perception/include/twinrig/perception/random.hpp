@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <string_view>
 
 namespace twinrig::perception {
 
@@ -18,6 +19,20 @@ constexpr std::uint64_t splitmix64_mix(std::uint64_t z) {
 
 /// One splitmix64 step from `state` (the Weyl increment, then the mix), as a pure function of the state.
 constexpr std::uint64_t splitmix64(std::uint64_t state) { return splitmix64_mix(state + 0x9E3779B97F4A7C15ull); }
+
+/// FNV-1a, 64 bits: a name (a scenario key) as a number to seed from.
+constexpr std::uint64_t fnv1a(std::string_view s) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (const char c : s) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
+  return h;
+}
+
+/// Uniform in [0, 1) as a function of (seed, draw, key) alone: a draw of one key does not depend on which
+/// other keys are drawn or in what order (sweeps' random keys, tuning ensembles).
+constexpr double keyed_unit(std::uint64_t seed, std::uint64_t draw, std::string_view key) {
+  const std::uint64_t x = splitmix64(splitmix64(seed ^ fnv1a(key)) + 0x632BE59BD9B4E019ull * (draw + 1));
+  return static_cast<double>(x >> 11) * 0x1.0p-53;
+}
 
 /// A seeded stream of draws. Small (24 bytes), copyable, no allocation.
 class SplitMix64 {
