@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "core/task.hpp"
+#include "identification/log_space_fit.hpp"
 #include "twinrig/control/parallel_kinematics.hpp"
 #include "twinrig/sim/mujoco_world.hpp"
 #include "twinrig/sim/simulated_manipulator.hpp"
@@ -218,9 +219,7 @@ ManipulatorIdentification identify_manipulator(const Scenario& sc, const control
     }
   };
 
-  // The fit: Levenberg-Marquardt on the weighted residuals over the parameters' logarithms, within their
-  // bounds; the Jacobian by forward differences, its columns replayed in parallel (each replay its own
-  // world: the same numbers whatever the threads).
+  // The fit (LogSpaceFit): the Jacobian's columns replayed in parallel, each replay its own world.
   const auto theta_of = [&](const Eigen::VectorXd& u) {
     std::array<double, kParameters> th;
     for (int j = 0; j < kParameters; ++j) th[j] = std::exp(u[j]);
@@ -229,40 +228,16 @@ ManipulatorIdentification identify_manipulator(const Scenario& sc, const control
   Eigen::VectorXd lo(kParameters), hi(kParameters), u(kParameters);
   for (int j = 0; j < kParameters; ++j) lo[j] = std::log(kFitted[j].low), hi[j] = std::log(kFitted[j].high), u[j] = std::log(nominal[j]);
   std::size_t horizon = n;  // samples the fit replays: growing from stage to stage
-  const auto evaluate = [&](const Eigen::VectorXd& at, Eigen::VectorXd& res) {
-    ++id.evaluations;
-    const Replay r = replayer.replay(with(rig.cylinder, theta_of(at)), horizon);
-    if (r.diverged) return false;
-    residuals(r, res);
-    return true;
-  };
   constexpr double kStep = 3e-3;  // in log units: larger than the stick-slip's roughness, smaller than the curvature
-  const auto jacobian = [&](const Eigen::VectorXd& at, const Eigen::VectorXd& r0, Eigen::MatrixXd& jac) {
-    jac.resize(r0.size(), kParameters);
-    std::vector<Eigen::VectorXd> cols(kParameters);
-    std::vector<char> ok(kParameters, 0);
-    const unsigned threads = std::max(1u, std::min<unsigned>(kParameters, std::thread::hardware_concurrency()));
-    std::vector<std::thread> pool;
-    std::atomic<int> next{0};
-    for (unsigned t = 0; t < threads; ++t)
-      pool.emplace_back([&] {
-        for (int j; (j = next++) < kParameters;) {
-          Eigen::VectorXd step = at;
-          step[j] += kStep;
-          const Replay r = replayer.replay(with(rig.cylinder, theta_of(step)), r0.size() / 9 + 1);
-          if (r.diverged) continue;
-          residuals(r, cols[j]);
-          ok[j] = 1;
-        }
-      });
-    for (auto& t : pool) t.join();
-    id.evaluations += kParameters;
-    for (int j = 0; j < kParameters; ++j) jac.col(j) = ok[j] ? Eigen::VectorXd((cols[j] - r0) / kStep) : Eigen::VectorXd::Zero(r0.size());
-  };
+  LogSpaceFit fit(
+      [&](const Eigen::VectorXd& at, Eigen::VectorXd& res) {
+        const Replay r = replayer.replay(with(rig.cylinder, theta_of(at)), horizon);
+        if (r.diverged) return false;
+        residuals(r, res);
+        return true;
+      },
+      lo, hi, kStep);
 
-  Eigen::VectorXd r, trial_r;
-  Eigen::MatrixXd jac;
-  double lambda = 1e-3;
   // Stages over a growing part of the log: a short replay drifts little, so its fit finds the basin
   // the whole log's fit then refines; the start's pressures corrected before the later ones.
   const double kHorizons[] = {0.4, 0.7, 1.0};
@@ -276,88 +251,46 @@ ManipulatorIdentification identify_manipulator(const Scenario& sc, const control
         sx = std::max(sx, id.nominal_rms_travel_m), sp = std::max(sp, id.nominal_rms_pressure_pa);
       }
     }
-    if (!evaluate(u, r)) throw control::RigLogError(log.file.string() + ": the model cannot reproduce the log: the replay with the scenario's values failed");
-    double ssr = r.squaredNorm();
-    for (int iteration = 0; iteration < 40 && id.evaluations < o.max_evaluations; ++iteration) {
-      jacobian(u, r, jac);
-      const Eigen::MatrixXd a = jac.transpose() * jac;
-      const Eigen::VectorXd g = jac.transpose() * r;
-      bool accepted = false;
-      double moved = 0;
-      while (lambda < 1e8 && id.evaluations < o.max_evaluations) {
-        Eigen::MatrixXd damped = a;
-        damped.diagonal() += lambda * a.diagonal().cwiseMax(1e-12);
-        const Eigen::VectorXd trial = (u - damped.ldlt().solve(g)).cwiseMax(lo).cwiseMin(hi);
-        if (evaluate(trial, trial_r) && trial_r.squaredNorm() < ssr) {
-          moved = (trial - u).cwiseAbs().maxCoeff();
-          u = trial, r = trial_r, ssr = trial_r.squaredNorm();
-          lambda = std::max(lambda / 3, 1e-9);
-          accepted = true;
-          break;
-        }
-        lambda *= 4;
-      }
-      if (!accepted || moved < 1e-5) break;
-    }
+    if (!fit.minimise(u, o.max_evaluations))
+      throw control::RigLogError(log.file.string() + ": the model cannot reproduce the log: the replay with the scenario's values failed");
   }
   const std::array<double, kParameters> theta = theta_of(u);
   refine_start(theta);
-  const Replay fit = replayer.replay(with(rig.cylinder, theta));
-  if (fit.diverged) throw control::RigLogError(log.file.string() + ": the model cannot reproduce the log: the replay failed (" + fit.why + ")");
-  rms(fit, id.rms_travel_m, id.rms_pressure_pa);
+  horizon = n;
+  const Replay best = replayer.replay(with(rig.cylinder, theta));
+  if (best.diverged) throw control::RigLogError(log.file.string() + ": the model cannot reproduce the log: the replay failed (" + best.why + ")");
+  rms(best, id.rms_travel_m, id.rms_pressure_pa);
   if (id.rms_travel_m > 1e-3) {
     std::size_t worst_k = 1;
     int worst_i = 0;
     double worst = -1;
     for (std::size_t k = 1; k < n; ++k)
       for (int i = 0; i < 3; ++i)
-        if (const double e = std::abs(fit.travel[k][i] - run.travel[k][i]); e > worst) worst = e, worst_k = k, worst_i = i;
+        if (const double e = std::abs(best.travel[k][i] - run.travel[k][i]); e > worst) worst = e, worst_k = k, worst_i = i;
     throw control::RigLogError(log.file.string() + ":" + std::to_string(log.lines[worst_k]) + ": column 'encoder_" + kAxes[worst_i] +
                                "_counts': the model cannot reproduce the log: the replay is " + std::to_string(1e3 * worst) +
                                " mm off there, " + std::to_string(1e3 * id.rms_travel_m) + " mm rms at the best fit");
   }
 
-  // Intervals: the residuals' Jacobian in the parameters' logarithms at the fit, the covariance
-  // s^2 (J^T J)^-1 with s^2 the residuals' mean square.
-  Eigen::VectorXd r0;
-  residuals(fit, r0);
-  jacobian(u, r0, jac);
-  // The residuals are not independent from sample to sample (a replay's drift): the covariance grows by
-  // the integrated autocorrelation of each channel's residual series (summed while it stays above 0.05).
-  double inflation = 1;
-  for (int ch = 0; ch < 9; ++ch) {
-    const Eigen::Index m = r0.size() / 9;
-    Eigen::VectorXd x(m);
-    for (Eigen::Index k = 0; k < m; ++k) x[k] = r0[9 * k + ch];
-    x.array() -= x.mean();
-    const double var = x.squaredNorm();
-    if (var <= 0) continue;
-    double tau = 1;
-    for (Eigen::Index lag = 1; lag < m / 4; ++lag) {
-      const double rho = x.head(m - lag).dot(x.tail(m - lag)) / var;
-      if (rho < 0.05) break;
-      tau += 2 * rho;
-    }
-    inflation = std::max(inflation, tau);
-  }
-  const double s2 = inflation * r0.squaredNorm() / static_cast<double>(r0.size() - kParameters);
-  const Eigen::MatrixXd info = jac.transpose() * jac;
-  const Eigen::MatrixXd cov = s2 * info.completeOrthogonalDecomposition().pseudoInverse();
+  // Intervals: the residuals' Jacobian in the parameters' logarithms at the fit.
+  Eigen::VectorXd r0, information;
+  residuals(best, r0);
+  const Eigen::VectorXd half_log = fit.half_widths_95(u, r0, 9, &information);
+  id.evaluations = fit.evaluations();
   for (int j = 0; j < kParameters; ++j) {
     IdentifiedParameter p;
     p.key = kFitted[j].key;
     p.unit = kFitted[j].unit;
     p.nominal = rig.cylinder.*kFitted[j].field;
     p.value = theta[j];
-    const double sd_log = std::sqrt(std::max(0.0, cov(j, j)));
-    p.half_width_95 = 1.96 * sd_log * theta[j];
+    p.half_width_95 = half_log[j] * theta[j];
     if (j == 2 && theta[2] <= theta[1] * (1 + 1e-6)) {
       p.identifiable = false, p.value = theta[1];
       p.why = "at or below the Coulomb friction: the model uses the Coulomb level, the log cannot tell it";
-    } else if (info(j, j) <= 0 || !(1.96 * sd_log < kIdentifiableHalfWidth)) {
+    } else if (information[j] <= 0 || !(half_log[j] < kIdentifiableHalfWidth)) {
       p.identifiable = false;
       char why[160];
-      std::snprintf(why, sizeof why, "the log tells it only to +- %.0f %% (95 %%): its motion hardly excites it", 100 * 1.96 * sd_log);
+      std::snprintf(why, sizeof why, "the log tells it only to +- %.0f %% (95 %%): its motion hardly excites it", 100 * half_log[j]);
       p.why = why;
     } else if (p.value <= kFitted[j].low * 1.001 || p.value >= kFitted[j].high * 0.999) {
       p.identifiable = false;

@@ -1,0 +1,101 @@
+#include "identification/log_space_fit.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <thread>
+#include <vector>
+
+namespace twinrig::scenarios {
+
+LogSpaceFit::LogSpaceFit(Residuals residuals, Eigen::VectorXd lo, Eigen::VectorXd hi, double step)
+    : residuals_(std::move(residuals)), lo_(std::move(lo)), hi_(std::move(hi)), step_(step) {}
+
+Eigen::MatrixXd LogSpaceFit::jacobian(const Eigen::VectorXd& at, const Eigen::VectorXd& r0) {
+  const int n = static_cast<int>(at.size());
+  Eigen::MatrixXd jac(r0.size(), n);
+  std::vector<Eigen::VectorXd> cols(static_cast<std::size_t>(n));
+  std::vector<char> ok(static_cast<std::size_t>(n), 0);
+  // Each column its own evaluation (its own world): the same numbers whatever the threads.
+  const unsigned threads = std::max(1u, std::min<unsigned>(static_cast<unsigned>(n), std::thread::hardware_concurrency()));
+  std::vector<std::thread> pool;
+  std::atomic<int> next{0};
+  for (unsigned t = 0; t < threads; ++t)
+    pool.emplace_back([&] {
+      for (int j; (j = next++) < n;) {
+        Eigen::VectorXd step = at;
+        step[j] += step_;
+        ok[static_cast<std::size_t>(j)] = residuals_(step, cols[static_cast<std::size_t>(j)]) && cols[static_cast<std::size_t>(j)].size() == r0.size();
+      }
+    });
+  for (auto& t : pool) t.join();
+  evaluations_ += n;
+  for (int j = 0; j < n; ++j)
+    jac.col(j) = ok[static_cast<std::size_t>(j)] ? Eigen::VectorXd((cols[static_cast<std::size_t>(j)] - r0) / step_) : Eigen::VectorXd::Zero(r0.size());
+  return jac;
+}
+
+bool LogSpaceFit::minimise(Eigen::VectorXd& u, int max_evaluations) {
+  Eigen::VectorXd r, trial_r;
+  ++evaluations_;
+  if (!residuals_(u, r)) return false;
+  double ssr = r.squaredNorm();
+  for (int iteration = 0; iteration < 40 && evaluations_ < max_evaluations; ++iteration) {
+    const Eigen::MatrixXd jac = jacobian(u, r);
+    const Eigen::MatrixXd a = jac.transpose() * jac;
+    const Eigen::VectorXd g = jac.transpose() * r;
+    bool accepted = false;
+    double moved = 0;
+    while (lambda_ < 1e8 && evaluations_ < max_evaluations) {
+      Eigen::MatrixXd damped = a;
+      damped.diagonal() += lambda_ * a.diagonal().cwiseMax(1e-12);
+      const Eigen::VectorXd trial = (u - damped.ldlt().solve(g)).cwiseMax(lo_).cwiseMin(hi_);
+      ++evaluations_;
+      if (residuals_(trial, trial_r) && trial_r.squaredNorm() < ssr) {
+        moved = (trial - u).cwiseAbs().maxCoeff();
+        u = trial, r = trial_r, ssr = trial_r.squaredNorm();
+        lambda_ = std::max(lambda_ / 3, 1e-9);
+        accepted = true;
+        break;
+      }
+      lambda_ *= 4;
+    }
+    if (!accepted || moved < 1e-5) break;
+  }
+  return true;
+}
+
+Eigen::VectorXd LogSpaceFit::half_widths_95(const Eigen::VectorXd& u, const Eigen::VectorXd& r0, int channels, Eigen::VectorXd* information) {
+  const Eigen::MatrixXd jac = jacobian(u, r0);
+  // The residuals are not independent from sample to sample (a replay's drift): the covariance grows by
+  // the integrated autocorrelation of each channel's residual series (summed while it stays above 0.05).
+  double inflation = 1;
+  for (int ch = 0; ch < channels; ++ch) {
+    const Eigen::Index m = r0.size() / channels;
+    Eigen::VectorXd x(m);
+    for (Eigen::Index k = 0; k < m; ++k) x[k] = r0[channels * k + ch];
+    x.array() -= x.mean();
+    const double var = x.squaredNorm();
+    if (var <= 0) continue;
+    double tau = 1;
+    for (Eigen::Index lag = 1; lag < m / 4; ++lag) {
+      const double rho = x.head(m - lag).dot(x.tail(m - lag)) / var;
+      if (rho < 0.05) break;
+      tau += 2 * rho;
+    }
+    inflation = std::max(inflation, tau);
+  }
+  const Eigen::Index n = u.size();
+  const double s2 = inflation * r0.squaredNorm() / static_cast<double>(std::max<Eigen::Index>(1, r0.size() - n));
+  const Eigen::MatrixXd info = jac.transpose() * jac;
+  const Eigen::MatrixXd cov = s2 * info.completeOrthogonalDecomposition().pseudoInverse();
+  Eigen::VectorXd half(n);
+  for (Eigen::Index j = 0; j < n; ++j)
+    half[j] = info(j, j) > 0 ? 1.96 * std::sqrt(std::max(0.0, cov(j, j))) : std::numeric_limits<double>::infinity();
+  if (information) *information = info.diagonal();
+  return half;
+}
+
+}  // namespace twinrig::scenarios
