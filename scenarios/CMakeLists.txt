@@ -13,6 +13,7 @@ add_library(scenarios STATIC
   src/batch/sweep_slurm.cpp
   src/calibration/camera_calibration.cpp
   src/identification/identify_manipulator.cpp
+  src/identification/identify_material.cpp
   src/identification/log_space_fit.cpp
   src/calibration/camera_calibration_report.cpp
   src/core/model_checks.cpp

@@ -1,6 +1,7 @@
 // Identification checked on the twin: the test move recorded with known, non-default pneumatic
 // parameters (5 sets drawn from what a real rig could have), its log identified back starting from the
-// scenario's values; and logs the model cannot use refused naming the file, line and column.
+// scenario's values; the same for the squeezed object's material from the hand's log; and logs the
+// model cannot use refused naming the file, line and column.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,6 +11,9 @@
 #include <random>
 
 #include "identification/identify_manipulator.hpp"
+#include "identification/identify_material.hpp"
+#include "tasks/squeeze/squeeze_plant.hpp"
+#include "twinrig/apps/material_characterisation.hpp"
 #include "run_test_support.hpp"
 #include "twinrig/scenarios/runner.hpp"
 
@@ -128,5 +132,165 @@ TEST(IdentifyManipulator, LogsTheModelCannotUseAreRefusedNamingFileLineAndColumn
   const std::string why = error();
   EXPECT_NE(why.find("the model cannot reproduce the log"), std::string::npos) << why;
   EXPECT_NE(why.find("column 'encoder_"), std::string::npos) << why;
+  fs::remove_all(log.parent_path());
+}
+
+namespace {
+
+struct MaterialTruth {
+  double stiffness, damping, yield, hardening, recovery;
+};
+
+// The squeeze for these tests: the shipped elasto-plastic scenario squeezing twice with shorter holds
+// (a shorter log to replay), with `t`'s material when given.
+scenarios::Scenario short_squeeze(const MaterialTruth* t) {
+  scenarios::ScenarioOverrides o;
+  o.settings = {"task.controller.cycles=2", "task.controller.hold=0.3", "task.controller.rest=0.4"};
+  if (t) {
+    char buf[64];
+    const auto set = [&](const char* key, double v) {
+      std::snprintf(buf, sizeof buf, "%.9g", v);
+      o.settings.push_back(std::string("task.material.") + key + "=" + buf);
+    };
+    set("stiffness", t->stiffness), set("damping", t->damping), set("yield_force", t->yield);
+    set("hardening", t->hardening), set("recovery_time", t->recovery);
+  }
+  return scenarios::load_scenario(kSource / "scenarios/squeeze_elasto_plastic.yaml", o);
+}
+
+// The material program's squeezes on the twin (no camera: the hand log is all this needs), logged.
+fs::path twin_hand_log(const scenarios::Scenario& sc, const std::string& name) {
+  const fs::path out = temp(name);
+  fs::create_directories(out);
+  sim::MujocoWorld world(*sim::cached_model(sc.model), sc.model, sc.timestep_s);
+  scenarios::SqueezePlant plant(sc.squeeze, sc.seed, world);
+  apps::MaterialCharacterisation program(sc.squeeze.characterise, sc.squeeze.controller, plant.hand(), false, {}, 30.0);
+  program.log_hand(out / "hand_log.csv");
+  for (long long step = 0; !program.done() && step < 60000; ++step) {
+    if (step > 0) plant.after_step();
+    program.control_step();
+    plant.hand().before_step();
+    world.step();
+  }
+  EXPECT_TRUE(program.done()) << "the squeezes did not finish";
+  std::map<std::string, double> metrics, timing;
+  std::map<std::string, std::string> labels, outputs;
+  program.finish(metrics, labels, timing, out, outputs);
+  return out / "hand_log.csv";
+}
+
+}  // namespace
+
+TEST(IdentifyMaterial, RecoversKnownMaterialsFromTheHandsLogs) {
+  const scenarios::Scenario nominal = short_squeeze(nullptr);
+  std::mt19937 rng(2027);
+  const auto log_uniform = [&](double lo, double hi) { return lo * std::pow(hi / lo, std::uniform_real_distribution<double>(0, 1)(rng)); };
+#ifdef __SANITIZE_ADDRESS__
+  const int sets = 1;  // the same code on one set: the sanitizer checks memory, the default build the five sets' figures
+#else
+  const int sets = 5;
+#endif
+  for (int set = 0; set < sets; ++set) {
+    // Foams and sponges the hand can squeeze and that keep part of it: the shipped object's neighbourhood.
+    MaterialTruth t;
+    t.stiffness = log_uniform(2000, 6000);  // N/m between slices
+    t.damping = log_uniform(8, 40);         // N s/m
+    t.yield = log_uniform(3, 8);            // N
+    t.hardening = log_uniform(1000, 4000);  // N/m
+    t.recovery = log_uniform(0.15, 1.5);    // s
+    SCOPED_TRACE("set " + std::to_string(set));
+    const fs::path log = twin_hand_log(short_squeeze(&t), "material" + std::to_string(set));
+    const auto table = control::read_rig_log(log, scenarios::identify_material_columns());
+    const scenarios::MaterialIdentification id = scenarios::identify_material(nominal, table);
+    const double truth[] = {t.stiffness, t.damping, t.yield, t.hardening, t.recovery};
+    ASSERT_EQ(id.parameters.size(), 5u);
+    for (std::size_t j = 0; j < 5; ++j) {
+      const auto& p = id.parameters[j];
+      std::printf("set %d  %-14s truth %-10.5g %s %-10.5g (%+.2f %%) +- %.3g\n", set, p.key.c_str(), truth[j],
+                  p.identifiable ? "identified" : "kept      ", p.value, 100 * (p.value / truth[j] - 1), p.half_width_95);
+      EXPECT_TRUE(p.identifiable) << p.key << ": " << p.why << " (two squeezes past the yield excite every parameter)";
+      EXPECT_NEAR(p.value, truth[j], 0.10 * truth[j]) << p.key;
+    }
+    std::printf("set %d  residual rms %.3g N m (from %.3g N m); %d replays\n", set, id.rms_torque_nm, id.nominal_rms_torque_nm, id.evaluations);
+    EXPECT_LT(id.rms_torque_nm, 0.1 * id.nominal_rms_torque_nm);
+    fs::remove_all(log.parent_path());
+  }
+}
+
+TEST(IdentifyMaterial, AnElasticObjectsYieldIsReportedAsNotIdentifiable) {
+  // The shipped elastic sponge never yields: the log cannot tell its yield force, hardening or recovery.
+  scenarios::ScenarioOverrides o;
+  o.settings = {"task.controller.cycles=2", "task.controller.hold=0.3", "task.controller.rest=0.4", "task.material.stiffness=3000",
+                "task.material.damping=12"};
+  const auto elastic = scenarios::load_scenario(kSource / "scenarios/squeeze_elastic.yaml", o);
+  const fs::path log = twin_hand_log(elastic, "elastic");
+  const auto table = control::read_rig_log(log, scenarios::identify_material_columns());
+  const scenarios::MaterialIdentification id = scenarios::identify_material(scenarios::load_scenario(kSource / "scenarios/squeeze_elastic.yaml",
+                                                                                                      {{}, {"task.controller.cycles=2"}}), table);
+  for (const auto& p : id.parameters) std::printf("%-14s %s %.6g %s\n", p.key.c_str(), p.identifiable ? "identified" : "kept", p.value, p.why.c_str());
+  EXPECT_TRUE(id.parameters[0].identifiable);
+  EXPECT_NEAR(id.parameters[0].value, 3000, 300);
+  EXPECT_NEAR(id.parameters[1].value, 12, 1.2);
+  for (std::size_t j : {2u, 3u, 4u}) {
+    EXPECT_FALSE(id.parameters[j].identifiable) << id.parameters[j].key;
+    EXPECT_FALSE(id.parameters[j].why.empty());
+    EXPECT_EQ(id.parameters[j].value, id.parameters[j].nominal) << "kept at the scenario's value";
+  }
+  fs::remove_all(log.parent_path());
+}
+
+TEST(IdentifyMaterial, LogsTheModelCannotUseAreRefusedNamingFileLineAndColumn) {
+  const scenarios::Scenario nominal = short_squeeze(nullptr);
+  const fs::path log = twin_hand_log(nominal, "material_bad");
+  std::ifstream in(log);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  const fs::path bad = log.parent_path() / "bad.csv";
+  const auto write = [&](const std::vector<std::string>& ls) {
+    std::ofstream out(bad);
+    for (const auto& l : ls) out << l << "\n";
+  };
+  const auto error = [&](const scenarios::Scenario& sc) {
+    try {
+      const auto table = control::read_rig_log(bad, scenarios::identify_material_columns());
+      scenarios::IdentifyMaterialOptions few;
+      few.max_evaluations = 30;
+      scenarios::identify_material(sc, table, few);
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  auto gap = lines;
+  gap.erase(gap.begin() + 500);
+  write(gap);
+  EXPECT_EQ(error(nominal), bad.string() + ":501: column 'time_s': a step of 0.002000 s; the hand is logged every physics step of 0.001000 s");
+  auto late = lines;
+  late.erase(late.begin() + 2, late.begin() + 12);
+  write(late);
+  EXPECT_EQ(error(nominal), bad.string() + ":3: column 'time_s': the log starts at 0.010000 s; the replay starts the rig at rest at 0 s");
+  auto renamed = lines;
+  renamed[1].replace(renamed[1].find("strain_f2_nm"), 12, "strain_f2_mnm");
+  write(renamed);
+  EXPECT_EQ(error(nominal), bad.string() + ":2: no column 'strain_f2_nm' (the header has 18 columns)");
+  // Torques the model cannot produce: finger 1's drive torque doubled from the first squeeze on.
+  auto doubled = lines;
+  for (std::size_t i = 1000; i < doubled.size(); ++i) {
+    std::vector<std::string> f;
+    std::stringstream ss(doubled[i]);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    f[5] = std::to_string(2 * std::stod(f[5]) + 0.2);
+    std::string row;
+    for (std::size_t k = 0; k < f.size(); ++k) row += (k ? "," : "") + f[k];
+    doubled[i] = row;
+  }
+  write(doubled);
+  const std::string why = error(nominal);
+  EXPECT_NE(why.find("the model cannot reproduce the log"), std::string::npos) << why;
+  EXPECT_NE(why.find("column 'finger_torque_f"), std::string::npos) << why;
+  // A rigid object has nothing to identify.
+  write(lines);
+  EXPECT_NE(error(scenarios::load_scenario(kSource / "scenarios/squeeze_rigid.yaml")).find("a rigid object has no material parameters"),
+            std::string::npos);
   fs::remove_all(log.parent_path());
 }

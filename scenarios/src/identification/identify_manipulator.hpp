@@ -9,20 +9,11 @@
 #include <string>
 #include <vector>
 
+#include "identification/log_space_fit.hpp"
 #include "twinrig/control/rig_log.hpp"
 #include "twinrig/scenarios/scenario.hpp"
 
 namespace twinrig::scenarios {
-
-struct IdentifiedParameter {
-  std::string key;            ///< under task.pneumatics
-  std::string unit;
-  double nominal = 0;         ///< the scenario's value, where the fit started
-  double value = 0;
-  double half_width_95 = 0;   ///< 95 % confidence half-width (residuals' Jacobian); 0 when not identifiable
-  bool identifiable = true;
-  std::string why;            ///< why the log cannot tell it, when not identifiable
-};
 
 struct ManipulatorIdentification {
   std::vector<IdentifiedParameter> parameters;

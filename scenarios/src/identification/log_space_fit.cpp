@@ -13,24 +13,46 @@ namespace twinrig::scenarios {
 LogSpaceFit::LogSpaceFit(Residuals residuals, Eigen::VectorXd lo, Eigen::VectorXd hi, double step)
     : residuals_(std::move(residuals)), lo_(std::move(lo)), hi_(std::move(hi)), step_(step) {}
 
+namespace {
+
+// f(i) for i in [0, n) on up to n threads (each call independent of the others).
+template <class F>
+void parallel_for(int n, F f) {
+  const unsigned threads = std::max(1u, std::min<unsigned>(static_cast<unsigned>(std::max(n, 1)), std::thread::hardware_concurrency()));
+  std::vector<std::thread> pool;
+  std::atomic<int> next{0};
+  for (unsigned t = 0; t < threads; ++t)
+    pool.emplace_back([&] {
+      for (int i; (i = next++) < n;) f(i);
+    });
+  for (auto& t : pool) t.join();
+}
+
+}  // namespace
+
+std::vector<double> LogSpaceFit::sums_of_squares(const std::vector<Eigen::VectorXd>& points) {
+  const int n = static_cast<int>(points.size());
+  std::vector<double> ssr(points.size(), std::numeric_limits<double>::infinity());
+  parallel_for(n, [&](int i) {
+    Eigen::VectorXd r;
+    if (residuals_(points[static_cast<std::size_t>(i)], r)) ssr[static_cast<std::size_t>(i)] = r.squaredNorm();
+  });
+  evaluations_ += n;
+  return ssr;
+}
+
 Eigen::MatrixXd LogSpaceFit::jacobian(const Eigen::VectorXd& at, const Eigen::VectorXd& r0) {
   const int n = static_cast<int>(at.size());
   Eigen::MatrixXd jac(r0.size(), n);
   std::vector<Eigen::VectorXd> cols(static_cast<std::size_t>(n));
   std::vector<char> ok(static_cast<std::size_t>(n), 0);
   // Each column its own evaluation (its own world): the same numbers whatever the threads.
-  const unsigned threads = std::max(1u, std::min<unsigned>(static_cast<unsigned>(n), std::thread::hardware_concurrency()));
-  std::vector<std::thread> pool;
-  std::atomic<int> next{0};
-  for (unsigned t = 0; t < threads; ++t)
-    pool.emplace_back([&] {
-      for (int j; (j = next++) < n;) {
-        Eigen::VectorXd step = at;
-        step[j] += step_;
-        ok[static_cast<std::size_t>(j)] = residuals_(step, cols[static_cast<std::size_t>(j)]) && cols[static_cast<std::size_t>(j)].size() == r0.size();
-      }
-    });
-  for (auto& t : pool) t.join();
+  parallel_for(n, [&](int j) {
+    Eigen::VectorXd step = at;
+    step[j] += step_;
+    const auto k = static_cast<std::size_t>(j);
+    ok[k] = residuals_(step, cols[k]) && cols[k].size() == r0.size();
+  });
   evaluations_ += n;
   for (int j = 0; j < n; ++j)
     jac.col(j) = ok[static_cast<std::size_t>(j)] ? Eigen::VectorXd((cols[static_cast<std::size_t>(j)] - r0) / step_) : Eigen::VectorXd::Zero(r0.size());
@@ -39,6 +61,7 @@ Eigen::MatrixXd LogSpaceFit::jacobian(const Eigen::VectorXd& at, const Eigen::Ve
 
 bool LogSpaceFit::minimise(Eigen::VectorXd& u, int max_evaluations) {
   Eigen::VectorXd r, trial_r;
+  if (lambda_ >= 1e8) lambda_ = 1e-3;  // the last call gave up at its damping: this one starts afresh
   ++evaluations_;
   if (!residuals_(u, r)) return false;
   double ssr = r.squaredNorm();
@@ -67,7 +90,8 @@ bool LogSpaceFit::minimise(Eigen::VectorXd& u, int max_evaluations) {
   return true;
 }
 
-Eigen::VectorXd LogSpaceFit::half_widths_95(const Eigen::VectorXd& u, const Eigen::VectorXd& r0, int channels, Eigen::VectorXd* information) {
+Eigen::VectorXd LogSpaceFit::half_widths_95(const Eigen::VectorXd& u, const Eigen::VectorXd& r0, int channels, Eigen::VectorXd* information,
+                                            double min_variance) {
   const Eigen::MatrixXd jac = jacobian(u, r0);
   // The residuals are not independent from sample to sample (a replay's drift): the covariance grows by
   // the integrated autocorrelation of each channel's residual series (summed while it stays above 0.05).
@@ -88,7 +112,8 @@ Eigen::VectorXd LogSpaceFit::half_widths_95(const Eigen::VectorXd& u, const Eige
     inflation = std::max(inflation, tau);
   }
   const Eigen::Index n = u.size();
-  const double s2 = inflation * r0.squaredNorm() / static_cast<double>(std::max<Eigen::Index>(1, r0.size() - n));
+  const double s2 =
+      inflation * std::max(min_variance, r0.squaredNorm() / static_cast<double>(std::max<Eigen::Index>(1, r0.size() - n)));
   const Eigen::MatrixXd info = jac.transpose() * jac;
   const Eigen::MatrixXd cov = s2 * info.completeOrthogonalDecomposition().pseudoInverse();
   Eigen::VectorXd half(n);

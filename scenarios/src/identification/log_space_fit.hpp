@@ -5,8 +5,21 @@
 // not white). docs/tuning.md.
 #include <Eigen/Core>
 #include <functional>
+#include <string>
+#include <vector>
 
 namespace twinrig::scenarios {
+
+/// A fitted parameter as `twinrig identify` reports it.
+struct IdentifiedParameter {
+  std::string key;            ///< under the section identified (task.pneumatics, task.material)
+  std::string unit;
+  double nominal = 0;         ///< the scenario's value, where the fit started
+  double value = 0;
+  double half_width_95 = 0;   ///< 95 % confidence half-width (residuals' Jacobian); 0 when not identifiable
+  bool identifiable = true;
+  std::string why;            ///< why the log cannot tell it, when not identifiable
+};
 
 class LogSpaceFit {
  public:
@@ -22,12 +35,18 @@ class LogSpaceFit {
   /// @returns false when the residuals fail at the start.
   bool minimise(Eigen::VectorXd& u, int max_evaluations);
 
+  /// The residuals' sum of squares at each point (infinity where the model fails), evaluated in parallel.
+  std::vector<double> sums_of_squares(const std::vector<Eigen::VectorXd>& points);
+
   /// The Jacobian of the residuals `r0` at `u` (a column of zeros where the model fails).
   Eigen::MatrixXd jacobian(const Eigen::VectorXd& u, const Eigen::VectorXd& r0);
 
   /// 95 % half widths in log units at `u` from the residuals `r0` (interleaved over `channels` series for
   /// the autocorrelation); info(j, j) <= 0 gives infinity. Also returns the information diagonal.
-  Eigen::VectorXd half_widths_95(const Eigen::VectorXd& u, const Eigen::VectorXd& r0, int channels, Eigen::VectorXd* information = nullptr);
+  /// `min_variance`: the residuals' variance is taken as at least this (a noise-free log still has its
+  /// sensors' resolution: 1 when the residuals are in units of it).
+  Eigen::VectorXd half_widths_95(const Eigen::VectorXd& u, const Eigen::VectorXd& r0, int channels, Eigen::VectorXd* information = nullptr,
+                                 double min_variance = 0.0);
 
   int evaluations() const { return evaluations_; }
 
