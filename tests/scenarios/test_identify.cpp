@@ -8,7 +8,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <atomic>
 #include <random>
+#include <thread>
 
 #include "identification/identify_manipulator.hpp"
 #include "identification/identify_material.hpp"
@@ -142,7 +144,7 @@ struct MaterialTruth {
 };
 
 // The squeeze for these tests: the shipped elasto-plastic scenario squeezing twice with shorter holds
-// (a shorter log to replay), with `t`'s material when given.
+// and rests (a shorter log to replay), with `t`'s material when given.
 scenarios::Scenario short_squeeze(const MaterialTruth* t) {
   scenarios::ScenarioOverrides o;
   o.settings = {"task.controller.cycles=2", "task.controller.hold=0.3", "task.controller.rest=0.4"};
@@ -190,6 +192,9 @@ TEST(IdentifyMaterial, RecoversKnownMaterialsFromTheHandsLogs) {
 #else
   const int sets = 5;
 #endif
+  // The logs first, then their identifications two at a time (each on its own: the same numbers in any order).
+  std::vector<MaterialTruth> truths;
+  std::vector<fs::path> logs;
   for (int set = 0; set < sets; ++set) {
     // Foams and sponges the hand can squeeze and that keep part of it: the shipped object's neighbourhood.
     MaterialTruth t;
@@ -198,10 +203,32 @@ TEST(IdentifyMaterial, RecoversKnownMaterialsFromTheHandsLogs) {
     t.yield = log_uniform(3, 8);            // N
     t.hardening = log_uniform(1000, 4000);  // N/m
     t.recovery = log_uniform(0.15, 1.5);    // s
+    truths.push_back(t);
+    logs.push_back(twin_hand_log(short_squeeze(&t), "material" + std::to_string(set)));
+  }
+  std::vector<scenarios::MaterialIdentification> ids(static_cast<std::size_t>(sets));
+  std::vector<std::string> errors(static_cast<std::size_t>(sets));
+  {
+    std::atomic<int> next{0};
+    std::vector<std::thread> pool;
+    for (int w = 0; w < 2; ++w)
+      pool.emplace_back([&] {
+        for (int i; (i = next++) < sets;) {
+          try {
+            const auto table = control::read_rig_log(logs[static_cast<std::size_t>(i)], scenarios::identify_material_columns());
+            ids[static_cast<std::size_t>(i)] = scenarios::identify_material(nominal, table);
+          } catch (const std::exception& e) {
+            errors[static_cast<std::size_t>(i)] = e.what();
+          }
+        }
+      });
+    for (auto& t : pool) t.join();
+  }
+  for (int set = 0; set < sets; ++set) {
     SCOPED_TRACE("set " + std::to_string(set));
-    const fs::path log = twin_hand_log(short_squeeze(&t), "material" + std::to_string(set));
-    const auto table = control::read_rig_log(log, scenarios::identify_material_columns());
-    const scenarios::MaterialIdentification id = scenarios::identify_material(nominal, table);
+    const auto& t = truths[static_cast<std::size_t>(set)];
+    const auto& id = ids[static_cast<std::size_t>(set)];
+    ASSERT_EQ(errors[static_cast<std::size_t>(set)], "");
     const double truth[] = {t.stiffness, t.damping, t.yield, t.hardening, t.recovery};
     ASSERT_EQ(id.parameters.size(), 5u);
     for (std::size_t j = 0; j < 5; ++j) {
@@ -213,7 +240,7 @@ TEST(IdentifyMaterial, RecoversKnownMaterialsFromTheHandsLogs) {
     }
     std::printf("set %d  residual rms %.3g N m (from %.3g N m); %d replays\n", set, id.rms_torque_nm, id.nominal_rms_torque_nm, id.evaluations);
     EXPECT_LT(id.rms_torque_nm, 0.1 * id.nominal_rms_torque_nm);
-    fs::remove_all(log.parent_path());
+    fs::remove_all(logs[static_cast<std::size_t>(set)].parent_path());
   }
 }
 

@@ -33,6 +33,7 @@ const Fitted kFitted[] = {
 };
 constexpr int kParameters = 5;
 constexpr double kIdentifiableHalfWidth = 0.5;  // a 95 % interval within half the value
+constexpr double kMinRelativeGain = 1e-3;  // a local fit stops when a step gains less of the sum of squares
 constexpr double kUnreproducibleTorqueNm = 0.05;  // drive torque rms at the best fit above this: the model cannot follow the log
 
 struct LoggedHand {
@@ -220,7 +221,7 @@ MaterialIdentification identify_material(const Scenario& sc, const control::RigL
       grid.push_back(hi[4]);
       scan(u, 4, grid);
     }
-    if (!fit.minimise(u, o.max_evaluations))
+    if (!fit.minimise(u, o.max_evaluations, kMinRelativeGain))
       throw control::RigLogError(log.file.string() + ": the model cannot reproduce the log: the replay failed");
   }
   // A last pass out of the whole log's local minima: each parameter scanned within 25 % of the fit (5 %
@@ -231,7 +232,7 @@ MaterialIdentification identify_material(const Scenario& sc, const control::RigL
       if (g != 0) grid.push_back(u[j] + std::log(1.0 + 0.05 * g));
     scan(u, j, grid);
   }
-  fit.minimise(u, o.max_evaluations + 60);
+  fit.minimise(u, o.max_evaluations + 60, kMinRelativeGain);
   horizon = n;
 
   const std::array<double, kParameters> theta = theta_of(u);

@@ -59,7 +59,7 @@ Eigen::MatrixXd LogSpaceFit::jacobian(const Eigen::VectorXd& at, const Eigen::Ve
   return jac;
 }
 
-bool LogSpaceFit::minimise(Eigen::VectorXd& u, int max_evaluations) {
+bool LogSpaceFit::minimise(Eigen::VectorXd& u, int max_evaluations, double min_relative_gain) {
   Eigen::VectorXd r, trial_r;
   if (lambda_ >= 1e8) lambda_ = 1e-3;  // the last call gave up at its damping: this one starts afresh
   ++evaluations_;
@@ -70,7 +70,7 @@ bool LogSpaceFit::minimise(Eigen::VectorXd& u, int max_evaluations) {
     const Eigen::MatrixXd a = jac.transpose() * jac;
     const Eigen::VectorXd g = jac.transpose() * r;
     bool accepted = false;
-    double moved = 0;
+    double moved = 0, gain = 0;
     while (lambda_ < 1e8 && evaluations_ < max_evaluations) {
       Eigen::MatrixXd damped = a;
       damped.diagonal() += lambda_ * a.diagonal().cwiseMax(1e-12);
@@ -78,6 +78,7 @@ bool LogSpaceFit::minimise(Eigen::VectorXd& u, int max_evaluations) {
       ++evaluations_;
       if (residuals_(trial, trial_r) && trial_r.squaredNorm() < ssr) {
         moved = (trial - u).cwiseAbs().maxCoeff();
+        gain = (ssr - trial_r.squaredNorm()) / ssr;
         u = trial, r = trial_r, ssr = trial_r.squaredNorm();
         lambda_ = std::max(lambda_ / 3, 1e-9);
         accepted = true;
@@ -85,7 +86,7 @@ bool LogSpaceFit::minimise(Eigen::VectorXd& u, int max_evaluations) {
       }
       lambda_ *= 4;
     }
-    if (!accepted || moved < 1e-5) break;
+    if (!accepted || moved < 1e-5 || gain < min_relative_gain) break;
   }
   return true;
 }

@@ -30,10 +30,11 @@ class LogSpaceFit {
   /// `lo`, `hi`: bounds of the log-parameters; `step`: forward-difference step in log units.
   LogSpaceFit(Residuals residuals, Eigen::VectorXd lo, Eigen::VectorXd hi, double step);
 
-  /// Levenberg-Marquardt from `u` (updated in place) until no step improves, the steps stall, 40
-  /// iterations or `max_evaluations` residual evaluations in all (counted across calls).
+  /// Levenberg-Marquardt from `u` (updated in place) until no step improves, the steps stall, a step
+  /// lowers the sum of squares by less than `min_relative_gain` of it, 40 iterations or `max_evaluations`
+  /// residual evaluations in all (counted across calls).
   /// @returns false when the residuals fail at the start.
-  bool minimise(Eigen::VectorXd& u, int max_evaluations);
+  bool minimise(Eigen::VectorXd& u, int max_evaluations, double min_relative_gain = 0.0);
 
   /// The residuals' sum of squares at each point (infinity where the model fails), evaluated in parallel.
   std::vector<double> sums_of_squares(const std::vector<Eigen::VectorXd>& points);
