@@ -67,7 +67,8 @@ class Identify : public Command {
     material_->add_option("--overlay", overrides_.overlays, "YAML file merged over the scenario (repeatable)");
     material_->add_option("--set", overrides_.settings, "override one key of the scenario: key.path=value (repeatable)");
     material_->add_option("--seed", seed_, "the object's placement in the hand (default: the recording's report.json seed, else the scenario's)");
-    material_->add_option("--max-evaluations", material_options_.max_evaluations, "replays of the log the fit may take (default 400)")
+    material_->add_option("--max-evaluations", material_options_.max_evaluations,
+                          "replays the staged local fits may take (default 400; the last pass may add 60 and its scans 50)")
         ->check(CLI::Range(10, 100000));
     material_->add_option("--out", out_, "output folder (default renders/identify/<log's folder name>)");
     return identify_;

@@ -23,7 +23,7 @@ struct MaterialIdentification {
 };
 
 struct IdentifyMaterialOptions {
-  int max_evaluations = 400;
+  int max_evaluations = 400;       ///< replays of the staged local fits and their scans; the last pass may add 60 and its scans 50
   double torque_noise_nm = 0.002;   ///< the drive torque's and the strain gauge's resolution, N m
   double encoder_noise_counts = 1;  ///< the encoders' quantisation
 };
