@@ -5,15 +5,6 @@ if(TWINRIG_SANITIZE)
 endif()
 include(GoogleTest)
 
-# ctest -j runs the longest tests first once it knows their cost, from the build tree's cost data; a fresh
-# tree has none and would start them in file order, leaving the slowest for a serial tail. So it starts
-# from the costs a clean CI run measured for its preset (tests/ctest_costs/<preset>.txt; docs/benchmarks.md).
-get_filename_component(twinrig_preset "${CMAKE_BINARY_DIR}" NAME)
-set(twinrig_cost_data "${CMAKE_BINARY_DIR}/Testing/Temporary/CTestCostData.txt")
-if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/ctest_costs/${twinrig_preset}.txt" AND NOT EXISTS "${twinrig_cost_data}")
-  configure_file("${CMAKE_CURRENT_SOURCE_DIR}/ctest_costs/${twinrig_preset}.txt" "${twinrig_cost_data}" COPYONLY)
-endif()
-
 # Unit tests of perception/ and control/: these build and pass without MuJoCo (no-sim preset).
 add_executable(test_perception_control
   perception/test_atomic_file.cpp

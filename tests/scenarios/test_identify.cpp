@@ -187,7 +187,7 @@ TEST(IdentifyMaterial, RecoversKnownMaterialsFromTheHandsLogs) {
   const scenarios::Scenario nominal = short_squeeze(nullptr);
   std::mt19937 rng(2027);
   const auto log_uniform = [&](double lo, double hi) { return lo * std::pow(hi / lo, std::uniform_real_distribution<double>(0, 1)(rng)); };
-#ifdef TWINRIG_SANITIZED
+#ifdef __SANITIZE_ADDRESS__
   const int sets = 1;  // the same code on one set: the sanitizer checks memory, the default build the five sets' figures
 #else
   const int sets = 5;
