@@ -27,6 +27,18 @@ namespace {
 
 fs::path temp(const std::string& name) { return test::temp("identify", name); }
 
+// A log's lines, to spoil and write back.
+std::vector<std::string> read_lines(const fs::path& file) {
+  std::ifstream in(file);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  return lines;
+}
+void write_lines(const fs::path& file, const std::vector<std::string>& lines) {
+  std::ofstream out(file);
+  for (const auto& l : lines) out << l << "\n";
+}
+
 struct Truth {
   double supply, coulomb, stick, spool, dead;
 };
@@ -94,14 +106,9 @@ TEST(IdentifyManipulator, RecoversKnownPneumaticsFromTheTwinsLogs) {
 TEST(IdentifyManipulator, LogsTheModelCannotUseAreRefusedNamingFileLineAndColumn) {
   const auto nominal = scenarios::load_scenario(kSource / "scenarios/manipulator_tracking.yaml");
   const fs::path log = twin_log({7.013e5, 25, 35, 1.0 / (2 * M_PI * 100), 5e-6}, "bad");
-  std::ifstream in(log);
-  std::vector<std::string> lines;
-  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  const std::vector<std::string> lines = read_lines(log);
   const fs::path bad = log.parent_path() / "bad.csv";
-  const auto write = [&](const std::vector<std::string>& ls) {
-    std::ofstream out(bad);
-    for (const auto& l : ls) out << l << "\n";
-  };
+  const auto write = [&](const std::vector<std::string>& ls) { write_lines(bad, ls); };
   const auto error = [&] {
     try {
       const auto table = control::read_rig_log(bad, scenarios::identify_manipulator_columns());
@@ -269,14 +276,9 @@ TEST(IdentifyMaterial, AnElasticObjectsYieldIsReportedAsNotIdentifiable) {
 TEST(IdentifyMaterial, LogsTheModelCannotUseAreRefusedNamingFileLineAndColumn) {
   const scenarios::Scenario nominal = short_squeeze(nullptr);
   const fs::path log = twin_hand_log(nominal, "material_bad");
-  std::ifstream in(log);
-  std::vector<std::string> lines;
-  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  const std::vector<std::string> lines = read_lines(log);
   const fs::path bad = log.parent_path() / "bad.csv";
-  const auto write = [&](const std::vector<std::string>& ls) {
-    std::ofstream out(bad);
-    for (const auto& l : ls) out << l << "\n";
-  };
+  const auto write = [&](const std::vector<std::string>& ls) { write_lines(bad, ls); };
   const auto error = [&](const scenarios::Scenario& sc) {
     try {
       const auto table = control::read_rig_log(bad, scenarios::identify_material_columns());

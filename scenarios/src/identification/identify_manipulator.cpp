@@ -6,7 +6,6 @@
 #include <thread>
 #include <cstdio>
 #include <limits>
-#include <sstream>
 
 #include "core/task.hpp"
 #include "identification/log_space_fit.hpp"
@@ -305,20 +304,10 @@ ManipulatorIdentification identify_manipulator(const Scenario& sc, const control
 }
 
 std::string identified_overlay(const ManipulatorIdentification& id, const std::string& source) {
-  std::ostringstream y;
-  char line[256];
-  y << "# twinrig identify manipulator: " << source << "\n";
-  std::snprintf(line, sizeof line, "# %zu samples; residual rms %.3g um travel, %.4g Pa pressure (%.3g um, %.4g Pa with the scenario's values)\n",
+  char stats[256];
+  std::snprintf(stats, sizeof stats, "%zu samples; residual rms %.3g um travel, %.4g Pa pressure (%.3g um, %.4g Pa with the scenario's values)",
                 id.samples, 1e6 * id.rms_travel_m, id.rms_pressure_pa, 1e6 * id.nominal_rms_travel_m, id.nominal_rms_pressure_pa);
-  y << line << "task:\n  pneumatics:\n";
-  for (const IdentifiedParameter& p : id.parameters) {
-    if (p.identifiable)
-      std::snprintf(line, sizeof line, "    %s: %.6g   # %s, +- %.3g (95 %%)\n", p.key.c_str(), p.value, p.unit.c_str(), p.half_width_95);
-    else
-      std::snprintf(line, sizeof line, "    %s: %.6g   # %s, kept: not identifiable, %s\n", p.key.c_str(), p.value, p.unit.c_str(), p.why.c_str());
-    y << line;
-  }
-  return y.str();
+  return identified_parameters_yaml({"twinrig identify manipulator: " + source, stats}, "task.pneumatics", id.parameters);
 }
 
 }  // namespace twinrig::scenarios

@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <sstream>
 
 #include "tasks/squeeze/squeeze_plant.hpp"
 #include "twinrig/sim/mujoco_world.hpp"
@@ -289,20 +288,10 @@ MaterialIdentification identify_material(const Scenario& sc, const control::RigL
 }
 
 std::string identified_material_overlay(const MaterialIdentification& id, const std::string& source) {
-  std::ostringstream y;
-  char line[256];
-  y << "# twinrig identify material: " << source << "\n";
-  std::snprintf(line, sizeof line, "# %zu samples; residual rms %.3g N m torque, %.3g counts (%.3g N m, %.3g counts with the scenario's values)\n",
+  char stats[256];
+  std::snprintf(stats, sizeof stats, "%zu samples; residual rms %.3g N m torque, %.3g counts (%.3g N m, %.3g counts with the scenario's values)",
                 id.samples, id.rms_torque_nm, id.rms_encoder_counts, id.nominal_rms_torque_nm, id.nominal_rms_encoder_counts);
-  y << line << "task:\n  material:\n";
-  for (const IdentifiedParameter& p : id.parameters) {
-    if (p.identifiable)
-      std::snprintf(line, sizeof line, "    %s: %.6g   # %s, +- %.3g (95 %%)\n", p.key.c_str(), p.value, p.unit.c_str(), p.half_width_95);
-    else
-      std::snprintf(line, sizeof line, "    %s: %.6g   # %s, kept: not identifiable, %s\n", p.key.c_str(), p.value, p.unit.c_str(), p.why.c_str());
-    y << line;
-  }
-  return y.str();
+  return identified_parameters_yaml({"twinrig identify material: " + source, stats}, "task.material", id.parameters);
 }
 
 }  // namespace twinrig::scenarios

@@ -4,11 +4,35 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <sstream>
 #include <thread>
 #include <vector>
 
 namespace twinrig::scenarios {
+
+std::string identified_parameters_yaml(const std::vector<std::string>& comment, const std::string& section,
+                                       const std::vector<IdentifiedParameter>& parameters) {
+  std::ostringstream y;
+  for (const std::string& c : comment) y << "# " << c << "\n";
+  // The section's path as nested mappings.
+  std::string indent;
+  for (std::size_t at = 0, dot; at <= section.size(); at = dot + 1, indent += "  ") {
+    dot = section.find('.', at);
+    if (dot == std::string::npos) dot = section.size();
+    y << indent << section.substr(at, dot - at) << ":\n";
+  }
+  char line[256];
+  for (const IdentifiedParameter& p : parameters) {
+    if (p.identifiable)
+      std::snprintf(line, sizeof line, "%s: %.6g   # %s, +- %.3g (95 %%)\n", p.key.c_str(), p.value, p.unit.c_str(), p.half_width_95);
+    else
+      std::snprintf(line, sizeof line, "%s: %.6g   # %s, kept: not identifiable, %s\n", p.key.c_str(), p.value, p.unit.c_str(), p.why.c_str());
+    y << indent << line;
+  }
+  return y.str();
+}
 
 LogSpaceFit::LogSpaceFit(Residuals residuals, Eigen::VectorXd lo, Eigen::VectorXd hi, double step)
     : residuals_(std::move(residuals)), lo_(std::move(lo)), hi_(std::move(hi)), step_(step) {}

@@ -21,6 +21,11 @@ struct IdentifiedParameter {
   std::string why;            ///< why the log cannot tell it, when not identifiable
 };
 
+/// An overlay `run --overlay` takes: `comment` lines (each given without '#'), then `section` (a dotted
+/// key, e.g. task.pneumatics) with each parameter's value and a comment with its interval or why it was kept.
+std::string identified_parameters_yaml(const std::vector<std::string>& comment, const std::string& section,
+                                       const std::vector<IdentifiedParameter>& parameters);
+
 class LogSpaceFit {
  public:
   /// Residuals at log-parameters `u` (false: the model failed there, e.g. a replay diverged). Called from
