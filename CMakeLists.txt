@@ -4,10 +4,17 @@ project(twinrig VERSION 0.1.0 DESCRIPTION "Digital twin of two robot rigs with t
 # Build options. TWINRIG_WITH_SIM=OFF builds perception/ and control/ only, on a machine
 # without MuJoCo or OSMesa (the `no-sim` preset); it proves those folders never need the simulator.
 option(TWINRIG_WITH_SIM "Build sim/ and scenarios/ (needs MuJoCo 2.2.2 and OSMesa)" ON)
-option(TWINRIG_BUILD_TESTS "Build unit tests and benchmarks" ON)
+option(TWINRIG_BUILD_TESTS "Build unit tests (and, with TWINRIG_BUILD_BENCHMARKS, benchmarks)" ON)
 option(TWINRIG_BUILD_TOOLS "Build the generators in models/tools (card faces)" ON)
 option(TWINRIG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(TWINRIG_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang; the `fuzz` preset)" OFF)
+# Under the sanitizers a benchmark would time the instrumentation, and nothing runs them there.
+if(TWINRIG_SANITIZE)
+  set(twinrig_benchmarks_default OFF)
+else()
+  set(twinrig_benchmarks_default ON)
+endif()
+option(TWINRIG_BUILD_BENCHMARKS "Build the benchmarks and the perf check (with the tests; off under TWINRIG_SANITIZE)" ${twinrig_benchmarks_default})
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

@@ -4,6 +4,7 @@ if(TWINRIG_SANITIZE)
   add_compile_definitions(TWINRIG_SANITIZED=1)
 endif()
 include(GoogleTest)
+include_directories(${CMAKE_CURRENT_SOURCE_DIR})  # sanitizer_budget.hpp
 
 # Unit tests of perception/ and control/: these build and pass without MuJoCo (no-sim preset).
 add_executable(test_perception_control
@@ -106,36 +107,38 @@ if(TWINRIG_WITH_SIM)
   twinrig_warnings(test_scenarios)
   gtest_discover_tests(test_scenarios DISCOVERY_TIMEOUT 60)
 
-  find_package(benchmark REQUIRED)
-  add_executable(bench_rgbd_frame bench/bench_rgbd_frame.cpp)
-  target_link_libraries(bench_rgbd_frame PRIVATE sim benchmark::benchmark)
-  target_compile_definitions(bench_rgbd_frame PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  twinrig_warnings(bench_rgbd_frame)
+  if(TWINRIG_BUILD_BENCHMARKS)
+    find_package(benchmark REQUIRED)
+    add_executable(bench_rgbd_frame bench/bench_rgbd_frame.cpp)
+    target_link_libraries(bench_rgbd_frame PRIVATE sim benchmark::benchmark)
+    target_compile_definitions(bench_rgbd_frame PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    twinrig_warnings(bench_rgbd_frame)
 
-  add_executable(bench_photometric bench/bench_photometric.cpp)
-  target_link_libraries(bench_photometric PRIVATE sim benchmark::benchmark)
-  twinrig_warnings(bench_photometric)
+    add_executable(bench_photometric bench/bench_photometric.cpp)
+    target_link_libraries(bench_photometric PRIVATE sim benchmark::benchmark)
+    twinrig_warnings(bench_photometric)
 
-  add_executable(bench_perception bench/bench_perception.cpp)
-  target_link_libraries(bench_perception PRIVATE perception benchmark::benchmark ${OpenCV_LIBS})
-  target_compile_definitions(bench_perception PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  twinrig_warnings(bench_perception)
+    add_executable(bench_perception bench/bench_perception.cpp)
+    target_link_libraries(bench_perception PRIVATE perception benchmark::benchmark ${OpenCV_LIBS})
+    target_compile_definitions(bench_perception PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    twinrig_warnings(bench_perception)
 
-  add_executable(bench_scenarios bench/bench_scenarios.cpp)
-  target_link_libraries(bench_scenarios PRIVATE scenarios benchmark::benchmark)
-  target_include_directories(bench_scenarios PRIVATE ${PROJECT_SOURCE_DIR}/scenarios/src ${CMAKE_CURRENT_SOURCE_DIR}/scenarios)
-  target_compile_definitions(bench_scenarios PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  twinrig_warnings(bench_scenarios)
+    add_executable(bench_scenarios bench/bench_scenarios.cpp)
+    target_link_libraries(bench_scenarios PRIVATE scenarios benchmark::benchmark)
+    target_include_directories(bench_scenarios PRIVATE ${PROJECT_SOURCE_DIR}/scenarios/src ${CMAKE_CURRENT_SOURCE_DIR}/scenarios)
+    target_compile_definitions(bench_scenarios PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    twinrig_warnings(bench_scenarios)
 
-  # The performance check (docs/benchmarks.md): ratios to a reference workload, against the recorded
-  # baseline; alone on the machine (RUN_SERIAL), not under the sanitizers (they slow each part differently).
-  add_executable(perf_check bench/perf_check.cpp)
-  target_link_libraries(perf_check PRIVATE scenarios)
-  target_compile_definitions(perf_check PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  twinrig_warnings(perf_check)
-  if(NOT TWINRIG_SANITIZE)
-    add_test(NAME perf_check COMMAND perf_check ${PROJECT_SOURCE_DIR}/tests/bench/perf_baseline.txt)
-    set_tests_properties(perf_check PROPERTIES LABELS perf RUN_SERIAL TRUE TIMEOUT 300)
+    # The performance check (docs/benchmarks.md): ratios to a reference workload, against the recorded
+    # baseline; alone on the machine (RUN_SERIAL), not under the sanitizers (they slow each part differently).
+    add_executable(perf_check bench/perf_check.cpp)
+    target_link_libraries(perf_check PRIVATE scenarios)
+    target_compile_definitions(perf_check PRIVATE TWINRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    twinrig_warnings(perf_check)
+    if(NOT TWINRIG_SANITIZE)
+      add_test(NAME perf_check COMMAND perf_check ${PROJECT_SOURCE_DIR}/tests/bench/perf_baseline.txt)
+      set_tests_properties(perf_check PROPERTIES LABELS perf RUN_SERIAL TRUE TIMEOUT 300)
+    endif()
   endif()
 
   # twinrig tune: runs the twinrig binary (child trials) and the tuner's library entry point.

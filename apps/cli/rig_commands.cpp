@@ -292,8 +292,11 @@ int cards_command(const RigCommands& c, const ScenarioHooks& hooks) {
 
   std::unique_ptr<perception::RgbdSource> source;
   std::string name = c.cards_footage.string();
+  int passed = 0;  // frames before the survey frame passed over unread
   if (!c.cards_footage.empty()) {
-    source = std::make_unique<perception::TumReplaySource>(c.cards_footage);
+    auto replay = std::make_unique<perception::TumReplaySource>(c.cards_footage);
+    passed = static_cast<int>(replay->skip(static_cast<std::size_t>(c.cards_frame)));
+    source = std::move(replay);
   } else if (c.cards_xtion) {
     source = std::make_unique<devices::XtionSource>(devices::XtionConfig{});
     name = "xtion";
@@ -302,7 +305,7 @@ int cards_command(const RigCommands& c, const ScenarioHooks& hooks) {
     name = "kinect";
   }
   std::optional<perception::RgbdFrame> frame;
-  for (int i = 0; i <= c.cards_frame; ++i)
+  for (int i = passed; i <= c.cards_frame; ++i)
     if (!(frame = source->next()))
       throw std::runtime_error(name + ": no frame " + std::to_string(c.cards_frame) + " (the source ended after " + std::to_string(i) + ")");
   const fs::path out = c.cards_out.empty() ? fs::path("renders") / "cards" : c.cards_out;

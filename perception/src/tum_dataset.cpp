@@ -475,6 +475,12 @@ TumReplaySource::TumReplaySource(fs::path folder, std::optional<CameraIntrinsics
   }
 }
 
+std::size_t TumReplaySource::skip(std::size_t frames) {
+  const std::size_t passed = std::min(frames, entries_.size() - cursor_);
+  cursor_ += passed;
+  return passed;
+}
+
 std::optional<RgbdFrame> TumReplaySource::next() {
   if (cursor_ >= entries_.size()) return std::nullopt;
   const Entry& e = entries_[cursor_];

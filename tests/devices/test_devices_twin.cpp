@@ -32,6 +32,7 @@ TEST(FakenectTwin, RecordedSqueezePlaysBackThroughFakenectWithTheLiveClass) {
   const fs::path out = fs::temp_directory_path() / ("twinrig_fakenect_twin_" + std::to_string(::getpid()));
   fs::remove_all(out);
   scenarios::RunOptions opt{out, true, false, std::nullopt, scenarios::FootageFormat::kBoth};
+  opt.labels = scenarios::RecordLabels::parse("tum");  // the footage is all it replays
   const auto live = scenarios::run_scenario(sc, opt);
   ASSERT_TRUE(live.error.empty()) << live.error;
   ASSERT_EQ(live.metrics.at("material.trials_classified"), 1.0);

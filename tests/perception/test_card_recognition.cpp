@@ -18,6 +18,7 @@
 #include <vector>
 #include <unistd.h>
 
+#include "sanitizer_budget.hpp"
 #include "twinrig/perception/card_recognition.hpp"
 
 using namespace twinrig::perception;
@@ -194,7 +195,9 @@ TEST(CardRecognition, EveryFaceAtEveryTurnWithItsLabel) {
                                                  Eigen::Vector2d(190, 355), Eigen::Vector2d(480, 350)};
   int found = 0, total = 0, wrong = 0;
   double worst = 0.0;
-  for (int deg = 0; deg < 360; deg += 30) {
+  // Every 30 degrees; under the sanitizers every 90 (the same code, a third of the scenes).
+  const int step_deg = twinrig::test::kSanitized ? 90 : 30;
+  for (int deg = 0; deg < 360; deg += step_deg) {
     for (std::size_t first = 0; first < labels.size(); first += 4) {
       cv::Mat scene = background();
       std::vector<Eigen::Matrix3d> hs;

@@ -10,6 +10,7 @@
 #include "calibration/camera_calibration.hpp"
 #include "core/schema.hpp"
 #include "run_test_support.hpp"
+#include "sanitizer_budget.hpp"
 #include "still_scene.hpp"
 #include "twinrig/scenarios/scenario.hpp"
 #include "twinrig/sim/photometric_camera.hpp"
@@ -51,7 +52,7 @@ TEST(CameraCalibration, RecoversKnownParametersFromTheTwinsRecordings) {
       {1200, 0, 1.3, 0.30, -0.6, 0.0008, 0.0040},
       {8000, 30, 0.9, 0.60, 0.2, 0.0030, 0.0015},
   };
-  for (std::size_t i = 0; i < sets.size(); ++i) {
+  for (std::size_t i = 0; i < static_cast<std::size_t>(test::repetitions(static_cast<int>(sets.size()))); ++i) {
     const TruthSet& t = sets[i];
     sim::PhotometricConfig truth = sim::photometric_preset("kinect_v1");
     truth.auto_exposure = false;

@@ -17,6 +17,7 @@
 #include "tasks/squeeze/squeeze_plant.hpp"
 #include "twinrig/apps/material_characterisation.hpp"
 #include "run_test_support.hpp"
+#include "sanitizer_budget.hpp"
 #include "twinrig/scenarios/runner.hpp"
 
 using namespace twinrig;
@@ -66,7 +67,8 @@ TEST(IdentifyManipulator, RecoversKnownPneumaticsFromTheTwinsLogs) {
   std::mt19937 rng(2026);
   const auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
   int identified = 0;
-  for (int set = 0; set < 5; ++set) {
+  const int sets = test::repetitions(5);
+  for (int set = 0; set < sets; ++set) {
     Truth t;
     t.supply = uniform(5.0e5, 8.0e5);      // Pa absolute: a 4-7 bar gauge supply
     t.coulomb = uniform(12.0, 40.0);       // N
@@ -100,7 +102,7 @@ TEST(IdentifyManipulator, RecoversKnownPneumaticsFromTheTwinsLogs) {
     EXPECT_LT(id.rms_travel_m, 0.1 * id.nominal_rms_travel_m);
     fs::remove_all(log.parent_path());
   }
-  EXPECT_GE(identified, 20);  // of 25: the supply, the frictions and the dead volume in every set
+  EXPECT_GE(identified, 4 * sets);  // of 5 a set: the supply, the frictions and the dead volume in every set
 }
 
 TEST(IdentifyManipulator, LogsTheModelCannotUseAreRefusedNamingFileLineAndColumn) {
@@ -194,11 +196,7 @@ TEST(IdentifyMaterial, RecoversKnownMaterialsFromTheHandsLogs) {
   const scenarios::Scenario nominal = short_squeeze(nullptr);
   std::mt19937 rng(2027);
   const auto log_uniform = [&](double lo, double hi) { return lo * std::pow(hi / lo, std::uniform_real_distribution<double>(0, 1)(rng)); };
-#ifdef __SANITIZE_ADDRESS__
-  const int sets = 1;  // the same code on one set: the sanitizer checks memory, the default build the five sets' figures
-#else
-  const int sets = 5;
-#endif
+  const int sets = test::repetitions(5);
   // The logs first, then their identifications two at a time (each on its own: the same numbers in any order).
   std::vector<MaterialTruth> truths;
   std::vector<fs::path> logs;

@@ -84,7 +84,8 @@ TEST(PickAndPlaceScenario, CardsCommandReadsTheRecordedSurveyAndAGesture) {
   const fs::path out = fs::temp_directory_path() / ("twinrig_cards_" + std::to_string(::getpid()));
   fs::remove_all(out);
   const std::string bin = TWINRIG_BINARY;
-  ASSERT_EQ(shell(bin + " run " + kScenario.string() + " --record --out " + (out / "run").string()).second, 0);
+  // The cameras' footage is all it reads: no masks, COCO, BOP or previews.
+  ASSERT_EQ(shell(bin + " run " + kScenario.string() + " --labels tum --out " + (out / "run").string()).second, 0);
   // The survey frame comes after the calibration: the first frame showing the three cards, numbered as the
   // program numbered them.
   bool surveyed = false;

@@ -94,7 +94,9 @@ TEST(Squeeze, ReplayedFootageGivesTheLiveClass) {
   o.settings = {"duration=4", "task.controller.cycles=1"};
   const auto sc = scenarios::load_scenario(fs::path(TWINRIG_SOURCE_DIR) / "scenarios/squeeze_plastic.yaml", o);
   const fs::path out = fs::temp_directory_path() / ("twinrig_squeeze_replay_" + std::to_string(::getpid()));
-  const auto live = scenarios::run_scenario(sc, {out, true, false, std::nullopt});
+  scenarios::RunOptions footage(out, true);
+  footage.labels = scenarios::RecordLabels::parse("tum");  // what the replay reads: no masks, COCO, BOP or previews
+  const auto live = scenarios::run_scenario(sc, footage);
   ASSERT_TRUE(live.error.empty()) << live.error;
   ASSERT_EQ(live.metrics.at("material.trials_classified"), 1.0);
   ASSERT_TRUE(fs::exists(out / "contours.avi")) << "footage with the tracked contour";
@@ -163,7 +165,9 @@ TEST(Squeeze, LiveProgramWithTheTwinHandOnReplayedFootage) {
   const std::string scenario = (fs::path(TWINRIG_SOURCE_DIR) / "scenarios/squeeze_plastic.yaml").string();
   scenarios::ScenarioOverrides o;
   o.settings = {"task.controller.cycles=1", "duration=4"};
-  const scenarios::Report run = scenarios::run_scenario(scenarios::load_scenario(scenario, o), {out / "run", true, false, std::nullopt});
+  scenarios::RunOptions footage(out / "run", true);
+  footage.labels = scenarios::RecordLabels::parse("tum");
+  const scenarios::Report run = scenarios::run_scenario(scenarios::load_scenario(scenario, o), footage);
   ASSERT_TRUE(run.error.empty()) << run.error;
   const std::string click = std::to_string(run.metrics.at("perception.fixation_u")) + "," + std::to_string(run.metrics.at("perception.fixation_v"));
   const std::string live = bin + " characterise " + (out / "run").string() + " --hand twin --scenario " + scenario +

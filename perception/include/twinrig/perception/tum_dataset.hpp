@@ -112,6 +112,9 @@ class TumReplaySource : public RgbdSource {
   std::optional<RgbdFrame> next() override;
   CameraIntrinsics intrinsics() const override { return intrinsics_; }
   std::size_t size() const { return entries_.size(); }
+  /// Passes over up to `frames` frames without reading their files (a frame deep in a long recording);
+  /// returns how many it passed.
+  std::size_t skip(std::size_t frames);
   DepthFormat depth_format() const { return format_; }
   /// 16-bit depth value of one metre in the depth PNGs.
   double depth_scale() const { return depth_scale_; }
