@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -98,6 +99,41 @@ TEST(TumDataset, ReplayReadsWhatRecordingWroteFrameForFrame) {
       fs::remove_all(dir);
     }
   }
+}
+
+// Skipping passes over frames without reading them: the frame after a skip is the one next() would give
+// there, and a skip past the end stops at it. A skipped frame's file may be missing: it is never opened.
+TEST(TumDataset, SkipPassesOverFramesUnread) {
+  const fs::path dir = fresh_folder("skip");
+  const CameraIntrinsics k = small_camera();
+  {
+    TumRecorder rec(dir, k, DepthFormat::kMetres, 30.0, false);
+    for (int i = 0; i < 5; ++i) rec.write(synthetic_frame(k, i, DepthFormat::kMetres));
+    rec.close();
+  }
+  std::vector<RgbdFrame> all;
+  {
+    TumReplaySource replay(dir);
+    while (auto f = replay.next()) all.push_back(std::move(*f));
+  }
+  ASSERT_EQ(all.size(), 5u);
+  TumReplaySource replay(dir);
+  // The second frame's colour file gone after the listing was read: skipping it must not notice.
+  std::vector<fs::path> colour_files;
+  for (const auto& e : fs::directory_iterator(dir / "rgb")) colour_files.push_back(e.path());
+  std::sort(colour_files.begin(), colour_files.end());
+  ASSERT_EQ(colour_files.size(), 5u);
+  fs::remove(colour_files[1]);
+  EXPECT_EQ(replay.skip(3), 3u);
+  auto f = replay.next();
+  ASSERT_TRUE(f.has_value());
+  EXPECT_EQ(f->index, all[3].index);
+  EXPECT_NEAR(f->timestamp, all[3].timestamp, 1e-9);
+  EXPECT_EQ(f->colour, all[3].colour);
+  EXPECT_EQ(replay.skip(10), 1u);
+  EXPECT_FALSE(replay.next().has_value());
+  EXPECT_EQ(replay.skip(1), 0u);
+  fs::remove_all(dir);
 }
 
 // A write failure (a full disk, an unwritable path) is the recorder's error naming the file, from a later
