@@ -26,7 +26,9 @@ endif()
 
 find_program(TWINRIG_CCACHE ccache)
 if(TWINRIG_CCACHE)
-  set(CMAKE_CXX_COMPILER_LAUNCHER ${TWINRIG_CCACHE})
+  # Paths under the source tree hashed relative to the build folder, so that two presets with the same
+  # flags (default and no-sim) share the cache for their unity files, which each build folder holds.
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${PROJECT_SOURCE_DIR} ${TWINRIG_CCACHE})
 endif()
 
 # Warnings are errors in our own code only; every target calls twinrig_warnings().

@@ -13,9 +13,6 @@ add_library(devices
   src/webcam.cpp
   src/xtion_source.cpp
 )
-# Unity builds (the presets' CMAKE_UNITY_BUILD): compiled alone, as they share a file-local name with
-# another file of the target.
-set_source_files_properties(src/kinect_source.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 add_library(twinrig::devices ALIAS devices)
 set_target_properties(devices PROPERTIES OUTPUT_NAME twinrig_devices EXPORT_NAME devices POSITION_INDEPENDENT_CODE ON)
 target_include_directories(devices PUBLIC

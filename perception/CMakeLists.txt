@@ -24,9 +24,6 @@ add_library(perception
   src/surf.cpp
   src/tum_dataset.cpp
 )
-# Unity builds (the presets' CMAKE_UNITY_BUILD): compiled alone, as they share a file-local name with
-# another file of the target.
-set_source_files_properties(src/mjpeg_avi.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 add_library(twinrig::perception ALIAS perception)
 set_target_properties(perception PROPERTIES OUTPUT_NAME twinrig_perception EXPORT_NAME perception
                       POSITION_INDEPENDENT_CODE ON)

@@ -44,13 +44,6 @@ add_library(scenarios STATIC
   src/tuning/ensemble.cpp
   src/tuning/tune.cpp
 )
-# Unity builds (the presets' CMAKE_UNITY_BUILD): compiled alone, as they share a file-local name with
-# another file of the target.
-set_source_files_properties(src/batch/sweep_run.cpp src/batch/sweep_slurm.cpp src/identification/identify_material.cpp
-  src/tasks/card_recognition/card_recognition_schema.cpp src/tasks/gesture_counting/gesture_counting_schema.cpp
-  src/tasks/manipulator_tracking/manipulator_tracking_schema.cpp src/tasks/squeeze/squeeze_schema.cpp src/tasks/pick_and_place/pick_and_place.cpp
-  src/tuning/tune.cpp
-  PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 add_library(twinrig::scenarios ALIAS scenarios)
 target_include_directories(scenarios PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${PROJECT_BINARY_DIR}/generated
                                       PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -19,9 +19,6 @@ add_library(sim
   src/simulated_suction_cup.cpp
   src/structured_light.cpp
 )
-# Unity builds (the presets' CMAKE_UNITY_BUILD): compiled alone, as they share a file-local name with
-# another file of the target.
-set_source_files_properties(src/rgbd_renderer.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 add_library(twinrig::sim ALIAS sim)
 set_target_properties(sim PROPERTIES OUTPUT_NAME twinrig_sim EXPORT_NAME sim POSITION_INDEPENDENT_CODE ON)
 target_include_directories(sim PUBLIC

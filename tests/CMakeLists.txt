@@ -5,12 +5,6 @@ if(TWINRIG_SANITIZE)
 endif()
 include(GoogleTest)
 include_directories(${CMAKE_CURRENT_SOURCE_DIR})  # sanitizer_budget.hpp
-# Unity builds (the presets' CMAKE_UNITY_BUILD): compiled alone, as they share a file-local name with
-# another file of their test program.
-set_source_files_properties(perception/test_card_recognition.cpp perception/test_gesture.cpp perception/test_object_selection.cpp
-  perception/test_log_polar.cpp sim/test_barrett_hand_model.cpp sim/test_scene_edits.cpp scenarios/test_identify.cpp
-  scenarios/test_card_recognition.cpp scenarios/test_pick_and_place.cpp scenarios/test_model_checks.cpp scenarios/test_footage_labels.cpp
-  PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 
 # Unit tests of perception/ and control/: these build and pass without MuJoCo (no-sim preset).
 add_executable(test_perception_control

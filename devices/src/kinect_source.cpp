@@ -40,9 +40,12 @@ std::int64_t KinectSource::frames_delivered() const { return 0; }
 
 bool have_libfreenect() { return true; }
 
-namespace {
-
 namespace fs = std::filesystem;
+
+// Named, not anonymous: KinectSource::Impl holds its types, and a member's type must have its owner's linkage
+// (a unity build includes this file into another).
+namespace freenect_io {
+
 using Clock = std::chrono::steady_clock;
 
 // The fakenect file's raw tilt state must be what this libfreenect reads (fakenect.hpp documents 12 bytes).
@@ -178,18 +181,18 @@ std::string real_libfreenect() {
   return fs::exists(built, ec) ? built.string() : std::string("libfreenect.so.0.5");
 }
 
-}  // namespace
+}  // namespace freenect_io
 
 struct KinectSource::Impl {
   KinectConfig config;
   std::string who;
-  std::unique_ptr<FreenectApi> api;
+  std::unique_ptr<freenect_io::FreenectApi> api;
   freenect_context* ctx = nullptr;
   freenect_device* dev = nullptr;
   bool streaming = false;
   bool fakenect = false;
   bool holds_fakenect = false;  // this source owns the process's fakenect playback
-  std::vector<IndexLine> index;  // fakenect: the dump's lines; one is consumed per process_events call
+  std::vector<freenect_io::IndexLine> index;  // fakenect: the dump's lines; one is consumed per process_events call
   std::size_t consumed = 0;
   bool ended = false;
   bool tilt_seen = false;
@@ -275,14 +278,14 @@ struct KinectSource::Impl {
 
   // Processes device events until a frame is ready, the dump ends, an error, or `timeout_s` passes.
   bool pump(double timeout_s) {
-    const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
+    const auto deadline = freenect_io::Clock::now() + std::chrono::duration<double>(timeout_s);
     while (!ready && !ended) {
       if (fakenect && consumed >= index.size()) {
         ended = true;
         break;
       }
-      const auto left = deadline - Clock::now();
-      if (left <= Clock::duration::zero()) break;
+      const auto left = deadline - freenect_io::Clock::now();
+      if (left <= freenect_io::Clock::duration::zero()) break;
       timeval tv{0, 50000};  // at most 50 ms per call, so the deadline holds
       const char type = fakenect ? index[consumed].type : 0;
       if (api->process_events_timeout(ctx, &tv) < 0) {
@@ -310,7 +313,7 @@ struct KinectSource::Impl {
     }
     if (holds_fakenect) {
       fakenect_impl = nullptr;
-      fakenect_in_use = false;
+      freenect_io::fakenect_in_use = false;
       holds_fakenect = false;
     }
   }
@@ -327,14 +330,14 @@ KinectSource::KinectSource(KinectConfig config) : impl_(std::make_unique<Impl>()
                       std::to_string(s.config.intrinsics.width) + " x " + std::to_string(s.config.intrinsics.height));
   if (!(s.config.rate_hz > 0) || !(s.config.timeout_s > 0)) throw DeviceError(s.who + ": rate and timeout must be positive");
   if (s.fakenect) {
-    s.index = check_fakenect_dump(s.config.fakenect_dump);
-    if (fakenect_in_use.exchange(true)) throw DeviceError(s.who + ": another fakenect playback is open in this process");
+    s.index = freenect_io::check_fakenect_dump(s.config.fakenect_dump);
+    if (freenect_io::fakenect_in_use.exchange(true)) throw DeviceError(s.who + ": another fakenect playback is open in this process");
     s.holds_fakenect = true;
     // fakenect reads FAKENECT_PATH when it first opens INDEX.txt.
     ::setenv("FAKENECT_PATH", fs::absolute(s.config.fakenect_dump).c_str(), 1);
   }
   try {
-    s.api = std::make_unique<FreenectApi>(s.fakenect ? s.config.fakenect_library.string() : real_libfreenect(), s.who);
+    s.api = std::make_unique<freenect_io::FreenectApi>(s.fakenect ? s.config.fakenect_library.string() : freenect_io::real_libfreenect(), s.who);
     if (s.api->init(&s.ctx, nullptr) < 0 || !s.ctx) {
       s.ctx = nullptr;
       throw DeviceError(s.who + ": libfreenect cannot start (no USB access: libusb could not initialise)");

@@ -11,7 +11,7 @@ namespace twinrig::perception {
 
 namespace {
 
-constexpr double kTwoPi = 2.0 * std::numbers::pi;
+constexpr double kFullCircleRad = 2.0 * std::numbers::pi;
 
 // One bilinear tap: the pixel if inside, otherwise the border rule.
 inline float tap(const Image<float>& src, int u, int v, LogPolarBorder border, float fill) {
@@ -73,7 +73,7 @@ double LogPolarMap::radius_of_rho(double rho) const { return std::expm1(rho / sc
 Eigen::Vector2d LogPolarMap::to_log_polar(const Eigen::Vector2d& xy) const {
   const Eigen::Vector2d d = xy - centre_;
   const double rho = rho_of_radius(std::hypot(d.x(), d.y()));
-  double theta = angles_ * std::atan2(d.y(), d.x()) / kTwoPi;
+  double theta = angles_ * std::atan2(d.y(), d.x()) / kFullCircleRad;
   // Wrap into [0, T); adding T to a tiny negative value can round to T itself.
   if (theta < 0.0) theta += angles_;
   if (theta >= angles_) theta = 0.0;
@@ -82,7 +82,7 @@ Eigen::Vector2d LogPolarMap::to_log_polar(const Eigen::Vector2d& xy) const {
 
 Eigen::Vector2d LogPolarMap::from_log_polar(double rho, double theta) const {
   const double r = radius_of_rho(rho);
-  const double angle = kTwoPi * theta / angles_;
+  const double angle = kFullCircleRad * theta / angles_;
   return {centre_.x() + r * std::cos(angle), centre_.y() + r * std::sin(angle)};
 }
 
@@ -97,7 +97,7 @@ Image<float> resample_to_log_polar(const Image<float>& source, const LogPolarMap
   std::vector<double> radius(static_cast<std::size_t>(rings));
   for (int c = 0; c < rings; ++c) radius[static_cast<std::size_t>(c)] = map.radius_of_rho(c);
   for (int t = 0; t < angles; ++t) {
-    const double angle = kTwoPi * t / angles;
+    const double angle = kFullCircleRad * t / angles;
     const double ca = std::cos(angle);
     const double sa = std::sin(angle);
     for (int c = 0; c < rings; ++c) {

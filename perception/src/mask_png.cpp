@@ -168,17 +168,17 @@ class RunDeflater {
   std::uint64_t a_ = 1, b_ = 0;
 };
 
-void put32(std::vector<std::uint8_t>& out, std::uint32_t v) {
+void put32_be(std::vector<std::uint8_t>& out, std::uint32_t v) {
   for (int s = 24; s >= 0; s -= 8) out.push_back(static_cast<std::uint8_t>(v >> s));
 }
 
 // A PNG chunk: length, type, data, CRC of type and data.
 void chunk(std::vector<std::uint8_t>& png, const char type[4], const std::vector<std::uint8_t>& data) {
-  put32(png, static_cast<std::uint32_t>(data.size()));
+  put32_be(png, static_cast<std::uint32_t>(data.size()));
   const std::size_t at = png.size();
   png.insert(png.end(), type, type + 4);
   png.insert(png.end(), data.begin(), data.end());
-  put32(png, static_cast<std::uint32_t>(crc32(0, png.data() + at, static_cast<uInt>(png.size() - at))));
+  put32_be(png, static_cast<std::uint32_t>(crc32(0, png.data() + at, static_cast<uInt>(png.size() - at))));
 }
 
 }  // namespace
@@ -235,12 +235,12 @@ std::vector<std::uint8_t> encode_mask_png(const MaskSpans& m) {
     }
     deflater.run(0, m.width - at);
   }
-  put32(idat, deflater.finish());
+  put32_be(idat, deflater.finish());
 
   std::vector<std::uint8_t> png = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   std::vector<std::uint8_t> header;
-  put32(header, static_cast<std::uint32_t>(m.width));
-  put32(header, static_cast<std::uint32_t>(m.height));
+  put32_be(header, static_cast<std::uint32_t>(m.width));
+  put32_be(header, static_cast<std::uint32_t>(m.height));
   header.insert(header.end(), {8, 0, 0, 0, 0});  // 8-bit grey, deflate, adaptive filtering, no interlace
   chunk(png, "IHDR", header);
   chunk(png, "IDAT", idat);

@@ -16,18 +16,20 @@ namespace twinrig::sim {
 
 namespace {
 
-// The GL calls render_coverage() makes around MuJoCo's, from the context's library.
-struct GlState {
-  void (*enable)(GLenum) = nullptr;
-  void (*disable)(GLenum) = nullptr;
-  void (*logic_op)(GLenum) = nullptr;
-};
 // The coverage pass's depth range past the near plane, relative to it: a surface there could hide another.
 constexpr float kCoverageDepthBand = 1e-4f;
 
 }  // namespace
 
 struct RgbdRenderer::Gl {
+  // The GL calls render_coverage() makes around MuJoCo's, from the context's library. (A member type, as a
+  // file-local type in a member of RgbdRenderer would have other linkage than its owner in a unity build.)
+  struct GlState {
+    void (*enable)(GLenum) = nullptr;
+    void (*disable)(GLenum) = nullptr;
+    void (*logic_op)(GLenum) = nullptr;
+  };
+
   std::unique_ptr<GlContext> context;
   mjvScene scene;
   mjrContext con;
@@ -315,7 +317,7 @@ void RgbdRenderer::render_coverage(const std::vector<std::vector<int>>& groups, 
     g.scene.flags[mjRND_SEGMENT] = 1;
     g.scene.flags[mjRND_IDCOLOR] = 1;
     g.scene.flags[mjRND_SHADOW] = 0;
-    GlState& gl = g.state();
+    Gl::GlState& gl = g.state();
     if (one_pass) {
       for (mjvGLCamera& c : g.scene.camera) c.frustum_far = c.frustum_near * (1.0f + kCoverageDepthBand);
       gl.enable(GL_DEPTH_CLAMP);

@@ -10,6 +10,9 @@
 #include "twinrig/perception/card_recognition.hpp"
 #include "twinrig/perception/opencv_image.hpp"
 
+// Named after the file: a unity build compiles it with the other tests of its program.
+namespace card_enrolment_test {
+
 using namespace twinrig;
 namespace fs = std::filesystem;
 
@@ -94,3 +97,5 @@ TEST(CardEnrolment, APhotoWithoutACardSaysWhy) {
   EXPECT_FALSE(perception::find_card(blank, {}, &why));
   EXPECT_FALSE(why.empty());
 }
+
+}  // namespace card_enrolment_test

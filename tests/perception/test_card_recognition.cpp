@@ -21,6 +21,9 @@
 #include "sanitizer_budget.hpp"
 #include "twinrig/perception/card_recognition.hpp"
 
+// Named after the file: a unity build compiles it with the other tests of its program.
+namespace card_recognition_test {
+
 using namespace twinrig::perception;
 namespace fs = std::filesystem;
 
@@ -405,3 +408,5 @@ TEST(CardRecognition, RealPhotosRankRateWithTheEnglishPattern) {
   EXPECT_GE(right, 0.9 * total);
   EXPECT_EQ(wrong, 0);
 }
+
+}  // namespace card_recognition_test

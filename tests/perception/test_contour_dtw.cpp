@@ -10,6 +10,9 @@
 
 #include "twinrig/perception/contour_dtw.hpp"
 
+// Named after the file: a unity build compiles it with the other tests of its program.
+namespace contour_dtw_test {
+
 using namespace twinrig::perception;
 
 namespace {
@@ -514,3 +517,5 @@ TEST(ContourDensify, AStretchDisplacedBySixPixelsIsDeformedAsAPixelChain) {
   EXPECT_GT(chain.longest_run, 10);
   EXPECT_TRUE(chain.deformed);
 }
+
+}  // namespace contour_dtw_test

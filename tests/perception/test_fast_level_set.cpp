@@ -11,6 +11,9 @@
 #include "twinrig/perception/fast_level_set.hpp"
 #include "twinrig/perception/log_polar.hpp"
 
+// Named after the file: a unity build compiles it with the other tests of its program.
+namespace fast_level_set_test {
+
 using namespace twinrig::perception;
 
 namespace {
@@ -407,3 +410,5 @@ TEST(FastLevelSet, BadInputThrows) {
   ls.initialise(Image<float>(10, 10), Image<std::uint8_t>(10, 10));
   EXPECT_THROW(ls.track(Image<float>(11, 10)), std::invalid_argument);
 }
+
+}  // namespace fast_level_set_test

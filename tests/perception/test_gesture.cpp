@@ -12,6 +12,9 @@
 
 #include "twinrig/perception/gesture.hpp"
 
+// Named after the file: a unity build compiles it with the other tests of its program.
+namespace gesture_test {
+
 using namespace twinrig::perception;
 
 namespace {
@@ -482,3 +485,5 @@ TEST(FingerCount, TheWristAboveASleeveIsNotAFinger) {
     EXPECT_NE(std::string(e.what()).find("the background frame is 320x240, the image 640x480"), std::string::npos) << e.what();
   }
 }
+
+}  // namespace gesture_test

@@ -10,6 +10,9 @@
 
 #include "twinrig/perception/log_polar.hpp"
 
+// Named after the file: a unity build compiles it with the other tests of its program.
+namespace log_polar_test {
+
 using namespace twinrig::perception;
 
 namespace {
@@ -245,3 +248,5 @@ TEST(ChromaSelection, WindowOffsetAndValidation) {
   EXPECT_THROW(select_chroma_channel(rgb, PixelRect{-1, 0, 5, 5}), std::invalid_argument);
   EXPECT_THROW(select_chroma_channel(ColourImage(10, 10, 1)), std::invalid_argument);
 }
+
+}  // namespace log_polar_test

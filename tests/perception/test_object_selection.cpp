@@ -20,6 +20,9 @@
 #include "twinrig/perception/image.hpp"
 #include "twinrig/perception/object_selection.hpp"
 
+// Named after the file: a unity build compiles it with the other tests of its program.
+namespace object_selection_test {
+
 using namespace twinrig::perception;
 
 namespace {
@@ -570,3 +573,5 @@ TEST(ObjectSelection, SubsampledCloudStillFindsPlaneAndObject) {
                 cluster_purity(s, sel), sel.bounding_box.width(), sel.bounding_box.height());
   }
 }
+
+}  // namespace object_selection_test

@@ -22,6 +22,9 @@
 
 #include "twinrig/perception/surf.hpp"
 
+// Named after the file: a unity build compiles it with the other tests of its program.
+namespace surf_test {
+
 using namespace twinrig::perception;
 
 namespace {
@@ -793,3 +796,5 @@ TEST(SurfVsSift, RepeatabilityNoWorseThanSift) {
   EXPECT_GE(mean_match_ratio(many_rot), mean_match_ratio(sift_rot));
   EXPECT_GE(mean_match_ratio(many_scale), mean_match_ratio(sift_scale));
 }
+
+}  // namespace surf_test

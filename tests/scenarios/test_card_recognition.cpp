@@ -8,6 +8,9 @@
 #include "twinrig/scenarios/runner.hpp"
 #include "twinrig/scenarios/scenario.hpp"
 
+// Named after the file: a unity build compiles it with the other tests of its program.
+namespace card_recognition_test {
+
 using namespace twinrig;
 namespace fs = std::filesystem;
 
@@ -122,3 +125,5 @@ TEST(CardRecognitionScenario, PrintedFacesMustBeAFolderOfTheModelsCards) {
   EXPECT_NE(error_of({"task.printed_faces=" + empty.string()}).find("has no KH.png for label KH"), std::string::npos);
   fs::remove_all(empty);
 }
+
+}  // namespace card_recognition_test

@@ -23,6 +23,9 @@
 #include "twinrig/scenarios/runner.hpp"
 #include "twinrig/sim/mujoco_world.hpp"
 
+// Named after the file: a unity build compiles it with the other tests of its program.
+namespace footage_labels_test {
+
 using namespace twinrig;
 namespace fs = std::filesystem;
 
@@ -860,3 +863,5 @@ TEST(FootageLabels, ProjectedPoseAndGeometryGiveTheMaskWithinAPixel) {
   EXPECT_EQ(checked, 3);
   fs::remove_all(out);
 }
+
+}  // namespace footage_labels_test

@@ -13,6 +13,9 @@
 #include "twinrig/perception/image_io.hpp"
 #include "twinrig/scenarios/runner.hpp"
 
+// Named after the file: a unity build compiles it with the other tests of its program.
+namespace gesture_counting_test {
+
 using namespace twinrig;
 namespace fs = std::filesystem;
 
@@ -186,3 +189,5 @@ TEST(GestureCounting, ValidateRunsTheTwinMatchedToAFolder) {
   EXPECT_NE(no_labels.find((small / "labels.csv").string()), std::string::npos) << no_labels;
   for (const auto& f : {d, small, out}) fs::remove_all(f);
 }
+
+}  // namespace gesture_counting_test

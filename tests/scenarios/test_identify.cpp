@@ -20,6 +20,9 @@
 #include "sanitizer_budget.hpp"
 #include "twinrig/scenarios/runner.hpp"
 
+// Named after the file: a unity build compiles it with the other tests of its program.
+namespace identify_test {
+
 using namespace twinrig;
 namespace fs = std::filesystem;
 using test::kSource;
@@ -321,3 +324,5 @@ TEST(IdentifyMaterial, LogsTheModelCannotUseAreRefusedNamingFileLineAndColumn) {
             std::string::npos);
   fs::remove_all(log.parent_path());
 }
+
+}  // namespace identify_test

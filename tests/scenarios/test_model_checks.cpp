@@ -19,6 +19,9 @@
 #include "twinrig/sim/mujoco_world.hpp"
 #include "twinrig/sim/simulated_camera.hpp"
 
+// Named after the file: a unity build compiles it with the other tests of its program.
+namespace model_checks_test {
+
 using namespace twinrig;
 namespace fs = std::filesystem;
 
@@ -167,3 +170,5 @@ TEST(ModelChecks, AModelThatDoesNotFitNeverStartsARun) {
   EXPECT_FALSE(fs::exists(out));
   fs::remove(err);
 }
+
+}  // namespace model_checks_test

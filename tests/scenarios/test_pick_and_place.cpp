@@ -13,6 +13,9 @@
 #include "twinrig/scenarios/runner.hpp"
 #include "twinrig/scenarios/scenario.hpp"
 
+// Named after the file: a unity build compiles it with the other tests of its program.
+namespace pick_and_place_test {
+
 using namespace twinrig;
 namespace fs = std::filesystem;
 
@@ -141,3 +144,5 @@ TEST(PickAndPlaceScenario, BadTaskKeysNameTheKey) {
   EXPECT_NE(error_of({"task.gesture_attempts=0"}).find("task.gesture_attempts"), std::string::npos);
   EXPECT_NE(error_of({"task.webcam=webcam"}).find("task.webcam"), std::string::npos);
 }
+
+}  // namespace pick_and_place_test

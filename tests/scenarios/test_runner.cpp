@@ -11,6 +11,9 @@
 #include "run_test_support.hpp"
 #include "twinrig/scenarios/runner.hpp"
 
+// Named after the file: a unity build compiles it with the other tests of its program.
+namespace runner_test {
+
 using namespace twinrig;
 namespace fs = std::filesystem;
 
@@ -151,3 +154,5 @@ TEST(Runner, BenchRecordMeasuresEveryLabelSet) {
   EXPECT_EQ(code, 2);
   EXPECT_NE(no_camera.find("no camera"), std::string::npos) << no_camera;
 }
+
+}  // namespace runner_test

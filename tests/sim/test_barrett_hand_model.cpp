@@ -10,6 +10,9 @@
 
 #include "twinrig/sim/mujoco_world.hpp"
 
+// Named after the file: a unity build compiles it with the other tests of its program.
+namespace barrett_hand_model_test {
+
 using namespace twinrig;
 
 namespace {
@@ -95,3 +98,5 @@ TEST(BarrettHandModel, PositiveJointAnglesCloseTowardsThePalmCentre) {
   world.forward();
   EXPECT_LT(d->site_xpos[3 * tip + 1], open_y - 0.02) << "F3 sits at +y and closes towards -y";
 }
+
+}  // namespace barrett_hand_model_test

@@ -14,6 +14,9 @@
 #include "twinrig/sim/rgbd_renderer.hpp"
 #include "test_models.hpp"
 
+// Named after the file: a unity build compiles it with the other tests of its program.
+namespace operator_hand_test {
+
 using namespace twinrig;
 
 namespace {
@@ -394,3 +397,5 @@ TEST(OperatorHand, StyleSpreadsTheFingersAndSwingsTheThumb) {
   bad.spread = 1.0, bad.thumb_swing_rad = 0.6;
   EXPECT_THROW(hand.show(5, pose, {0.65, 0.45, 0.32}, bad), std::invalid_argument);
 }
+
+}  // namespace operator_hand_test

@@ -7,6 +7,9 @@
 #include "twinrig/control/parallel_kinematics.hpp"
 #include "twinrig/sim/mujoco_world.hpp"
 
+// Named after the file: a unity build compiles it with the other tests of its program.
+namespace parallel_manipulator_model_test {
+
 using namespace twinrig;
 
 namespace {
@@ -80,3 +83,5 @@ TEST(ParallelManipulatorModel, ClosedChainAgreesWithKinematicsWithinATenthOfAMil
   }
   std::cout << "closed chain vs forward kinematics: worst " << worst * 1e6 << " um\n";
 }
+
+}  // namespace parallel_manipulator_model_test

@@ -13,6 +13,9 @@
 
 #include "twinrig/sim/photometric_camera.hpp"
 
+// Named after the file: a unity build compiles it with the other tests of its program.
+namespace photometric_camera_test {
+
 using namespace twinrig;
 using perception::ColourImage;
 using sim::PhotometricConfig;
@@ -518,3 +521,5 @@ TEST(PhotometricReal, NoiseCurvesMatchRealFrames) {
   }
   if (std::getenv("TWINRIG_WRITE_PLOT")) plot(sets, TWINRIG_SOURCE_DIR "/docs/photometric_noise.png");
 }
+
+}  // namespace photometric_camera_test

@@ -10,6 +10,9 @@
 #include "test_models.hpp"
 #include "twinrig/sim/sliced_object.hpp"
 
+// Named after the file: a unity build compiles it with the other tests of its program.
+namespace scene_edits_test {
+
 using namespace twinrig;
 
 namespace {
@@ -95,3 +98,5 @@ TEST(SlicedObject, DisplaceMovesAndTurnsWithoutChangingTheLength) {
   object.lock();
   for (const auto& j : object.joints()) EXPECT_TRUE(world.model()->jnt_limited[world.id(mjOBJ_JOINT, j)]);
 }
+
+}  // namespace scene_edits_test

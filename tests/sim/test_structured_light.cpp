@@ -13,6 +13,9 @@ namespace fs = std::filesystem;
 #include "twinrig/perception/raw_depth.hpp"
 #include "twinrig/sim/structured_light.hpp"
 
+// Named after the file: a unity build compiles it with the other tests of its program.
+namespace structured_light_test {
+
 using namespace twinrig;
 using perception::DepthImage;
 
@@ -254,3 +257,5 @@ TEST(StructuredLight, DepthStepsMatchTheRealKinectFrom1To4Point5Metres) {
   }
   EXPECT_GE(compared, 6);
 }
+
+}  // namespace structured_light_test

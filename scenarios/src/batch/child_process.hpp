@@ -25,6 +25,9 @@ ChildOutcome run_child(const std::vector<std::string>& argv, const std::filesyst
 /// A run's error from its log: the first "twinrig: " line without the prefix, else the first line.
 std::string log_message(const std::filesystem::path& file);
 
+/// Now, in seconds since the Unix epoch (the started / finished stamps of sweep and tuning reports).
+double unix_now();
+
 /// The twinrig executable of this process (/proc/self/exe). @throws std::runtime_error.
 std::filesystem::path this_executable();
 

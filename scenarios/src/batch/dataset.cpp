@@ -16,7 +16,7 @@
 
 namespace twinrig::scenarios {
 namespace fs = std::filesystem;
-using json = nlohmann::ordered_json;
+using nlohmann::ordered_json;
 
 namespace {
 
@@ -88,10 +88,10 @@ DatasetTally make_dataset(const Sweep& sweep, const DatasetOptions& options) {
   }
 
   // BOP: one scene per run (a link to the run's scene), train or val by the run's seed; COCO per split.
-  json manifest_runs = json::array();
-  json coco[2];
-  for (json& c : coco) c = {{"info", {{"description", "twinrig dataset " + sweep.name}}}, {"images", json::array()}, {"annotations", json::array()}};
-  json categories;
+  ordered_json manifest_runs = ordered_json::array();
+  ordered_json coco[2];
+  for (ordered_json& c : coco) c = {{"info", {{"description", "twinrig dataset " + sweep.name}}}, {"images", ordered_json::array()}, {"annotations", ordered_json::array()}};
+  ordered_json categories;
   int scene_index[2] = {0, 0};
   std::vector<std::pair<fs::path, fs::path>> previews;  // colour frame and mask of a run's middle frame
   for (const SweepRun& r : runs.runs) {
@@ -110,26 +110,26 @@ DatasetTally make_dataset(const Sweep& sweep, const DatasetOptions& options) {
       fs::copy_file(run / "bop" / "models" / "models_info.json", out / "bop" / "models" / "models_info.json", fs::copy_options::overwrite_existing);
       fs::copy_file(run / "bop" / "camera.json", out / "bop" / "camera.json", fs::copy_options::overwrite_existing);
     }
-    const json c = json::parse(perception::read_file(run / "coco_instances.json"));
+    const ordered_json c = ordered_json::parse(perception::read_file(run / "coco_instances.json"));
     if (categories.is_null()) categories = c["categories"];
     else if (categories != c["categories"])
       throw std::runtime_error(run.string() + ": its instances differ from the first run's (a sweep over models): one dataset needs one model");
-    json& d = coco[val];
+    ordered_json& d = coco[val];
     const long long image_base = static_cast<long long>(d["images"].size()), annotation_base = static_cast<long long>(d["annotations"].size());
-    for (json im : c["images"]) {
+    for (ordered_json im : c["images"]) {
       im["id"] = im["id"].get<long long>() + image_base;
       im["file_name"] = "runs/" + r.id + "/" + im["file_name"].get<std::string>();
       im["run"] = r.id;
       d["images"].push_back(std::move(im));
     }
-    for (json a : c["annotations"]) {
+    for (ordered_json a : c["annotations"]) {
       a["id"] = a["id"].get<long long>() + annotation_base;
       a["image_id"] = a["image_id"].get<long long>() + image_base;
       d["annotations"].push_back(std::move(a));
     }
     const std::size_t frames = c["images"].size();
     (val ? tally.val_frames : tally.train_frames) += frames;
-    json params = json::object();
+    ordered_json params = ordered_json::object();
     for (const auto& [k, v] : r.parameters) params[k] = v;
     manifest_runs.push_back({{"id", r.id}, {"seed", r.seed}, {"split", split}, {"bop_scene", "bop/" + split + "/" + scene},
                              {"frames", frames}, {"parameters", params}, {"labels", "runs/" + r.id + "/labels.jsonl"}});
@@ -138,7 +138,7 @@ DatasetTally make_dataset(const Sweep& sweep, const DatasetOptions& options) {
       std::string line;
       for (std::size_t i = 0; i <= frames / 2 && std::getline(lines, line); ++i) {
       }
-      const json middle = json::parse(line);
+      const ordered_json middle = ordered_json::parse(line);
       previews.emplace_back(run / middle["rgb"].get<std::string>(), run / middle["mask"].get<std::string>());
     }
   }
@@ -147,7 +147,7 @@ DatasetTally make_dataset(const Sweep& sweep, const DatasetOptions& options) {
     coco[s]["categories"] = categories;
     perception::atomic_write_file(out / (s ? "coco_val.json" : "coco_train.json"), coco[s].dump() + "\n");
   }
-  const json manifest = {{"sweep", sweep.file.string()},
+  const ordered_json manifest = {{"sweep", sweep.file.string()},
                          {"name", sweep.name},
                          {"frames_asked", options.frames},
                          {"frames", tally.frames},

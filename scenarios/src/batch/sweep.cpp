@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "twinrig/perception/random.hpp"
+#include "core/number_text.hpp"
 #include "core/yaml_paths.hpp"
 
 namespace twinrig::scenarios {
@@ -56,22 +57,10 @@ std::optional<double> as_number(const YAML::Node& n) {
   return v;
 }
 
-bool is_key_path(const std::string& k) {
-  if (k.empty() || k.front() == '.' || k.back() == '.' || k.find("..") != std::string::npos) return false;
-  return std::all_of(k.begin(), k.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == '-'; });
-}
-
 using perception::fnv1a;
 
 // Uniform in [0, 1) for (sweep seed, draw, key): independent of the order of the keys in the file.
 double draw_unit(std::uint64_t seed, std::size_t draw, const std::string& key) { return perception::keyed_unit(seed, draw, key); }
-
-// The shortest text that reads back as v.
-std::string shortest(double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
 
 std::string integer_text(double v) {
   char buf[64];
@@ -93,8 +82,8 @@ std::string draw_value(const SweepParameter& p, std::uint64_t seed, std::size_t 
       const double v = std::clamp(p.lo + u * (p.hi - p.lo), p.lo, p.hi);
       std::string t = number_text(v, 6);
       const double back = std::stod(t);
-      if (back < p.lo) t = shortest(p.lo);
-      if (back > p.hi) t = shortest(p.hi);
+      if (back < p.lo) t = shortest_text(p.lo);
+      if (back > p.hi) t = shortest_text(p.hi);
       return t;
     }
     case SweepParameter::Kind::kInt: {
@@ -113,7 +102,7 @@ std::vector<std::string> probe_values(const SweepParameter& p) {
   switch (p.kind) {
     case SweepParameter::Kind::kGrid:
     case SweepParameter::Kind::kChoice: return p.values;
-    case SweepParameter::Kind::kUniform: return {shortest(p.lo), shortest(p.hi), number_text(0.5 * (p.lo + p.hi), 6)};
+    case SweepParameter::Kind::kUniform: return {shortest_text(p.lo), shortest_text(p.hi), number_text(0.5 * (p.lo + p.hi), 6)};
     case SweepParameter::Kind::kInt: return {integer_text(p.lo), integer_text(p.hi)};
   }
   return {};
@@ -133,7 +122,7 @@ struct SweepFile {
 
   // A grid or random key: a key path not swept twice, not fixed, not the seed or the name.
   void check_key(const YAML::Node& at, const std::string& section, const std::string& key) {
-    if (!is_key_path(key)) fail(f, at, section, "'" + key + "' is not a key path (letters, digits and '_' joined by '.')");
+    if (!is_key_path(key)) fail(f, at, section, "'" + key + "' is not a key path (letters, digits, '_' and '-' joined by '.')");
     if (key == "seed") fail(f, at, section + ".seed", "the run seed is swept with 'seeds:' (a count or a list)");
     if (key == "name") fail(f, at, section + ".name", "the scenario name cannot be swept");
     if (swept.count(key)) fail(f, at, section + "." + key, "is swept twice (grid and random)");
@@ -193,7 +182,7 @@ void read_header(SweepFile& in, const fs::path& file, Sweep& sw) {
     // Each entry is one --set: a dotted key path and a YAML value that replaces the scenario's.
     for (const auto& kv : n) {
       const std::string key = kv.first.as<std::string>();
-      if (!is_key_path(key)) fail(f, kv.first, "set", "'" + key + "' is not a key path (letters, digits and '_' joined by '.')");
+      if (!is_key_path(key)) fail(f, kv.first, "set", "'" + key + "' is not a key path (letters, digits, '_' and '-' joined by '.')");
       sw.fixed.push_back(key + "=" + yaml_text(kv.second));
     }
   }

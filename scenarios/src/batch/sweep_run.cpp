@@ -45,10 +45,6 @@ std::string host_name() {
   return buf;
 }
 
-double unix_now() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
 // The expansion as merge reads it back.
 std::string sweep_json(const Sweep& sw) {
   json params = json::array();

@@ -108,8 +108,6 @@ fs::path find_sbatch(const SlurmOptions& s, const fs::path& script) {
   return sbatch;
 }
 
-double unix_now() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
-
 // Polls squeue until no task of the jobs (comma-separated ids) is left. False (said on stderr) when squeue is
 // missing or the wait timed out.
 bool wait_for(const std::string& jobs, const fs::path& out, const SlurmOptions& s) {

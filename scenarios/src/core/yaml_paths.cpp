@@ -1,5 +1,7 @@
 #include "core/yaml_paths.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <stdexcept>
 
 namespace twinrig::scenarios {
@@ -9,6 +11,11 @@ std::string describe(const YAML::Node& node) {
   if (node.IsSequence()) return "a list";
   if (node.IsMap()) return "a mapping";
   return "nothing";
+}
+
+bool is_key_path(const std::string& k) {
+  if (k.empty() || k.front() == '.' || k.back() == '.' || k.find("..") != std::string::npos) return false;
+  return std::all_of(k.begin(), k.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == '-'; });
 }
 
 std::vector<std::string> split_key_path(const std::string& path) {

@@ -12,6 +12,9 @@ namespace twinrig::scenarios {
 /// What a node is, for an error message: its text in quotes, "a list", "a mapping" or "nothing".
 std::string describe(const YAML::Node& node);
 
+/// A well-formed dotted key path: letters, digits, '_' and '-' in parts joined by single dots.
+bool is_key_path(const std::string& path);
+
 /// The parts of a dotted key path; "a..b" gives an empty part, which callers reject.
 std::vector<std::string> split_key_path(const std::string& path);
 

@@ -14,6 +14,8 @@
 #include "twinrig/sim/simulated_manipulator.hpp"
 
 namespace twinrig::scenarios {
+// Named so that a unity build's other identification (the material's) keeps its own names.
+namespace manipulator_fit {
 namespace {
 
 constexpr const char* kAxes[3] = {"a", "b", "c"};
@@ -136,8 +138,10 @@ sim::PneumaticCylinderParams with(const sim::PneumaticCylinderParams& base, cons
 }
 
 }  // namespace
+}  // namespace manipulator_fit
 
 std::vector<std::string> identify_manipulator_columns() {
+  using namespace manipulator_fit;
   std::vector<std::string> c = {"time_s"};
   for (const char* what : {"valve", "encoder", "p1", "p2"})
     for (const char* a : kAxes) {
@@ -148,6 +152,7 @@ std::vector<std::string> identify_manipulator_columns() {
 }
 
 ManipulatorIdentification identify_manipulator(const Scenario& sc, const control::RigLogTable& log, const IdentifyManipulatorOptions& o) {
+  using namespace manipulator_fit;
   if (sc.task_type != "manipulator_tracking")
     throw ScenarioError(sc.file.string() + ": task: identify manipulator needs the manipulator's rig (a manipulator_tracking scenario)");
   const ManipulatorRig& rig = sc.manipulator_tracking.rig;

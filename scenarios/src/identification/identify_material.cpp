@@ -11,6 +11,8 @@
 #include "twinrig/sim/mujoco_world.hpp"
 
 namespace twinrig::scenarios {
+// Named so that a unity build's other identification (the manipulator's) keeps its own names.
+namespace material_fit {
 namespace {
 
 constexpr const char* kFingers[3] = {"f1", "f2", "f3"};
@@ -93,8 +95,10 @@ bool replay(const Scenario& sc, const LoggedHand& run, const sim::ElastoPlasticP
 }
 
 }  // namespace
+}  // namespace material_fit
 
 std::vector<std::string> identify_material_columns() {
+  using namespace material_fit;
   std::vector<std::string> c = {"time_s"};
   for (const char* what : {"finger_torque", "strain", "encoder", "velocity"})
     for (const char* f : kFingers) {
@@ -106,6 +110,7 @@ std::vector<std::string> identify_material_columns() {
 }
 
 MaterialIdentification identify_material(const Scenario& sc, const control::RigLogTable& log, const IdentifyMaterialOptions& o) {
+  using namespace material_fit;
   if (sc.task_type != "squeeze")
     throw ScenarioError(sc.file.string() + ": task: identify material needs the squeeze rig (a squeeze scenario)");
   if (sc.squeeze.rigid) throw ScenarioError(sc.file.string() + ": task.material: a rigid object has no material parameters to identify");

@@ -12,6 +12,7 @@
 #include <set>
 #include <sstream>
 
+#include "core/number_text.hpp"
 #include "core/yaml_paths.hpp"
 #include "twinrig/perception/random.hpp"
 #include "twinrig/scenarios/scenario.hpp"
@@ -23,7 +24,6 @@ namespace {
 
 constexpr int kMaxPlants = 1000;
 constexpr int kMaxRedraws = 100;
-constexpr int kValueDigits = 6;  // as the tuner hands values to its trials
 constexpr std::uint64_t kValidationStream = 1ull << 32;  // validation plant v is draw stream 2^32 + v
 
 [[noreturn]] void fail(const fs::path& file, const YAML::Node& at, const std::string& key, const std::string& what) {
@@ -40,23 +40,14 @@ std::optional<double> number(const YAML::Node& n) {
   return v;
 }
 
-std::string rounded(double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, kValueDigits);
-  return std::string(buf, r.ptr);
-}
+std::string rounded(double v) { return rounded_text(v, kTrialValueDigits); }
 
-// v as the runs will get it: to kValueDigits significant digits.
+// v as the runs will get it: to kTrialValueDigits significant digits.
 double as_handed(double v) {
   const std::string t = rounded(v);
   double r = 0.0;
   std::from_chars(t.data(), t.data() + t.size(), r);
   return r;
-}
-
-bool is_key_path(const std::string& k) {
-  if (k.empty() || k.front() == '.' || k.back() == '.' || k.find("..") != std::string::npos) return false;
-  return std::all_of(k.begin(), k.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.'; });
 }
 
 int count(const fs::path& file, const YAML::Node& root, const char* key, int fallback, int lo) {
@@ -116,7 +107,7 @@ void read_ranges(Ensemble& e, const YAML::Node& ranges) {
   for (const auto& kv : ranges) {
     const std::string key = kv.first.as<std::string>();
     const std::string where = "ranges." + key;
-    if (!is_key_path(key)) fail(e.file, kv.first, "ranges", "'" + key + "' is not a key path (letters, digits and '_' joined by '.')");
+    if (!is_key_path(key)) fail(e.file, kv.first, "ranges", "'" + key + "' is not a key path (letters, digits, '_' and '-' joined by '.')");
     if (key == "seed") fail(e.file, kv.first, where, "each plant has its own seed already (drawn from the ensemble's seed)");
     const YAML::Node spec = kv.second;
     if (!spec.IsMap() || !spec["uniform"])

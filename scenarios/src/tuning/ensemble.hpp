@@ -10,6 +10,9 @@
 
 namespace twinrig::scenarios {
 
+/// Significant digits of the values a tuning trial gets, and an ensemble's plants with them.
+constexpr int kTrialValueDigits = 6;
+
 /// How one scenario key is drawn for each plant.
 struct EnsembleKey {
   std::string key;     ///< dotted scenario key, as for --set

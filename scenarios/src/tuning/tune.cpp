@@ -32,6 +32,7 @@
 
 #include "batch/child_process.hpp"
 #include "tuning/ensemble.hpp"
+#include "core/number_text.hpp"
 #include "core/yaml_paths.hpp"
 #include "twinrig/scenarios/runner.hpp"
 #include "twinrig/perception/atomic_file.hpp"
@@ -57,7 +58,6 @@ constexpr double kInitialStep = 0.15;        // normalised: 15 % of each key's i
 constexpr double kXtolAbs = 1e-3;            // normalised: a search has converged at 0.1 % of the interval
 constexpr double kMinStartDistance = 0.1;    // normalised max-norm distance between two search starts
 constexpr double kFailurePenalty = 1e9;      // what the optimiser sees for a failed or timed-out trial
-constexpr int kValueDigits = 6;              // significant digits of a trial's values
 constexpr long long kMaxBudget = 100000;
 constexpr long long kMaxJobs = 1024;
 constexpr int kMaxCachedCallsInARow = 1000;  // a search that only revisits points has stalled
@@ -70,20 +70,6 @@ constexpr double kTimeoutFactor = 20.0;
 
 // ---------------------------------------------------------------------------------------------
 // Numbers as text
-
-// Shortest text that reads back as exactly `v`.
-std::string shortest(double v) {
-  std::array<char, 64> buf{};
-  const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v);
-  return std::string(buf.data(), r.ptr);
-}
-
-// `v` to `digits` significant digits.
-std::string rounded(double v, int digits) {
-  std::array<char, 64> buf{};
-  const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v, std::chars_format::general, digits);
-  return std::string(buf.data(), r.ptr);
-}
 
 // A whole-string finite number, or nothing.
 std::optional<double> parse_number(const std::string& s) {
@@ -193,11 +179,11 @@ std::optional<double> check_key(const fs::path& file, const std::vector<fs::path
     break;
   }
   for (const double v : {p.lo, p.hi})
-    if (auto error = loads(shortest(v))) throw TuneError(option + ": " + *error);
+    if (auto error = loads(shortest_text(v))) throw TuneError(option + ": " + *error);
   const double inner = p.lo + (p.hi - p.lo) * 0.3819660112501051;  // golden section: not a round number
-  if (auto error = loads(shortest(inner))) {
+  if (auto error = loads(shortest_text(inner))) {
     const bool integer = error->find("expected an integer") != std::string::npos;
-    throw TuneError(option + ": value " + shortest(inner) + " inside the range is rejected: " + *error +
+    throw TuneError(option + ": value " + shortest_text(inner) + " inside the range is rejected: " + *error +
                     (integer ? " (tune searches real values: integer keys cannot be tuned)" : ""));
   }
   if (!loads("twinrig-tune-probe"))
@@ -521,16 +507,16 @@ class Tuner {
     return t + ")";
   }
 
-  // Scenario values for a normalised point, to kValueDigits significant digits, within [lo, hi].
+  // Scenario values for a normalised point, to kTrialValueDigits significant digits, within [lo, hi].
   std::vector<std::string> texts_of(const std::vector<double>& u) const {
     std::vector<std::string> texts;
     for (std::size_t k = 0; k < plan_.keys.size(); ++k) {
       const TuneParam& p = plan_.keys[k].param;
       const double x = std::clamp(u[k], 0.0, 1.0);
-      std::string t = rounded(p.lo + x * (p.hi - p.lo), kValueDigits);
+      std::string t = rounded_text(p.lo + x * (p.hi - p.lo), kTrialValueDigits);
       const double v = *parse_number(t);
-      if (v > p.hi) t = shortest(p.hi);
-      if (v < p.lo) t = shortest(p.lo);
+      if (v > p.hi) t = shortest_text(p.hi);
+      if (v < p.lo) t = shortest_text(p.lo);
       texts.push_back(t);
     }
     return texts;
@@ -780,7 +766,7 @@ std::string Tuner::report_json(bool complete, double wall_s) const {
       {"search_budgets", plan_.shares},
       {"initial_step", kInitialStep},
       {"xtol_abs", kXtolAbs},
-      {"value_digits", kValueDigits},
+      {"value_digits", kTrialValueDigits},
       {"space", "each key normalised to [0, 1] over its interval"}};
   j["budget"] = plan_.budget;
   j["jobs"] = plan_.jobs;
@@ -868,7 +854,7 @@ std::string Tuner::overlay_yaml(const Trial& best) const {
   for (std::size_t k = 0; k < plan_.keys.size(); ++k) {
     const auto& key = plan_.keys[k];
     // The baseline leaves a key the scenario does not set at its default: so does the overlay.
-    const std::string value = !best.texts[k].empty() ? best.texts[k] : key.baseline ? shortest(*key.baseline) : "";
+    const std::string value = !best.texts[k].empty() ? best.texts[k] : key.baseline ? shortest_text(*key.baseline) : "";
     if (!value.empty()) set_key(root, key.param.key, YAML::Node(value));
   }
   std::ostringstream y;
@@ -983,8 +969,8 @@ int Tuner::run() {
   for (std::size_t k = 0; k < plan_.keys.size(); ++k) {
     const auto& key = plan_.keys[k];
     std::cout << "    " << std::left << std::setw(static_cast<int>(width)) << key.param.key << std::right << " = "
-              << (!best->texts[k].empty() ? best->texts[k] : key.baseline ? shortest(*key.baseline) : "(default)");
-    if (key.baseline) std::cout << "   (was " << shortest(*key.baseline) << ")";
+              << (!best->texts[k].empty() ? best->texts[k] : key.baseline ? shortest_text(*key.baseline) : "(default)");
+    if (key.baseline) std::cout << "   (was " << shortest_text(*key.baseline) << ")";
     std::cout << "\n";
   }
   std::cout << "  overlay -> " << (plan_.out_dir / "best_overlay.yaml").string() << "\n"

@@ -7,7 +7,7 @@
 namespace twinrig::scenarios {
 namespace {
 
-void read(Section& t, SchemaContext& ctx) {
+void read_camera_accuracy(Section& t, SchemaContext& ctx) {
   Scenario& sc = ctx.scenario;
   if (!sc.has_camera) t.fail_key("type", "task camera_accuracy needs a camera section");
   CameraAccuracyTask& task = sc.camera_accuracy;
@@ -30,7 +30,7 @@ void read(Section& t, SchemaContext& ctx) {
   ns.finish();
 }
 
-std::vector<std::string> metric_names(const Scenario& sc) {
+std::vector<std::string> camera_accuracy_metric_names(const Scenario& sc) {
   std::vector<std::string> names;
   for (const auto& s : sc.camera_accuracy.noise_settings)
     for (const char* m : {"mean_error_mm", "std_mm", "model_std_mm", "std_ratio", "max_abs_error_mm", "valid_fraction", "pixels"})
@@ -41,17 +41,17 @@ std::vector<std::string> metric_names(const Scenario& sc) {
   return names;
 }
 
-void check_model(const Scenario& sc, const ModelChecker& c) {
+void check_camera_accuracy_model(const Scenario& sc, const ModelChecker& c) {
   const int g = c.need("task.table_geom", mjOBJ_GEOM, sc.camera_accuracy.table_geom, "");
   if (c.model().geom_type[g] != mjGEOM_BOX)
     c.fail("task.table_geom", "geom '" + sc.camera_accuracy.table_geom + "' must be a box (its top face is the reference plane)");
   for (const auto& marker : sc.camera_accuracy.markers) c.need("task.markers", mjOBJ_GEOM, marker, "");
 }
 
-std::unique_ptr<Task> make(const Scenario& sc, sim::MujocoWorld& world) { return std::make_unique<CameraAccuracyScorer>(sc, world); }
+std::unique_ptr<Task> make_camera_accuracy(const Scenario& sc, sim::MujocoWorld& world) { return std::make_unique<CameraAccuracyScorer>(sc, world); }
 
 }  // namespace
 
-const TaskType camera_accuracy_task{"camera_accuracy", &read, &metric_names, &check_model, &make};
+const TaskType camera_accuracy_task{"camera_accuracy", &read_camera_accuracy, &camera_accuracy_metric_names, &check_camera_accuracy_model, &make_camera_accuracy};
 
 }  // namespace twinrig::scenarios

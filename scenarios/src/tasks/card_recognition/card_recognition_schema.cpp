@@ -25,7 +25,7 @@ void read_area(Section& t, sim::CardLayoutParams& area) {
   area.x_min = v[0], area.x_max = v[1], area.y_min = v[2], area.y_max = v[3];
 }
 
-void read(Section& t, SchemaContext& ctx) {
+void read_card_recognition(Section& t, SchemaContext& ctx) {
   const Scenario& sc = ctx.scenario;
   if (!sc.has_camera) t.fail_key("type", "task card_recognition needs a camera section");
   CardRecognitionTask& task = ctx.scenario.card_recognition;
@@ -62,7 +62,7 @@ void read(Section& t, SchemaContext& ctx) {
   read_card_recognition(r, task.database, task.recognition);
 }
 
-std::vector<std::string> metric_names(const Scenario&) {
+std::vector<std::string> card_recognition_metric_names(const Scenario&) {
   std::vector<std::string> names;
   for (const char* m : {"recognition.rate", "recognition.rate_K", "recognition.rate_Q", "recognition.rate_J", "recognition.cards",
                         "recognition.cards_K", "recognition.cards_Q", "recognition.cards_J", "recognition.missed",
@@ -74,7 +74,7 @@ std::vector<std::string> metric_names(const Scenario&) {
   return names;
 }
 
-void check_model(const Scenario& sc, const ModelChecker& c) {
+void check_card_recognition_model(const Scenario& sc, const ModelChecker& c) {
   const std::string task = "task " + sc.task_type;
   for (const auto& l : sc.card_recognition.labels) c.card("task.labels", l, "card " + l);
   c.card_table(task);
@@ -86,6 +86,6 @@ void check_model(const Scenario& sc, const ModelChecker& c) {
 
 }  // namespace
 
-const TaskType card_recognition_task{"card_recognition", &read, &metric_names, &check_model, &make_card_recognition};
+const TaskType card_recognition_task{"card_recognition", &read_card_recognition, &card_recognition_metric_names, &check_card_recognition_model, &make_card_recognition};
 
 }  // namespace twinrig::scenarios

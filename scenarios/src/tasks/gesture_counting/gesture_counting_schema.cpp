@@ -89,7 +89,7 @@ void read_perception(Section& p, perception::GestureParams& g) {
   p.finish();
 }
 
-void read(Section& t, SchemaContext& ctx) {
+void read_gesture_counting(Section& t, SchemaContext& ctx) {
   const Scenario& sc = ctx.scenario;
   if (sc.has_camera) ctx.top.fail_key("camera", "task gesture_counting renders through its own webcam (task.webcam); remove the camera section");
   GestureCountingTask& task = ctx.scenario.gesture_counting;
@@ -123,7 +123,7 @@ void read(Section& t, SchemaContext& ctx) {
   mo.finish();
 }
 
-std::vector<std::string> metric_names(const Scenario& sc) {
+std::vector<std::string> gesture_counting_metric_names(const Scenario& sc) {
   std::vector<std::string> names;
   for (const char* m : {"gesture.accuracy", "gesture.renders", "gesture.correct", "gesture.hand_found_fraction", "gesture.palm_radius_px.min",
                         "gesture.palm_radius_px.max", "gesture.distractors_shown", "gesture.components_rejected",
@@ -137,7 +137,7 @@ std::vector<std::string> metric_names(const Scenario& sc) {
   return names;
 }
 
-void check_model(const Scenario& sc, const ModelChecker& c) {
+void check_gesture_counting_model(const Scenario& sc, const ModelChecker& c) {
   const GestureCountingTask& t = sc.gesture_counting;
   const std::string task = "task " + sc.task_type;
   c.need("task.webcam.name", mjOBJ_CAMERA, t.camera, "");
@@ -158,6 +158,6 @@ void check_model(const Scenario& sc, const ModelChecker& c) {
 
 }  // namespace
 
-const TaskType gesture_counting_task{"gesture_counting", &read, &metric_names, &check_model, &make_gesture_counting};
+const TaskType gesture_counting_task{"gesture_counting", &read_gesture_counting, &gesture_counting_metric_names, &check_gesture_counting_model, &make_gesture_counting};
 
 }  // namespace twinrig::scenarios

@@ -10,7 +10,7 @@ std::unique_ptr<Task> make_manipulator_tracking(const Scenario& sc, sim::MujocoW
 
 namespace {
 
-void read(Section& t, SchemaContext& ctx) {
+void read_manipulator_tracking(Section& t, SchemaContext& ctx) {
   ManipulatorTrackingTask& task = ctx.scenario.manipulator_tracking;
   read_manipulator_rig(t, ctx.file, ctx.scenario.timestep_s, task.rig);
   task.start = t.point("start", task.start, 2.0);
@@ -19,7 +19,7 @@ void read(Section& t, SchemaContext& ctx) {
   task.move_time_s = t.number("move_time", task.move_time_s, 0.0, 60.0, true);
 }
 
-std::vector<std::string> metric_names(const Scenario&) {
+std::vector<std::string> manipulator_tracking_metric_names(const Scenario&) {
   std::vector<std::string> names;
   for (const char* axis : {"a", "b", "c"})
     for (const char* m : {"rms_error_mm", "max_error_mm"}) names.push_back(std::string("axis_") + axis + "." + m);
@@ -30,10 +30,10 @@ std::vector<std::string> metric_names(const Scenario&) {
   return names;
 }
 
-void check_model(const Scenario& sc, const ModelChecker& c) { c.manipulator(sc.manipulator_tracking.rig, "task " + sc.task_type); }
+void check_manipulator_tracking_model(const Scenario& sc, const ModelChecker& c) { c.manipulator(sc.manipulator_tracking.rig, "task " + sc.task_type); }
 
 }  // namespace
 
-const TaskType manipulator_tracking_task{"manipulator_tracking", &read, &metric_names, &check_model, &make_manipulator_tracking};
+const TaskType manipulator_tracking_task{"manipulator_tracking", &read_manipulator_tracking, &manipulator_tracking_metric_names, &check_manipulator_tracking_model, &make_manipulator_tracking};
 
 }  // namespace twinrig::scenarios

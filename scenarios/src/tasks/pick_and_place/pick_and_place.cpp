@@ -22,7 +22,7 @@
 namespace twinrig::scenarios {
 namespace {
 
-Eigen::Vector3d vec(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
+Eigen::Vector3d as_vector3d(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
 
 // Height of the table's top face in the world (= manipulator) frame.
 double table_height(const sim::MujocoWorld& world) {
@@ -225,7 +225,7 @@ class PickAndPlace : public Task {
                 sc.pick_and_place.first_showings),
         program_(make_program()), scorer_(sc, world, suction_, params_.table_z_m) {
     control_every_ = std::max(1LL, std::llround(1.0 / (params_.control_rate_hz * world.timestep())));
-    manipulator_.place_at(program_->geometry(), vec(params_.park));
+    manipulator_.place_at(program_->geometry(), as_vector3d(params_.park));
   }
 
   void set_output(const std::filesystem::path& out_dir, bool record) override {

@@ -41,7 +41,7 @@ void read_picks(Section& t, const std::filesystem::path& file, PickAndPlaceTask&
   }
 }
 
-void read(Section& t, SchemaContext& ctx) {
+void read_pick_and_place(Section& t, SchemaContext& ctx) {
   PickAndPlaceTask& task = ctx.scenario.pick_and_place;
   if (!ctx.scenario.has_camera) t.fail_at(t.node().Mark().line, "task type pick_and_place needs a 'camera' section (the Xtion)");
   read_manipulator_rig(t, ctx.file, ctx.scenario.timestep_s, task.rig);
@@ -78,7 +78,7 @@ void read(Section& t, SchemaContext& ctx) {
   read_picks(t, ctx.file, task);
 }
 
-std::vector<std::string> metric_names(const Scenario& sc) {
+std::vector<std::string> pick_and_place_metric_names(const Scenario& sc) {
   std::vector<std::string> names;
   for (const char* m : {"hand_eye.poses_used", "hand_eye.rms_residual_mm", "hand_eye.max_residual_mm", "hand_eye.rotation_error_deg",
                         "hand_eye.translation_error_mm", "hand_eye.mapping_error_mm.max", "hand_eye.rms_residual_rigid_mm",
@@ -92,7 +92,7 @@ std::vector<std::string> metric_names(const Scenario& sc) {
   return names;
 }
 
-void check_model(const Scenario& sc, const ModelChecker& c) {
+void check_pick_and_place_model(const Scenario& sc, const ModelChecker& c) {
   const PickAndPlaceTask& t = sc.pick_and_place;
   const std::string task = "task " + sc.task_type;
   c.manipulator(t.rig, task);
@@ -106,6 +106,6 @@ void check_model(const Scenario& sc, const ModelChecker& c) {
 
 }  // namespace
 
-const TaskType pick_and_place_task{"pick_and_place", &read, &metric_names, &check_model, &make_pick_and_place};
+const TaskType pick_and_place_task{"pick_and_place", &read_pick_and_place, &pick_and_place_metric_names, &check_pick_and_place_model, &make_pick_and_place};
 
 }  // namespace twinrig::scenarios

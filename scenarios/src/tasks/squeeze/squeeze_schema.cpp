@@ -93,7 +93,7 @@ void read_characterise(Section& p, const SqueezeTask& task, CharacteriseTask& ch
   p.finish();
 }
 
-void read(Section& t, SchemaContext& ctx) {
+void read_squeeze(Section& t, SchemaContext& ctx) {
   SqueezeTask& task = ctx.scenario.squeeze;
   Section mat = t.section("material", true);
   read_material(mat, task);
@@ -115,7 +115,7 @@ void read(Section& t, SchemaContext& ctx) {
   }
 }
 
-std::vector<std::string> metric_names(const Scenario& sc) {
+std::vector<std::string> squeeze_metric_names(const Scenario& sc) {
   std::vector<std::string> names;
   for (const char* m : {"squeeze.cycles_completed", "squeeze.peak_compression_pct.max", "squeeze.peak_compression_pct.min",
                         "squeeze.kept_fraction.min", "squeeze.kept_fraction.max", "squeeze.residual_pct.final",
@@ -138,7 +138,7 @@ std::vector<std::string> metric_names(const Scenario& sc) {
   return names;
 }
 
-void check_model(const Scenario& sc, const ModelChecker& c) {
+void check_squeeze_model(const Scenario& sc, const ModelChecker& c) {
   const std::string task = "task " + sc.task_type;
   const std::string object = task + ": the object's slices slice_0, slice_1, ... joined by joints gap_1, ...";
   c.need("model", mjOBJ_BODY, "slice_0", object);
@@ -162,6 +162,6 @@ void check_model(const Scenario& sc, const ModelChecker& c) {
 
 }  // namespace
 
-const TaskType squeeze_task{"squeeze", &read, &metric_names, &check_model, &make_squeeze};
+const TaskType squeeze_task{"squeeze", &read_squeeze, &squeeze_metric_names, &check_squeeze_model, &make_squeeze};
 
 }  // namespace twinrig::scenarios
