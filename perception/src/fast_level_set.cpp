@@ -16,18 +16,18 @@ void require_level_set(bool ok, const std::string& what) {
 
 FastLevelSet::FastLevelSet(const FastLevelSetParams& params) : params_(params) {
   require_level_set(params.data_iterations >= 0,
-          "data_iterations must be >= 0, got " + std::to_string(params.data_iterations));
+                    "data_iterations must be >= 0, got " + std::to_string(params.data_iterations));
   require_level_set(params.smoothing_iterations >= 0,
-          "smoothing_iterations must be >= 0, got " + std::to_string(params.smoothing_iterations));
+                    "smoothing_iterations must be >= 0, got " + std::to_string(params.smoothing_iterations));
   require_level_set(params.gaussian_size >= 1 && params.gaussian_size % 2 == 1,
-          "gaussian_size must be odd and >= 1, got " + std::to_string(params.gaussian_size));
+                    "gaussian_size must be odd and >= 1, got " + std::to_string(params.gaussian_size));
   require_level_set(params.gaussian_sigma > 0.0 && std::isfinite(params.gaussian_sigma),
-          "gaussian_sigma must be finite and > 0, got " + std::to_string(params.gaussian_sigma));
+                    "gaussian_sigma must be finite and > 0, got " + std::to_string(params.gaussian_sigma));
   require_level_set(params.lambda1 > 0.0 && std::isfinite(params.lambda1),
-          "lambda1 must be finite and > 0, got " + std::to_string(params.lambda1));
+                    "lambda1 must be finite and > 0, got " + std::to_string(params.lambda1));
   require_level_set(params.k > 0.0 && std::isfinite(params.k), "k must be finite and > 0, got " + std::to_string(params.k));
   require_level_set(params.max_outer_cycles >= 1,
-          "max_outer_cycles must be >= 1, got " + std::to_string(params.max_outer_cycles));
+                    "max_outer_cycles must be >= 1, got " + std::to_string(params.max_outer_cycles));
 
   // Gaussian window weights; only the sign of G * phi matters, so they are not normalised.
   const int n = params.gaussian_size;

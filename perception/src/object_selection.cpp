@@ -25,24 +25,24 @@ void validate(const DepthImage& depth, const CameraIntrinsics& k, const ObjectSe
   require_selection(p.k_neighbours >= 1, "ObjectSelectionParams::k_neighbours must be >= 1");
   require_selection(p.window_border_px >= 0, "ObjectSelectionParams::window_border_px must be >= 0");
   require_selection(std::isfinite(p.plane_distance_threshold_m) && p.plane_distance_threshold_m > 0.0,
-          "ObjectSelectionParams::plane_distance_threshold_m must be > 0");
+                    "ObjectSelectionParams::plane_distance_threshold_m must be > 0");
   require_selection(p.ransac_max_iterations >= 1, "ObjectSelectionParams::ransac_max_iterations must be >= 1");
   require_selection(p.ransac_probability > 0.0 && p.ransac_probability < 1.0,
-          "ObjectSelectionParams::ransac_probability must be in (0, 1)");
+                    "ObjectSelectionParams::ransac_probability must be in (0, 1)");
   require_selection(p.max_planes >= 0 && p.max_planes <= kMaxRemovedPlanes,
-          "ObjectSelectionParams::max_planes must be in [0, kMaxRemovedPlanes]");
+                    "ObjectSelectionParams::max_planes must be in [0, kMaxRemovedPlanes]");
   require_selection(p.min_plane_inliers >= 3, "ObjectSelectionParams::min_plane_inliers must be >= 3");
   require_selection(p.min_plane_fraction >= 0.0 && p.min_plane_fraction <= 1.0,
-          "ObjectSelectionParams::min_plane_fraction must be in [0, 1]");
+                    "ObjectSelectionParams::min_plane_fraction must be in [0, 1]");
   require_selection(std::isfinite(p.min_depth_m) && std::isfinite(p.max_depth_m) && p.min_depth_m > 0.0 &&
-              p.max_depth_m > p.min_depth_m,
-          "ObjectSelectionParams depth range must satisfy 0 < min_depth_m < max_depth_m");
+                    p.max_depth_m > p.min_depth_m,
+                    "ObjectSelectionParams depth range must satisfy 0 < min_depth_m < max_depth_m");
   require_selection(p.pixel_stride >= 1, "ObjectSelectionParams::pixel_stride must be >= 1");
   require_selection(p.fixation_search_radius_px >= 0, "ObjectSelectionParams::fixation_search_radius_px must be >= 0");
   require_selection(depth.channels == 1, "depth image must have 1 channel");
   require_selection(depth.width == k.width && depth.height == k.height, "depth image size differs from the intrinsics");
   require_selection(depth.data.size() == static_cast<std::size_t>(depth.width) * depth.height,
-          "depth image buffer size differs from width * height");
+                    "depth image buffer size differs from width * height");
 }
 
 bool valid_depth(float z, const ObjectSelectionParams& p) {

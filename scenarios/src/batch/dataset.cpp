@@ -148,13 +148,13 @@ DatasetTally make_dataset(const Sweep& sweep, const DatasetOptions& options) {
     perception::atomic_write_file(out / (s ? "coco_val.json" : "coco_train.json"), coco[s].dump() + "\n");
   }
   const ordered_json manifest = {{"sweep", sweep.file.string()},
-                         {"name", sweep.name},
-                         {"frames_asked", options.frames},
-                         {"frames", tally.frames},
-                         {"train_frames", tally.train_frames},
-                         {"val_frames", tally.val_frames},
-                         {"val_fraction", options.val_fraction},
-                         {"runs", manifest_runs}};
+                                 {"name", sweep.name},
+                                 {"frames_asked", options.frames},
+                                 {"frames", tally.frames},
+                                 {"train_frames", tally.train_frames},
+                                 {"val_frames", tally.val_frames},
+                                 {"val_fraction", options.val_fraction},
+                                 {"runs", manifest_runs}};
   perception::atomic_write_file(out / "manifest.json", manifest.dump(2) + "\n");
 
   // The preview: the middle frame of up to 16 runs, colour beside its colourised mask.
