@@ -1,8 +1,12 @@
 // The performance check of CI: the twin's real-time factors and frame times as ratios to a fixed
 // reference workload measured in the same process (on every core at once for the device frames, which
-// use every core), and a recorded run's time as a ratio to the same run unrecorded, compared with the ratios recorded in tests/bench/perf_baseline.txt. A ratio more than its
-// tolerance times its baseline fails (2x for the physics, 1.25x for the device frame and the recording's
-// cost); wall-clock limits would only say how fast the machine is.
+// use every core), and a recorded run's time as a ratio to the same run unrecorded, compared with the
+// ratios recorded in tests/bench/perf_baseline.txt. A ratio more than its tolerance times its baseline
+// fails (2x for the physics, 1.25x for the device frame and the recording's cost); wall-clock limits
+// would only say how fast the machine is. A workload past its tolerance is measured again, twice at
+// most, and fails only when every round is past it: a real regression stays, a burst of load from a
+// neighbour of the VM does not. The recording goes to memory (/dev/shm where there is one): its cost is
+// the encoding and the labels, not the machine's disk.
 //
 //   perf_check <baseline file>            check (exit 1 on a regression)
 //   perf_check <baseline file> --record   measure and rewrite the baseline file
@@ -20,6 +24,8 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <unistd.h>
 
 #include "bench_cameras.hpp"
 #include "twinrig/scenarios/runner.hpp"
@@ -74,10 +80,17 @@ struct Workload {
   std::function<void()> reference{};  // what `run` is timed against; empty: reference_workload()
 };
 
-std::vector<Workload> workloads() {
+// Where the workloads write: a folder in memory when the machine has one, else the temporary folder.
+fs::path scratch_folder() {
+  std::error_code ec;
+  const fs::path shm = "/dev/shm";
+  const fs::path base = fs::is_directory(shm, ec) && ::access(shm.c_str(), W_OK) == 0 ? shm : fs::temp_directory_path();
+  return base / ("twinrig_perf_check_" + std::to_string(::getpid()));
+}
+
+std::vector<Workload> workloads(const fs::path& out) {
   std::vector<Workload> w;
   auto manipulator = std::make_shared<scenarios::Scenario>(scenarios::load_scenario(kSource / "scenarios/manipulator_tracking.yaml"));
-  const fs::path out = fs::temp_directory_path() / "twinrig_perf_check";
   w.push_back({"manipulator_tracking", "3.5 s of the tracking test (1 kHz physics, pneumatics, control)", 5,
                [manipulator, out] { scenarios::run_scenario(*manipulator, {out / "m", false, false, std::nullopt}); }});
   scenarios::ScenarioOverrides o;
@@ -148,33 +161,46 @@ int main(int argc, char** argv) {
     std::ostringstream recorded;
     recorded << "# perf_check ratios: a workload's best time / the reference workload's best time, same process.\n"
              << "# Rewrite with: build/default/tests/perf_check tests/bench/perf_baseline.txt --record\n";
+    const fs::path scratch = scratch_folder();
+    std::printf("workloads write under %s\n", scratch.string().c_str());
     int regressions = 0;
-    for (const Workload& w : workloads()) {
-      // Each repetition of the workload next to one of the reference, the best of each: load on the
-      // machine slows both at the same moments, and the minimum drops the disturbed repetitions.
+    // Each repetition of the workload next to one of the reference, the best of each: load on the
+    // machine slows both at the same moments, and the minimum drops the disturbed repetitions.
+    const auto measure = [&sink](const Workload& w) {
       double best_work = 1e9, best_reference = 1e9;
       for (int r = 0; r < w.repetitions; ++r) {
         best_reference = std::min(best_reference, w.reference ? seconds(w.reference) : seconds([&] { sink = sink + reference_workload(); }));
         best_work = std::min(best_work, seconds(w.run));
       }
-      const double ratio = best_work / best_reference;
-      std::printf("%-22s %9.2f ms  reference %8.2f ms  ratio %7.3f", w.name.c_str(), 1e3 * best_work, 1e3 * best_reference, ratio);
+      std::printf("%-22s %9.2f ms  reference %8.2f ms  ratio %7.3f", w.name.c_str(), 1e3 * best_work, 1e3 * best_reference,
+                  best_work / best_reference);
+      return best_work / best_reference;
+    };
+    constexpr int kRounds = 3;  // a workload past its tolerance in every one of these fails
+    for (const Workload& w : workloads(scratch)) {
       if (record) {
-        recorded << w.name << " " << ratio << "   # " << w.what << "; fails above " << w.tolerance << "x\n";
+        recorded << w.name << " " << measure(w) << "   # " << w.what << "; fails above " << w.tolerance << "x\n";
         std::printf("\n");
         continue;
       }
       const auto it = baseline.find(w.name);
       if (it == baseline.end()) {
+        measure(w);
         std::printf("  (no baseline)\n");
         ++regressions;
         continue;
       }
-      const double factor = ratio / it->second;
-      const bool regressed = factor > w.tolerance;
-      std::printf("  baseline %7.3f  x%.2f%s\n", it->second, factor, regressed ? "  REGRESSION" : "");
-      if (regressed) ++regressions;
+      for (int round = 1; round <= kRounds; ++round) {
+        const double factor = measure(w) / it->second;
+        const bool past = factor > w.tolerance;
+        std::printf("  baseline %7.3f  x%.2f%s\n", it->second, factor,
+                    !past ? "" : round < kRounds ? "  past the tolerance: measured again" : "  REGRESSION");
+        if (!past) break;
+        if (round == kRounds) ++regressions;
+      }
     }
+    std::error_code ec;
+    fs::remove_all(scratch, ec);
     if (record) {
       std::ofstream(baseline_file) << recorded.str();
       std::printf("wrote %s\n", baseline_file.string().c_str());
