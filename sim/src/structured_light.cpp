@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <vector>
 
@@ -95,6 +96,32 @@ double raw_code_max_depth() { return raw_table().depth.back(); }
 
 namespace {
 
+// Raw codes by fine disparity step, for the noise pass: n = round(kSteps / z) (1/z in steps far finer
+// than a code everywhere the codes reach), code[n] within one code of the nearest, which the midpoints
+// between codes settle. The lookup vectorises where the search of metres_to_raw_code cannot.
+struct CodeSteps {
+  static constexpr float kSteps = 2560.0f;  // n per 1/m: at 5 m z^2 / 2 kSteps = 5 mm, a code is 80 mm
+  std::vector<std::uint16_t> code;          // code[n], kRawNoReading where kSteps / n has none
+  std::vector<float> depth, mid;            // depth[c]; mid[c] = (depth[c] + depth[c + 1]) / 2
+  int last = 0;
+};
+const CodeSteps& code_steps() {
+  static const CodeSteps t = [] {
+    CodeSteps s;
+    const RawTable& r = raw_table();
+    const int max_steps = static_cast<int>(CodeSteps::kSteps / r.depth.front()) + 1;
+    s.code.assign(max_steps + 1, perception::kRawNoReading);
+    for (int n = 1; n <= max_steps; ++n) s.code[n] = metres_to_raw_code(CodeSteps::kSteps / n);
+    s.last = r.last;
+    for (int c = 0; c <= r.last; ++c) {
+      s.depth.push_back(static_cast<float>(r.depth[c]));
+      s.mid.push_back(c < r.last ? static_cast<float>(0.5 * (r.depth[c] + r.depth[c + 1])) : std::numeric_limits<float>::infinity());
+    }
+    return s;
+  }();
+  return t;
+}
+
 // Round half away from zero without a libm call (the per-pixel loop's hot spot otherwise).
 inline int round_to_int(float x) { return x >= 0 ? static_cast<int>(x + 0.5f) : -static_cast<int>(0.5f - x); }
 
@@ -118,12 +145,11 @@ const IncidenceTables& incidence_tables() {
   return t;
 }
 
-// Quantised depths by disparity step count n, z = |f_ir b| / (n step), and their raw codes: one table
-// lookup per pixel. Kept per thread for the last (|f_ir b|, step) (a camera's constants).
+// Quantised depths by disparity step count n, z = |f_ir b| / (n step): one table lookup per pixel.
+// Kept per thread for the last (|f_ir b|, step) (a camera's constants).
 struct QuantisedDepths {
   double fb = -1, step = -1;
-  std::vector<float> depth;         // depth[n], metres; depth[0] unused
-  std::vector<std::uint16_t> raw;   // metres_to_raw_code(depth[n])
+  std::vector<float> depth;  // depth[n], metres; depth[0] unused
 };
 const QuantisedDepths& quantised_depths(double fb, double step) {
   thread_local QuantisedDepths t;
@@ -131,11 +157,7 @@ const QuantisedDepths& quantised_depths(double fb, double step) {
   t.fb = fb, t.step = step;
   const int max_steps = fb > 0 && step > 0 ? static_cast<int>(fb / (0.05 * step)) + 2 : 0;  // down to 5 cm
   t.depth.assign(max_steps + 1, 0.0f);
-  t.raw.assign(max_steps + 1, perception::kRawNoReading);
-  for (int n = 1; n <= max_steps; ++n) {
-    t.depth[n] = static_cast<float>(fb / (n * step));
-    t.raw[n] = metres_to_raw_code(t.depth[n]);
-  }
+  for (int n = 1; n <= max_steps; ++n) t.depth[n] = static_cast<float>(fb / (n * step));
   return t;
 }
 
@@ -229,7 +251,7 @@ void disparity_steps(const float* z, float fb_over_step, int w, int* n) {
 // The per-pixel noise, holes and quantisation of one row (apply_structured_light's last pass), in single
 // precision and in three passes so that the arithmetic between the gathers vectorises: (1) per pixel, the
 // laterally displaced sample and its holes; (2) the axial noise and the disparity, branch-free over the
-// row; (3) the quantised depth and raw code of each valid pixel.
+// row; (3) the quantised depth of each valid pixel: its disparity step's, or with raw codes out its code's.
 struct NoiseRows {
   const float* in;
   float* depth_out;
@@ -241,7 +263,7 @@ struct NoiseRows {
   const float* axial_ratio2;
   const float* normals;
   const float* z_of_steps;
-  const std::uint16_t* raw_of_steps;
+  const CodeSteps* codes;  // with raw codes out
   std::uint64_t key;
   int w, h, max_steps;
   bool lateral, axial, grazing, ranged, quantise;
@@ -284,17 +306,26 @@ struct NoiseRows {
 
     // 2. Axial noise and the disparity in steps, rounded (0 where there is no reading).
     if (axial) add_axial_noise(z, r2, n2, w, axial_coefficients);
-    if (quantise) disparity_steps(z, fb_over_step, w, n);
+    if (quantise) disparity_steps(z, raw_out ? CodeSteps::kSteps : fb_over_step, w, n);
 
     // 3. The reported depth and raw code.
     for (int u = 0; u < w; ++u) {
       const float zu = z[u];
       if (zu <= 0) continue;
       const std::size_t i = row + u;
+      if (quantise && raw_out) {
+        // A raw-code device's code is its disparity measurement: the one quantisation.
+        if (n[u] < 1 || n[u] >= static_cast<int>(codes->code.size())) continue;
+        int c = codes->code[n[u]];
+        if (c == perception::kRawNoReading) continue;
+        c += (zu > codes->mid[c]) - (c > 0 && zu < codes->mid[c - 1]);
+        raw_out[i] = static_cast<std::uint16_t>(c);
+        depth_out[i] = codes->depth[c];
+        continue;
+      }
       if (quantise) {
         if (n[u] < 1 || n[u] > max_steps) continue;
         depth_out[i] = z_of_steps[n[u]];
-        if (raw_out) raw_out[i] = raw_of_steps[n[u]];
         continue;
       }
       depth_out[i] = zu;
@@ -367,7 +398,7 @@ void apply_structured_light(const StructuredLightConfig& cfg, const perception::
   rows.axial_ratio2 = tables.axial_ratio2.data();
   rows.normals = normal.data();
   rows.z_of_steps = steps.depth.data();
-  rows.raw_of_steps = steps.raw.data();
+  rows.codes = raw ? &code_steps() : nullptr;
   rows.key = key;
   rows.w = w, rows.h = h;
   rows.max_steps = static_cast<int>(steps.depth.size()) - 1;

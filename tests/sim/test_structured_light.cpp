@@ -103,6 +103,37 @@ TEST(StructuredLight, DisparityIsQuantisedToAnEighthPixel) {
   EXPECT_NEAR(std::sqrt(sum2 / n) / std::sqrt(model2 / n), 1.0, 0.10);
 }
 
+// With raw codes out, the code is the device's disparity: each pixel gets the code nearest its noisy depth,
+// the depth out is that code's, and no code is skipped (quantising to disparity steps first, which are
+// coarser than the codes beyond about 2.5 m with the Kinect's 591 px infrared focal length, skipped codes).
+TEST(StructuredLight, RawCodesAreTheOnlyQuantisation) {
+  const auto k = k_xtion();
+  auto cfg = all_off();
+  cfg.quantise_disparity = cfg.axial_noise = true;
+  cfg.ir_focal_px = 591;
+  const DepthImage ideal = plane(k, 0.6, 0, 1, 2.6);  // a ramp of depths from ~1.9 to ~4.1 m
+  DepthImage ideal_noisy, out;
+  perception::RawDepthImage raw;
+  auto no_quantisation = cfg;
+  no_quantisation.quantise_disparity = false;
+  sim::apply_structured_light(no_quantisation, k, ideal, 4, 0, ideal_noisy);
+  sim::apply_structured_light(cfg, k, ideal, 4, 0, out, &raw);
+  std::vector<int> seen(perception::kRawNoReading, 0);
+  int lo = perception::kRawNoReading, hi = 0;
+  for (std::size_t i = 0; i < out.data.size(); ++i) {
+    if (ideal.data[i] <= 0) continue;
+    const std::uint16_t code = raw.data[i];
+    const double z = ideal_noisy.data[i];  // the same draws without the quantisation
+    const double step = std::max(perception::raw_code_to_metres(code + 1) - perception::raw_code_to_metres(code),
+                                 perception::raw_code_to_metres(code) - perception::raw_code_to_metres(code - 1));
+    ASSERT_LE(std::abs(perception::raw_code_to_metres(code) - z), 0.5 * step + 1e-6) << i;  // the nearest code
+    ASSERT_NEAR(out.data[i], perception::raw_code_to_metres(code), 1e-5) << i;
+    ++seen[code], lo = std::min<int>(lo, code), hi = std::max<int>(hi, code);
+  }
+  ASSERT_GT(hi - lo, 50);
+  for (int c = lo; c <= hi; ++c) EXPECT_GT(seen[c], 0) << "code " << c << " (" << perception::raw_code_to_metres(c) << " m) skipped";
+}
+
 TEST(StructuredLight, LateralNoiseDisplacesSamples) {
   const auto k = k_xtion();
   auto cfg = all_off();

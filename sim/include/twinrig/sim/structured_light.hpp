@@ -11,7 +11,9 @@ namespace twinrig::sim {
 /// Every effect can be switched off; with all off the output equals the ideal depth.
 struct StructuredLightConfig {
   double baseline_m = 0.075;        ///< projector offset along the camera's +x axis (signed), metres
-  bool quantise_disparity = true;   ///< disparity d = fx b / z in steps of `disparity_step_px`
+  /// Disparity d = f_ir b / z in steps of `disparity_step_px`; with raw codes out, the nearest code
+  /// instead (a raw-code device's code is its disparity measurement: quantising twice skips codes).
+  bool quantise_disparity = true;
   double disparity_step_px = 0.125; ///< Khoshelham & Elberink 2012: 1/8 pixel
   /// Focal length (px) of the infrared camera in which the device measures disparity; the depth it
   /// then registers to the colour camera keeps the infrared camera's steps z^2 / (f_ir b / step).
