@@ -264,9 +264,10 @@ struct NoiseRows {
   const float* normals;
   const float* z_of_steps;
   const CodeSteps* codes;  // with raw codes out
-  std::uint64_t key;
+  std::uint64_t key, fixed_key;  // the frame's draws; the draws fixed in time (which pixels flicker)
   int w, h, max_steps;
-  bool lateral, axial, grazing, ranged, quantise;
+  bool lateral, axial, grazing, ranged, quantise, flicker;
+  float flicker_fraction, flicker_quadratic, flicker_dropout;
   AxialCoefficients axial_coefficients;
   float z_min, z_max, fb_over_step, cos_max_incidence;
 
@@ -300,6 +301,10 @@ struct NoiseRows {
       if (grazing && cosine[j] < cos_max_incidence) continue;
       if (shadow[j]) continue;
       if (ranged && (zj < z_min || zj > z_max)) continue;
+      // The frame's draw first (16 bits left over by the three normals); the pixel's own only when it may drop.
+      if (flicker && static_cast<float>(bits >> 48) * (1.0f / 65536.0f) < flicker_dropout &&
+          static_cast<float>(counter_bits(fixed_key, i, 0) >> 40) * (1.0f / 16777216.0f) < flicker_fraction + flicker_quadratic * zj * zj)
+        continue;
       z[u] = zj;
       if (axial) r2[u] = axial_ratio2[IncidenceTables::index(cosine[j])], n2[u] = draw(2);
     }
@@ -353,8 +358,13 @@ void apply_structured_light(const StructuredLightConfig& cfg, const perception::
   // Scratch buffers reused from frame to frame (one set per calling thread).
   thread_local std::vector<float> cosines;
   thread_local std::vector<std::uint8_t> shadowed;
-  const bool need_angle = cfg.axial_noise || cfg.lateral_noise || cfg.grazing_holes;
-  if (need_angle) incidence_cosines(k, ideal, cosines);
+  // Without incidence terms and grazing holes every surface may as well face the camera (cos 1).
+  const bool need_angle = (cfg.axial_noise && cfg.axial_incidence_m != 0) || (cfg.lateral_noise && cfg.lateral_incidence_px != 0) || cfg.grazing_holes;
+  if (need_angle) {
+    incidence_cosines(k, ideal, cosines);
+  } else if (cfg.axial_noise || cfg.lateral_noise) {
+    cosines.assign(static_cast<std::size_t>(w) * h, 1.0f);
+  }
 
   // Projector shadows: a pixel is lit when no surface nearer the projector covers its projector
   // column. With the projector at +b, projector column u_p = u - fx b / z grows along a lit row, so
@@ -400,6 +410,10 @@ void apply_structured_light(const StructuredLightConfig& cfg, const perception::
   rows.z_of_steps = steps.depth.data();
   rows.codes = raw ? &code_steps() : nullptr;
   rows.key = key;
+  rows.fixed_key = counter_key(seed, ~std::uint64_t{0});  // no frame's index
+  rows.flicker = cfg.flicker_dropout > 0 && (cfg.flicker_fraction > 0 || cfg.flicker_quadratic_per_m2 > 0);
+  rows.flicker_fraction = static_cast<float>(cfg.flicker_fraction), rows.flicker_quadratic = static_cast<float>(cfg.flicker_quadratic_per_m2);
+  rows.flicker_dropout = static_cast<float>(cfg.flicker_dropout);
   rows.w = w, rows.h = h;
   rows.max_steps = static_cast<int>(steps.depth.size()) - 1;
   rows.lateral = cfg.lateral_noise, rows.axial = cfg.axial_noise, rows.grazing = cfg.grazing_holes;

@@ -39,6 +39,7 @@ const scenarios::FittedValue& value(const scenarios::CameraCalibration& cal, con
 struct TruthSet {
   double full_well, read_noise, red_response, blue_response, tone_contrast;
   double axial_sigma, axial_quadratic;
+  double flicker_fraction, flicker_quadratic, flicker_dropout;
 };
 
 }  // namespace
@@ -48,9 +49,9 @@ struct TruthSet {
 TEST(CameraCalibration, RecoversKnownParametersFromTheTwinsRecordings) {
   const Scene scene = still_scene();
   const std::vector<TruthSet> sets = {
-      {4000, 10, 0.7, 0.45, -0.2, 0.0020, 0.0030},
-      {1200, 0, 1.3, 0.30, -0.6, 0.0008, 0.0040},
-      {8000, 30, 0.9, 0.60, 0.2, 0.0030, 0.0015},
+      {4000, 10, 0.7, 0.45, -0.2, 0.0020, 0.0030, 0.02, 0.004, 0.3},
+      {1200, 0, 1.3, 0.30, -0.6, 0.0008, 0.0040, 0.05, 0.0, 0.6},
+      {8000, 30, 0.9, 0.60, 0.2, 0.0030, 0.0015, 0.0, 0.01, 0.45},
   };
   for (std::size_t i = 0; i < static_cast<std::size_t>(test::repetitions(static_cast<int>(sets.size()))); ++i) {
     const TruthSet& t = sets[i];
@@ -62,6 +63,7 @@ TEST(CameraCalibration, RecoversKnownParametersFromTheTwinsRecordings) {
     sim::StructuredLightConfig sensor;
     sensor.ir_focal_px = 591;
     sensor.axial_sigma_m = t.axial_sigma, sensor.axial_quadratic_per_m = t.axial_quadratic;
+    sensor.flicker_fraction = t.flicker_fraction, sensor.flicker_quadratic_per_m2 = t.flicker_quadratic, sensor.flicker_dropout = t.flicker_dropout;
     const auto frames = record(scene, truth, sensor, 30, 7 + i);
 
     scenarios::CameraCalibrationParams params;
@@ -89,11 +91,17 @@ TEST(CameraCalibration, RecoversKnownParametersFromTheTwinsRecordings) {
     EXPECT_NEAR(value(cal, "photometric.tone_contrast").value, t.tone_contrast, 0.1);
     // The depth noise's floor trades against the lateral noise where the surfaces do not separate them: then
     // the fit must say so and give a spread that covers the truth.
-    for (const auto& [key, want] : {std::pair<std::string, double>{"sensor.axial_sigma", t.axial_sigma}, {"sensor.axial_quadratic", t.axial_quadratic}}) {
+    // A flickering share of 0 is a bound, not a value: the fit must come within 2 sd (and 0.005) of it.
+    for (const auto& [key, want] : {std::pair<std::string, double>{"sensor.axial_sigma", t.axial_sigma},
+                                    {"sensor.axial_quadratic", t.axial_quadratic},
+                                    {"sensor.flicker_fraction", t.flicker_fraction},
+                                    {"sensor.flicker_quadratic", t.flicker_quadratic},
+                                    {"sensor.flicker_dropout", t.flicker_dropout}}) {
       const scenarios::FittedValue& v = value(cal, key);
       std::cout << "set " << i << "  " << key << ": true " << want << ", fitted " << v.value << " +- " << v.sd << (v.identifiable ? "" : " (not identifiable)") << "\n";
-      if (v.identifiable) EXPECT_NEAR(v.value, want, 0.10 * want) << key;
-      else EXPECT_LE(std::abs(v.value - want), 2.0 * v.sd + 0.10 * want) << key;
+      const double floor = key.starts_with("sensor.flicker_fraction") ? 0.005 : key.starts_with("sensor.flicker_quadratic") ? 0.0005 : 0.0;
+      if (v.identifiable && want > 0) EXPECT_NEAR(v.value, want, 0.10 * want) << key;
+      else EXPECT_LE(std::abs(v.value - want), 2.0 * v.sd + 0.10 * want + floor) << key;
     }
     std::cout << "set " << i << "  lateral_sigma " << value(cal, "sensor.lateral_sigma").value << " +- " << value(cal, "sensor.lateral_sigma").sd << "\n";
     std::cout << "set " << i << "  worst bins: colour " << cal.colour_worst_bin << ", depth " << cal.depth_worst_bin << ", " << cal.seconds << " s\n";

@@ -66,6 +66,9 @@ void measure_depth(const std::vector<perception::DepthImage>& depth, const std::
     for (int f = 0; f < k; ++f)
       if (depth[f].data[i] > 0) sum += depth[f].data[i], ++valid;
     if (valid) mean_all[i] = static_cast<float>(sum / valid);
+    // The twin's scene: every pixel that reads in any frame, moving and flickering ones too (a hole there
+    // would be one the twin's lateral noise reaches and the device's does not).
+    out.mean_depth.data[i] = mean_all[i];
   }
   const auto edge = [&](std::size_t i) {
     const int u = static_cast<int>(i % w), v = static_cast<int>(i / w);
@@ -89,7 +92,6 @@ void measure_depth(const std::vector<perception::DepthImage>& depth, const std::
     for (float v : z) sum += v;
     const double mean = sum / static_cast<double>(z.size());
     const int b = static_cast<int>(mean / p.depth_bin_m);
-    if (static_cast<int>(z.size()) == k) out.mean_depth.data[i] = static_cast<float>(mean);
     if (b < 0 || b >= bins || edge(i)) continue;
     ++some[b];
     hole_frames[b] += k - static_cast<double>(z.size());
@@ -568,10 +570,7 @@ std::vector<perception::DepthImage> twin_depths(const perception::DepthImage& sc
   perception::RawDepthImage codes(scene.width, scene.height, 1);
   for (int f = 0; f < frames; ++f) {
     perception::DepthImage d(scene.width, scene.height, 1);
-    sim::apply_structured_light(config, k, scene, seed, f, d, raw ? &codes : nullptr);
-    if (raw)
-      for (std::size_t i = 0; i < d.data.size(); ++i)
-        d.data[i] = codes.data[i] == perception::kRawNoReading ? 0.0f : static_cast<float>(perception::raw_code_to_metres(codes.data[i]));
+    sim::apply_structured_light(config, k, scene, seed, f, d, raw ? &codes : nullptr);  // with codes, d is their depth
     out.push_back(std::move(d));
   }
   return out;
@@ -702,6 +701,70 @@ bool fit_axial(const StillRecordingNoise& r, const perception::DepthImage& scene
   return true;
 }
 
+// Flickering holes: per bin, the share of pixels that miss a reading in some frames beyond the twin's own
+// (its lateral noise reaching the scene's holes), and how often such a pixel misses. Over k frames a pixel
+// that drops with probability q misses some frame with probability 1 - (1 - q)^k, and then q / (1 - (1 - q)^k)
+// of its frames: the pooled share of frames lost by the pixels that miss any gives q, each bin's excess share
+// of such pixels the flickering share there, and a weighted least-squares line in z^2 through those shares
+// flicker_fraction and flicker_quadratic.
+void fit_flicker(const StillRecordingNoise& r, const perception::DepthImage& scene, const perception::CameraIntrinsics& k, bool raw,
+                 const CameraCalibrationParams& p, CameraCalibration& out) {
+  const int frames = r.frames;
+  sim::StructuredLightConfig none = depth_fit_form(out.sensor);
+  none.flicker_fraction = none.flicker_quadratic_per_m2 = 0.0;
+  StillRecordingNoise own;
+  measure_depth(twin_depths(scene, k, none, raw, frames, p.seed), r.static_mask, p.measure, own);
+  double lost = 0, missing = 0;
+  std::vector<double> zs, share, weight;
+  for (std::size_t b = 0; b < r.depth.size(); ++b) {
+    const DepthNoiseBin& d = r.depth[b];
+    if (d.hole_pixels < p.measure.min_bin_pixels) continue;
+    const double some = static_cast<double>(d.hole_pixels), misses = some - static_cast<double>(d.pixels);
+    const DepthNoiseBin& t = own.depth[b];
+    const double own_share = t.hole_pixels > 0 ? 1.0 - static_cast<double>(t.pixels) / static_cast<double>(t.hole_pixels) : 0.0;
+    lost += d.hole_fraction * some * frames, missing += misses * frames;
+    zs.push_back(0.5 * (d.lo_m + d.hi_m));
+    share.push_back(own_share < 1.0 ? std::max(0.0, (misses / some - own_share) / (1.0 - own_share)) : 0.0);
+    weight.push_back(some);
+  }
+  if (zs.size() < 2 || missing <= 0) {
+    out.not_fitted.push_back("sensor.flicker_fraction, flicker_quadratic, flicker_dropout: " +
+                             std::string(zs.size() < 2 ? "fewer than two depth bins with enough still pixels" : "no still pixel misses a frame"));
+    return;
+  }
+  const auto hole_share = [frames](double q) { return q / (1.0 - std::pow(1.0 - q, frames)); };  // rises from 1 / k to 1
+  const double pooled = lost / missing;
+  double lo = 1e-6, hi = 1.0;
+  for (int i = 0; i < 60; ++i) (hole_share(0.5 * (lo + hi)) < pooled ? lo : hi) = 0.5 * (lo + hi);
+  const double q = 0.5 * (lo + hi);
+  // Its sd from the binomial spread of the pooled share, through the curve's slope.
+  const double slope = (hole_share(std::min(1.0, q + 1e-4)) - hole_share(std::max(1e-6, q - 1e-4))) / (std::min(1.0, q + 1e-4) - std::max(1e-6, q - 1e-4));
+  const double q_sd = std::sqrt(std::max(0.0, pooled * (1.0 - pooled)) / missing) / std::max(slope, 1e-9);
+  const double some_frame = 1.0 - std::pow(1.0 - q, frames);
+  const int m = static_cast<int>(zs.size());
+  Eigen::MatrixXd a(m, 2);
+  Eigen::VectorXd y(m);
+  for (int i = 0; i < m; ++i) {
+    const double wt = std::sqrt(weight[i]);
+    a(i, 0) = wt, a(i, 1) = wt * zs[i] * zs[i], y(i) = wt * share[i] / some_frame;
+  }
+  Eigen::Vector2d c = a.colPivHouseholderQr().solve(y);
+  if (c[0] < 0) c[0] = 0, c[1] = a.col(1).dot(y) / a.col(1).squaredNorm();
+  if (c[1] < 0) c[1] = 0, c[0] = a.col(0).dot(y) / a.col(0).squaredNorm();
+  const Eigen::VectorXd res = y - a * c;
+  const Eigen::Matrix2d cov = res.squaredNorm() / std::max(1.0, m - 2.0) * (a.transpose() * a).inverse();
+  const double sd0 = std::sqrt(std::max(0.0, cov(0, 0))), sd2 = std::sqrt(std::max(0.0, cov(1, 1)));
+  out.sensor.flicker_fraction = std::min(1.0, c[0]), out.sensor.flicker_quadratic_per_m2 = std::min(1.0, c[1]);
+  out.sensor.flicker_dropout = q;
+  const bool seen0 = sd0 <= 0.5 * std::max(c[0], 1e-6), seen2 = sd2 <= 0.5 * std::max(c[1], 1e-9);
+  out.values.push_back({"sensor.flicker_fraction", out.sensor.flicker_fraction, sd0, seen0,
+                        "share of pixels that flicker, at 0 m (" + std::to_string(m) + " depth bins)"});
+  out.values.push_back({"sensor.flicker_quadratic", out.sensor.flicker_quadratic_per_m2, sd2, seen2, "1/m^2, its growth with z^2"});
+  out.values.push_back({"sensor.flicker_dropout", q, q_sd, q_sd <= 0.5 * q && (seen0 || seen2),
+                        seen0 || seen2 ? "a flickering pixel's chance of no reading in a frame"
+                                       : "a flickering pixel's chance of no reading in a frame; no share of flickering pixels is seen"});
+}
+
 void fit_depth(const StillRecordingNoise& r, const perception::CameraIntrinsics& k, bool raw, const CameraCalibrationParams& p,
                CameraCalibration& out) {
   sim::StructuredLightConfig base = p.base_sensor;
@@ -792,6 +855,7 @@ void fit_depth(const StillRecordingNoise& r, const perception::CameraIntrinsics&
                                   : "px, the best of 0, 0.2, 0.4, 0.8, 1.6; " + std::to_string(lat_lo).substr(0, 4) + " to " +
                                         std::to_string(lat_hi).substr(0, 4) + " fit within 2 % rms (the recording's surfaces do not separate it from axial_sigma)"});
   out.not_fitted.push_back("sensor.axial_incidence, sensor.axial_vertex, sensor.lateral_incidence: kept (a still scene's surfaces do not separate incidence from distance)");
+  fit_flicker(r, scene, k, raw, p, out);
 }
 
 }  // namespace

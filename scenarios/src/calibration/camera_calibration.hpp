@@ -66,7 +66,7 @@ struct StillRecordingNoise {
   double never_valid_fraction = 0;       ///< still pixels with no depth in any frame
   std::vector<std::uint8_t> static_mask; ///< 1 = still, row-major
   perception::ColourImage mean_colour;   ///< temporal mean, rounded
-  perception::DepthImage mean_depth;     ///< still pixels with depth in every frame; 0 elsewhere
+  perception::DepthImage mean_depth;     ///< each pixel's mean depth over the frames where it reads; 0 where it never does
 };
 
 /// Measures the recording (frames of one still camera). `mask`: use these still pixels instead of

@@ -66,6 +66,9 @@ sim::StructuredLightConfig read_sensor(Section& s, sim::StructuredLightConfig c)
   c.lateral_noise = s.boolean("lateral_noise", c.lateral_noise);
   c.lateral_sigma_px = s.number("lateral_sigma", c.lateral_sigma_px, 0.0, 20.0);
   c.lateral_incidence_px = s.number("lateral_incidence", c.lateral_incidence_px, 0.0, 5.0);
+  c.flicker_fraction = s.number("flicker_fraction", c.flicker_fraction, 0.0, 1.0);
+  c.flicker_quadratic_per_m2 = s.number("flicker_quadratic", c.flicker_quadratic_per_m2, 0.0, 1.0);
+  c.flicker_dropout = s.number("flicker_dropout", c.flicker_dropout, 0.0, 1.0);
   c.grazing_holes = s.boolean("grazing_holes", c.grazing_holes);
   c.max_incidence_deg = s.number("max_incidence_deg", c.max_incidence_deg, 0.0, 90.0, true);
   c.shadows = s.boolean("shadows", c.shadows);
@@ -242,6 +245,9 @@ std::string camera_preset_yaml(const sim::PhotometricConfig& c, const sim::Struc
   key("lateral_noise", yaml_bool(s.lateral_noise));
   key("lateral_sigma", yaml_number(s.lateral_sigma_px));
   key("lateral_incidence", yaml_number(s.lateral_incidence_px));
+  key("flicker_fraction", yaml_number(s.flicker_fraction));
+  key("flicker_quadratic", yaml_number(s.flicker_quadratic_per_m2));
+  key("flicker_dropout", yaml_number(s.flicker_dropout));
   key("grazing_holes", yaml_bool(s.grazing_holes));
   key("max_incidence_deg", yaml_number(s.max_incidence_deg));
   key("shadows", yaml_bool(s.shadows));

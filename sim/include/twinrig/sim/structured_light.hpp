@@ -28,6 +28,13 @@ struct StructuredLightConfig {
   bool lateral_noise = true;        ///< sigma_L(theta) = l0 + li theta / (pi/2 - theta) pixels (Nguyen 2012's form)
   double lateral_sigma_px = 0.8;      ///< l0, pixels (Nguyen 2012)
   double lateral_incidence_px = 0.035;  ///< li, pixels (Nguyen 2012)
+  /// Flickering holes: the device loses some pixels' readings in some frames (where the pattern's return is
+  /// weak). A share flicker_fraction + flicker_quadratic z^2 (at most 1) of the pixels at depth z flicker
+  /// (which ones: a draw per pixel fixed in time), each losing its reading in a frame with probability
+  /// flicker_dropout. None at the defaults; `twinrig calibrate camera` fits all three.
+  double flicker_fraction = 0.0;
+  double flicker_quadratic_per_m2 = 0.0;  ///< 1 / m^2
+  double flicker_dropout = 0.5;
   bool grazing_holes = true;        ///< no depth beyond `max_incidence_deg`
   double max_incidence_deg = 82.0;  ///< ICL-NUIM's limit
   bool shadows = true;              ///< no depth where the projector cannot see the surface
