@@ -147,6 +147,7 @@ TEST(CameraCalibration, ThePresetFileRoundTripsThroughAScenario) {
   p.full_well_e = 1234.5, p.read_noise_e = 6.5, p.channel_response = {1.25, 1.0, 0.375}, p.tone_contrast = -0.55;
   sim::StructuredLightConfig s;
   s.axial_sigma_m = 0.0021, s.axial_quadratic_per_m = 0.0033, s.lateral_sigma_px = 0.2, s.ir_focal_px = 580;
+  s.flicker_fraction = 0.015, s.flicker_quadratic_per_m2 = 0.011, s.flicker_dropout = 0.51;
   const fs::path dir = fs::temp_directory_path() / "twinrig_preset_roundtrip";
   fs::create_directories(dir);
   { std::ofstream(dir / "my_kinect.yaml") << scenarios::camera_preset_yaml(p, s, "test preset"); }
@@ -161,6 +162,9 @@ TEST(CameraCalibration, ThePresetFileRoundTripsThroughAScenario) {
   EXPECT_DOUBLE_EQ(back.sensor->axial_sigma_m, 0.0021);
   EXPECT_DOUBLE_EQ(back.sensor->lateral_sigma_px, 0.2);
   EXPECT_DOUBLE_EQ(back.sensor->ir_focal_px, 580);
+  EXPECT_DOUBLE_EQ(back.sensor->flicker_fraction, 0.015);
+  EXPECT_DOUBLE_EQ(back.sensor->flicker_quadratic_per_m2, 0.011);
+  EXPECT_DOUBLE_EQ(back.sensor->flicker_dropout, 0.51);
 
   // A scenario names it; its own sensor keys change single values of it.
   std::ifstream in(fs::path(TWINRIG_SOURCE_DIR) / "scenarios" / "squeeze_plastic.yaml");

@@ -134,6 +134,46 @@ TEST(StructuredLight, RawCodesAreTheOnlyQuantisation) {
   for (int c = lo; c <= hi; ++c) EXPECT_GT(seen[c], 0) << "code " << c << " (" << perception::raw_code_to_metres(c) << " m) skipped";
 }
 
+// Flickering holes: the share of pixels that ever lose a reading is flicker_fraction + flicker_quadratic z^2,
+// the same pixels in every frame, and each of them loses flicker_dropout of its frames.
+TEST(StructuredLight, FlickeringHolesAreAFixedShareOfPixelsDroppingAtTheirRate) {
+  const auto k = k_xtion();
+  auto cfg = all_off();
+  cfg.flicker_fraction = 0.06, cfg.flicker_quadratic_per_m2 = 0.01, cfg.flicker_dropout = 0.4;
+  const double z = 2.0, want_share = 0.06 + 0.01 * z * z;
+  const DepthImage ideal = plane(k, 0, 0, 1, z);
+  constexpr int kFrames = 40;
+  std::vector<int> lost(ideal.data.size(), 0), lost_first_half(ideal.data.size(), 0);
+  DepthImage out;
+  for (int f = 0; f < kFrames; ++f) {
+    sim::apply_structured_light(cfg, k, ideal, 9, f, out);
+    for (std::size_t i = 0; i < out.data.size(); ++i) {
+      if (out.data[i] > 0) {
+        ASSERT_FLOAT_EQ(out.data[i], ideal.data[i]);
+        continue;
+      }
+      ++lost[i];
+      if (f < kFrames / 2) ++lost_first_half[i];
+    }
+  }
+  long long flickering = 0, frames_lost = 0, only_second_half = 0;
+  for (std::size_t i = 0; i < lost.size(); ++i) {
+    if (!lost[i]) continue;
+    ++flickering, frames_lost += lost[i];
+    only_second_half += lost_first_half[i] == 0;
+  }
+  const double n = static_cast<double>(lost.size());
+  const double ever = 1.0 - std::pow(1.0 - 0.4, kFrames);  // a flickering pixel misses some frame
+  EXPECT_NEAR(flickering / n, want_share * ever, 0.005);
+  EXPECT_NEAR(static_cast<double>(frames_lost) / (flickering * kFrames), 0.4 / ever, 0.01);
+  // Fixed in time: a pixel that flickers in the second half flickered in the first (but for the 0.6^20 chance).
+  EXPECT_LT(static_cast<double>(only_second_half) / flickering, 0.001);
+  auto off = cfg;
+  off.flicker_dropout = 0.0;
+  sim::apply_structured_light(off, k, ideal, 9, 0, out);
+  EXPECT_EQ(std::count(out.data.begin(), out.data.end(), 0.0f), 0);
+}
+
 TEST(StructuredLight, LateralNoiseDisplacesSamples) {
   const auto k = k_xtion();
   auto cfg = all_off();
