@@ -102,8 +102,7 @@ namespace {
 struct CodeSteps {
   static constexpr float kSteps = 2560.0f;  // n per 1/m: at 5 m z^2 / 2 kSteps = 5 mm, a code is 80 mm
   std::vector<std::uint16_t> code;          // code[n], kRawNoReading where kSteps / n has none
-  std::vector<float> depth, mid;            // depth[c]; mid[c] = (depth[c] + depth[c + 1]) / 2
-  int last = 0;
+  std::vector<float> depth, mid;            // depth[c]; mid[c] = (depth[c] + depth[c + 1]) / 2, the last infinite
 };
 const CodeSteps& code_steps() {
   static const CodeSteps t = [] {
@@ -112,7 +111,6 @@ const CodeSteps& code_steps() {
     const int max_steps = static_cast<int>(CodeSteps::kSteps / r.depth.front()) + 1;
     s.code.assign(max_steps + 1, perception::kRawNoReading);
     for (int n = 1; n <= max_steps; ++n) s.code[n] = metres_to_raw_code(CodeSteps::kSteps / n);
-    s.last = r.last;
     for (int c = 0; c <= r.last; ++c) {
       s.depth.push_back(static_cast<float>(r.depth[c]));
       s.mid.push_back(c < r.last ? static_cast<float>(0.5 * (r.depth[c] + r.depth[c + 1])) : std::numeric_limits<float>::infinity());

@@ -576,7 +576,7 @@ std::vector<perception::DepthImage> twin_depths(const perception::DepthImage& sc
   return out;
 }
 
-// The scene's depth for the twin: each still pixel's temporal mean averaged over its 5 x 5 neighbours on
+// The scene's depth for the twin: each pixel's temporal mean averaged over its 5 x 5 neighbours on
 // the same surface (within max(2 cm, 3 %)). A pixel's own mean leans towards the quantisation step it
 // flickered around most; where the noise is below a step that would quiet the twin's flicker.
 perception::DepthImage scene_depth(const perception::DepthImage& mean) {
