@@ -97,6 +97,12 @@ namespace {
 
 constexpr int kRawMax = 65535;
 
+// The responses are relative: the most sensitive filter saturates at full scale, and the white balance
+// gains of the others (at least 1) bring every channel to full output there, as a camera's do.
+double max_response(const PhotometricConfig& c) {
+  return std::max({c.channel_response[0], c.channel_response[1], c.channel_response[2]});
+}
+
 // Colour (0 = R, 1 = G, 2 = B) of the filter over pixel (u, v).
 int cfa_colour(BayerPattern p, int u, int v) {
   static constexpr int kCells[4][4] = {{0, 1, 1, 2}, {2, 1, 1, 0}, {1, 0, 2, 1}, {1, 2, 0, 1}};
@@ -202,9 +208,10 @@ PhotometricCamera::PhotometricCamera(PhotometricConfig config, std::uint64_t see
   const double k = config_.tone_curve ? config_.tone_contrast : 0.0;
   const double knee = config_.tone_knee, knee_slope = config_.tone_knee_slope;
   const double knee_scale = config_.tone_curve ? 1.0 / (knee + (1 - knee) * knee_slope) : 1.0;
+  const double top = max_response(config_);
   for (int c = 0; c < 3; ++c) {
     // The white balance divides out the channel's raw response, and applies its own error on top.
-    const double g = (config_.white_balance ? config_.white_balance_gains[c] : 1.0) / config_.channel_response[c];
+    const double g = (config_.white_balance ? config_.white_balance_gains[c] : 1.0) * top / config_.channel_response[c];
     encode_lut_[c].resize(kRawMax + 1);
     for (int x = 0; x <= kRawMax; ++x) {
       const double e = linear_to_srgb(g * x / double(kRawMax));
@@ -282,7 +289,8 @@ void PhotometricCamera::apply(perception::ColourImage& image, std::int64_t frame
   ep.scale = static_cast<float>(exposure_ * c.analog_gain);
   ep.to_levels = static_cast<float>(levels), ep.to_raw = static_cast<float>(kRawMax) / levels;
   ep.pattern = c.pattern;
-  for (int i = 0; i < 3; ++i) ep.response[i] = static_cast<float>(c.channel_response[i]);
+  const double top = max_response(c);
+  for (int i = 0; i < 3; ++i) ep.response[i] = static_cast<float>(c.channel_response[i] / top);
   ep.w = w;
   // Noise standard deviation tabulated over the signal (4096 steps of full scale, L1-resident): no
   // square root per sample; the variance is within 2 % of the law from 1 % of full scale up.

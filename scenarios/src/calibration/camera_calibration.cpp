@@ -248,9 +248,18 @@ StillRecordingNoise measure_still_recording(const std::vector<perception::RgbdFr
     for (double m : means) out.exposure_drift[c] = std::max(out.exposure_drift[c], all > 0 ? std::abs(m / all - 1.0) : 0.0);
   }
 
-  // Colour: each still pixel's temporal mean and variance (pixels that touch 0 or 255 are clipped), binned.
+  // Colour: each still pixel's temporal mean and variance (pixels that touch an end of the device's output
+  // range are clipped), binned.
   out.mean_colour = perception::ColourImage(w, h, 3);
   for (int c = 0; c < 3; ++c) {
+    std::array<int, 2>& range = out.output_range[c];
+    range = {255, 0};
+    for (int f = 0; f < k; ++f)
+      for (std::size_t i = 0; i < n; ++i)
+        if (still[i]) {
+          const int v = frames[f].colour.data[3 * i + c];
+          range[0] = std::min(range[0], v), range[1] = std::max(range[1], v);
+        }
     std::vector<std::vector<float>> var(p.level_bins);
     for (std::size_t i = 0; i < n; ++i) {
       const std::size_t j = 3 * i + c;
@@ -262,7 +271,7 @@ StillRecordingNoise measure_still_recording(const std::vector<perception::RgbdFr
       }
       const double mean = s / k;
       out.mean_colour.data[j] = static_cast<std::uint8_t>(std::lround(mean));
-      if (!still[i] || lo == 0 || hi == 255) continue;
+      if (!still[i] || lo <= range[0] || hi >= range[1]) continue;
       ++out.level_pixels[c][static_cast<int>(std::lround(mean))];
       var[std::min(p.level_bins - 1, static_cast<int>(mean * p.level_bins / 256.0))].push_back(
           static_cast<float>(std::max(0.0, (ss - s * mean) / (k - 1))));

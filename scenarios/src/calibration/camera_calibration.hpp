@@ -62,6 +62,9 @@ struct StillRecordingNoise {
   std::array<std::vector<ColourNoiseBin>, 3> colour;
   std::array<std::array<std::int64_t, 256>, 3> level_pixels{};  ///< still pixels by mean level, per channel
   std::array<int, 3> top_level{255, 255, 255};  ///< per channel, the level 99.9 % of still pixels stay below
+  /// Per channel, the lowest and highest level any still pixel takes: the device's output range (a Kinect's
+  /// is 1-254). A pixel that touches either end is clipped there and stays out of the noise curves.
+  std::array<std::array<int, 2>, 3> output_range{{{0, 255}, {0, 255}, {0, 255}}};
   std::vector<DepthNoiseBin> depth;
   double never_valid_fraction = 0;       ///< still pixels with no depth in any frame
   std::vector<std::uint8_t> static_mask; ///< 1 = still, row-major

@@ -17,6 +17,7 @@ nlohmann::json measurement_json(const StillRecordingNoise& r) {
   j["width"] = r.width, j["height"] = r.height;
   j["still_pixel_fraction"] = r.static_fraction;
   j["exposure_drift"] = r.exposure_drift;
+  j["output_range"] = r.output_range;
   static const char* kChannels[] = {"red", "green", "blue"};
   for (int c = 0; c < 3; ++c)
     for (const auto& b : r.colour[c])

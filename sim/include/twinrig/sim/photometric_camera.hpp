@@ -58,9 +58,10 @@ struct PhotometricConfig {
   bool quantise_raw = true;          ///< the ADC: raw samples in steps of 1 / (2^adc_bits - 1)
   int adc_bits = 10;                 ///< ADC resolution, bits (8..16)
 
-  /// Raw sensitivity of each channel's colour filter (R, G, B) relative to full scale, in (0, 4]. The
-  /// camera's white balance divides it out again, so it sets each channel's share of the shot noise
-  /// (a weak blue filter: a noisier blue), not the colour. Fitted by `twinrig calibrate camera`.
+  /// Raw sensitivity of each channel's colour filter (R, G, B), in (0, 4]; relative: the most sensitive
+  /// filter reaches full scale at a full-scale scene. The camera's white balance divides it out again, so
+  /// it sets each channel's share of the shot noise (a weak blue filter: a noisier blue), not the colour,
+  /// and every channel saturates at full output. Fitted by `twinrig calibrate camera`.
   std::array<double, 3> channel_response{1.0, 1.0, 1.0};
 
   // Camera processing.
