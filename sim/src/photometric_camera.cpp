@@ -44,6 +44,7 @@ PhotometricConfig photometric_preset(std::string_view name) {
     c.pattern = BayerPattern::kGrbg;
     c.demosaic = DemosaicMethod::kBilinear;
     c.white_balance_gains = {1.0, 1.0, 1.0};
+    c.output_min = 1, c.output_max = 254;  // never 0 or 255 in either real Kinect set
     c.jpeg = false;
   } else if (name == "webcam") {
     // UVC webcam streaming MJPEG; quality 95 with 4:2:0 chroma, as the real set's files are coded.
@@ -89,6 +90,7 @@ void validate(const PhotometricConfig& c) {
   need(c.tone_knee > 0 && c.tone_knee <= 1, "tone_knee must be in (0, 1]");
   need(c.tone_knee_slope > 0 && c.tone_knee_slope <= 1, "tone_knee_slope must be in (0, 1]");
   need(c.jpeg_quality >= 1 && c.jpeg_quality <= 100, "jpeg_quality must be in 1..100");
+  need(c.output_min >= 0 && c.output_min < c.output_max && c.output_max <= 255, "output_min and output_max must satisfy 0 <= min < max <= 255");
   need(c.exposure_time_s > 0 && c.exposure_time_s <= 1, "exposure_time_s must be in (0, 1]");
   need(c.motion_blur_samples >= 2 && c.motion_blur_samples <= 32, "motion_blur_samples must be in 2..32");
 }
@@ -217,7 +219,8 @@ PhotometricCamera::PhotometricCamera(PhotometricConfig config, std::uint64_t see
       const double e = linear_to_srgb(g * x / double(kRawMax));
       double y = e - k * e * (1 - e) * (2 * e - 1);
       if (config_.tone_curve && y > knee) y = knee + (y - knee) * knee_slope;
-      encode_lut_[c][x] = static_cast<std::uint8_t>(std::lround(255.0 * std::min(1.0, y * knee_scale)));
+      const long level = std::lround(255.0 * std::min(1.0, y * knee_scale));
+      encode_lut_[c][x] = static_cast<std::uint8_t>(std::clamp<long>(level, config_.output_min, config_.output_max));
     }
   }
 }

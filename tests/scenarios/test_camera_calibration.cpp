@@ -145,6 +145,7 @@ TEST(CameraCalibration, AMovingCameraIsAnError) {
 TEST(CameraCalibration, ThePresetFileRoundTripsThroughAScenario) {
   sim::PhotometricConfig p = sim::photometric_preset("kinect_v1");
   p.full_well_e = 1234.5, p.read_noise_e = 6.5, p.channel_response = {1.25, 1.0, 0.375}, p.tone_contrast = -0.55;
+  p.output_min = 2, p.output_max = 250;
   sim::StructuredLightConfig s;
   s.axial_sigma_m = 0.0021, s.axial_quadratic_per_m = 0.0033, s.lateral_sigma_px = 0.2, s.ir_focal_px = 580;
   s.flicker_fraction = 0.015, s.flicker_quadratic_per_m2 = 0.011, s.flicker_dropout = 0.51;
@@ -156,6 +157,8 @@ TEST(CameraCalibration, ThePresetFileRoundTripsThroughAScenario) {
   EXPECT_DOUBLE_EQ(back.photometric.read_noise_e, 6.5);
   EXPECT_DOUBLE_EQ(back.photometric.channel_response[2], 0.375);
   EXPECT_DOUBLE_EQ(back.photometric.tone_contrast, -0.55);
+  EXPECT_EQ(back.photometric.output_min, 2);
+  EXPECT_EQ(back.photometric.output_max, 250);
   EXPECT_EQ(back.photometric.pattern, p.pattern);
   EXPECT_TRUE(back.photometric.auto_exposure);
   ASSERT_TRUE(back.sensor);

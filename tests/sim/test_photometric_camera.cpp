@@ -202,6 +202,32 @@ TEST(PhotometricCamera, WhiteBalanceGainsScaleLinearChannels) {
   }
 }
 
+// A Kinect never delivers 0 or 255 (both real sets stop at 1 and 254): its preset clips black and white
+// there; the default range keeps them. And every channel reaches full output, the most sensitive filter's too.
+TEST(PhotometricCamera, TheDevicesOutputRangeClipsBlackAndWhite) {
+  ColourImage chart(64, 32, 3);
+  for (int v = 0; v < 32; ++v)
+    for (int u = 0; u < 64; ++u)
+      for (int k = 0; k < 3; ++k) chart.at(u, v, k) = u < 32 ? 0 : 255;
+  PhotometricConfig c = all_off();
+  c.white_balance = true;
+  c.channel_response = {1.3, 1.0, 0.2};
+  for (const auto& [lo, hi] : {std::pair<int, int>{0, 255}, std::pair<int, int>{1, 254}}) {
+    c.output_min = lo, c.output_max = hi;
+    ColourImage img = chart;
+    sim::PhotometricCamera(c, 1).apply(img, 0, 100);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_EQ(img.at(10, 10, k), lo) << "channel " << k;
+      EXPECT_EQ(img.at(50, 10, k), hi) << "channel " << k;
+    }
+  }
+  const PhotometricConfig kinect = sim::photometric_preset("kinect_v1");
+  EXPECT_EQ(kinect.output_min, 1);
+  EXPECT_EQ(kinect.output_max, 254);
+  c.output_min = 200, c.output_max = 100;
+  EXPECT_THROW(sim::validate(c), std::invalid_argument);
+}
+
 TEST(PhotometricCamera, LowerJpegQualityLowersPsnr) {
   const ColourImage in = chart(5);
   ColourImage noisy = in;

@@ -357,7 +357,7 @@ ChartNoise chart_noise(const sim::PhotometricConfig& config, int frames, std::ui
   for (int v = 0; v < 128; ++v)
     for (int u = 0; u < 128; ++u)
       for (int ch = 0; ch < 3; ++ch) chart.at(u, v, ch) = inv[ch][(v / 8) * 16 + u / 8];
-  // Per pixel, as the recording is measured: a pixel whose samples touch 0 or 255 is left out.
+  // Per pixel, as the recording is measured: a pixel whose samples touch an end of the output range is left out.
   std::array<std::array<double, 16>, 768> sum{}, sum2{};
   std::array<std::array<bool, 16>, 768> clipped{};
   sim::PhotometricCamera cam(c, seed);
@@ -371,7 +371,7 @@ ChartNoise chart_noise(const sim::PhotometricConfig& config, int frames, std::ui
         for (int ch = 0; ch < 3; ++ch) {
           const int x = frame.at(u, v, ch);
           sum[3 * level + ch][q] += x, sum2[3 * level + ch][q] += static_cast<double>(x) * x;
-          if (x == 0 || x == 255) clipped[3 * level + ch][q] = true;
+          if (x <= c.output_min || x >= c.output_max) clipped[3 * level + ch][q] = true;
         }
       }
   }
@@ -886,7 +886,7 @@ CameraCalibration calibrate_camera(const std::vector<perception::RgbdFrame>& fra
   }
   out.not_fitted.push_back("photometric.blur_sigma, vignetting_strength: kept (temporal noise does not show the optics)");
   out.not_fitted.push_back("photometric.white_balance_gains, exposure, analog_gain: kept (no known target; the gain is in full_well)");
-  out.not_fitted.push_back("photometric.adc_bits, pattern, demosaic, jpeg: kept (the device's format)");
+  out.not_fitted.push_back("photometric.adc_bits, pattern, demosaic, jpeg, output_min, output_max: kept (the device's format; the recording's own range is its output_range)");
   out.not_fitted.push_back("sensor.min_range, max_range, max_incidence_deg, baseline: kept (a still scene shows its own depths, not the device's limits)");
 
   // The twin's frames of the recording's scene with the fitted models, measured on the recording's pixels.

@@ -122,6 +122,9 @@ sim::PhotometricConfig read_photometric(Section& p, bool still_scenes, const sim
   c.tone_contrast = p.number("tone_contrast", c.tone_contrast, -1.0, 1.0);
   c.tone_knee = p.number("tone_knee", c.tone_knee, 0.0, 1.0, true);
   c.tone_knee_slope = p.number("tone_knee_slope", c.tone_knee_slope, 0.0, 1.0, true);
+  c.output_min = static_cast<int>(p.integer("output_min", c.output_min, 0, 254));
+  c.output_max = static_cast<int>(p.integer("output_max", c.output_max, 1, 255));
+  if (c.output_max <= c.output_min) p.fail_key("output_max", "must be above output_min");
   c.jpeg = p.boolean("jpeg", c.jpeg);
   c.jpeg_quality = static_cast<int>(p.integer("jpeg_quality", c.jpeg_quality, 1, 100));
   c.motion_blur = p.boolean("motion_blur", c.motion_blur);
@@ -227,6 +230,8 @@ std::string camera_preset_yaml(const sim::PhotometricConfig& c, const sim::Struc
   key("tone_contrast", yaml_number(c.tone_contrast));
   key("tone_knee", yaml_number(c.tone_knee));
   key("tone_knee_slope", yaml_number(c.tone_knee_slope));
+  key("output_min", std::to_string(c.output_min));
+  key("output_max", std::to_string(c.output_max));
   key("jpeg", yaml_bool(c.jpeg));
   key("jpeg_quality", std::to_string(c.jpeg_quality));
   key("motion_blur", yaml_bool(c.motion_blur));

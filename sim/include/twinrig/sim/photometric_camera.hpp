@@ -76,6 +76,8 @@ struct PhotometricConfig {
   double tone_knee = 1.0;            ///< highlight knee: encoded level k in (0, 1] above which the slope is
   double tone_knee_slope = 1.0;      ///< s in (0, 1]; the curve is rescaled by 1 / (k + (1 - k) s) to end at 1
   // sRGB encoding and 8-bit quantisation always close the chain (the device delivers 8-bit sRGB).
+  int output_min = 0;                ///< the device's output range, 8-bit levels: a Kinect v1 delivers 1-254
+  int output_max = 255;              ///< (0 and 255 are its video bus's sync codes); 0 <= min < max <= 255
 
   // Transport.
   bool jpeg = false;                 ///< JPEG compression and decompression (MJPEG over UVC)
