@@ -214,13 +214,27 @@ PhotometricCamera::PhotometricCamera(PhotometricConfig config, std::uint64_t see
   for (int c = 0; c < 3; ++c) {
     // The white balance divides out the channel's raw response, and applies its own error on top.
     const double g = (config_.white_balance ? config_.white_balance_gains[c] : 1.0) * top / config_.channel_response[c];
-    encode_lut_[c].resize(kRawMax + 1);
-    for (int x = 0; x <= kRawMax; ++x) {
+    const auto level_of = [&](int x) {
       const double e = linear_to_srgb(g * x / double(kRawMax));
       double y = e - k * e * (1 - e) * (2 * e - 1);
       if (config_.tone_curve && y > knee) y = knee + (y - knee) * knee_slope;
       const long level = std::lround(255.0 * std::min(1.0, y * knee_scale));
-      encode_lut_[c][x] = static_cast<std::uint8_t>(std::clamp<long>(level, config_.output_min, config_.output_max));
+      return static_cast<std::uint8_t>(std::clamp<long>(level, config_.output_min, config_.output_max));
+    };
+    // The chain is monotonic in the raw value (|tone_contrast| <= 1 keeps the curve rising), so the table is
+    // at most 256 runs of one level: each run's end is found by bisection, a few thousand evaluations of
+    // the curve instead of 65,536 (the calibration builds a camera per evaluation of its fit).
+    std::vector<std::uint8_t>& lut = encode_lut_[c];
+    lut.resize(kRawMax + 1);
+    for (int x = 0; x <= kRawMax;) {
+      const std::uint8_t level = level_of(x);
+      int lo = x, hi = kRawMax + 1;  // level_of(lo) == level; hi: past the run
+      while (hi - lo > 1) {
+        const int mid = lo + (hi - lo) / 2;
+        (level_of(mid) == level ? lo : hi) = mid;
+      }
+      std::fill(lut.begin() + x, lut.begin() + hi, level);
+      x = hi;
     }
   }
 }
