@@ -141,6 +141,46 @@ TEST(CameraCalibration, AMovingCameraIsAnError) {
   }
 }
 
+// The noise correlation between channels: none where each channel has its own noise, the shared share where
+// red and green carry a common term (variance 4 each, shared 4: 4 / (8 + 1/12 of rounding) = 0.495).
+TEST(CameraCalibration, MeasuresTheNoiseCorrelationBetweenChannels) {
+  std::uint64_t state = 12345;
+  const auto normal = [&state] {  // splitmix64 and Box-Muller: the same draws on every standard library
+    const auto next = [&state] {
+      std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
+      z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL, z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+      return static_cast<double>((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
+    };
+    const double u = std::max(next(), 1e-300), v = next();
+    return std::sqrt(-2 * std::log(u)) * std::cos(6.283185307179586 * v);
+  };
+  for (const double shared : {0.0, 2.0}) {
+    std::vector<perception::RgbdFrame> frames(20);
+    for (auto& f : frames) {
+      f.colour = perception::ColourImage(64, 64, 3);
+      for (int v = 0; v < 64; ++v)
+        for (int u = 0; u < 64; ++u) {
+          const double level = 80 + 2 * u, common = shared * normal();
+          for (int ch = 0; ch < 3; ++ch) {
+            const double own = (ch < 2 ? std::sqrt(8.0 - shared * shared) : 2.0) * normal();
+            f.colour.at(u, v, ch) = static_cast<std::uint8_t>(std::lround(level + own + (ch < 2 ? common : 0.0)));
+          }
+        }
+    }
+    const scenarios::StillRecordingNoise r = scenarios::measure_still_recording(frames, {}, "correlated");
+    std::int64_t pixels = 0;
+    for (const auto& b : r.correlation) {
+      if (b.pixels < 500) continue;
+      pixels += b.pixels;
+      SCOPED_TRACE("shared sd " + std::to_string(shared) + ", green " + std::to_string(b.lo));
+      EXPECT_NEAR(b.red_green, shared > 0 ? 0.495 : 0.0, 0.04);
+      EXPECT_NEAR(b.red_blue, 0.0, 0.04);
+      EXPECT_NEAR(b.green_blue, 0.0, 0.04);
+    }
+    EXPECT_GT(pixels, 3000);
+  }
+}
+
 // The preset file holds every key of both models and a scenario's camera.preset reads it back.
 TEST(CameraCalibration, ThePresetFileRoundTripsThroughAScenario) {
   sim::PhotometricConfig p = sim::photometric_preset("kinect_v1");

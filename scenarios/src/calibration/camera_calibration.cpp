@@ -251,6 +251,7 @@ StillRecordingNoise measure_still_recording(const std::vector<perception::RgbdFr
   // Colour: each still pixel's temporal mean and variance (pixels that touch an end of the device's output
   // range are clipped), binned.
   out.mean_colour = perception::ColourImage(w, h, 3);
+  std::array<std::vector<double>, 3> motion_limit;  // per channel and bin: 4 x the median variance
   for (int c = 0; c < 3; ++c) {
     std::array<int, 2>& range = out.output_range[c];
     range = {255, 0};
@@ -293,6 +294,7 @@ StillRecordingNoise measure_still_recording(const std::vector<perception::RgbdFr
       // The mean variance (unbiased for any number of frames, as the fit's chart measures it) of the pixels
       // within 4 times the median: motion the still-pixel test let through stays out.
       const double limit = 4.0 * median_of(var[b]);
+      motion_limit[c].push_back(limit);
       double sum = 0;
       std::int64_t used = 0;
       for (float v : var[b])
@@ -300,6 +302,38 @@ StillRecordingNoise measure_still_recording(const std::vector<perception::RgbdFr
       bin.sd = used ? std::sqrt(sum / static_cast<double>(used)) : 0.0;
       out.colour[c].push_back(bin);
     }
+  }
+  // Between channels, on the pixels the curves measure (no channel clipped or over its bin's motion limit).
+  std::vector<std::array<double, 6>> moments(p.level_bins, std::array<double, 6>{});  // var r, g, b; cov rg, rb, gb
+  out.correlation.assign(p.level_bins, {});
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!still[i]) continue;
+    std::array<double, 3> s{};
+    std::array<double, 6> ss{};
+    bool clipped = false;
+    for (int f = 0; f < k; ++f) {
+      const std::uint8_t* x = &frames[f].colour.data[3 * i];
+      for (int c = 0; c < 3; ++c) clipped |= x[c] <= out.output_range[c][0] || x[c] >= out.output_range[c][1], s[c] += x[c];
+      ss[0] += x[0] * x[0], ss[1] += x[1] * x[1], ss[2] += x[2] * x[2];
+      ss[3] += x[0] * x[1], ss[4] += x[0] * x[2], ss[5] += x[1] * x[2];
+    }
+    if (clipped) continue;
+    static constexpr int kPair[6][2] = {{0, 0}, {1, 1}, {2, 2}, {0, 1}, {0, 2}, {1, 2}};
+    std::array<double, 6> cov{};
+    for (int q = 0; q < 6; ++q) cov[q] = (ss[q] - s[kPair[q][0]] * s[kPair[q][1]] / k) / (k - 1);
+    bool moving = false;
+    for (int c = 0; c < 3; ++c) moving |= cov[c] > motion_limit[c][std::min(p.level_bins - 1, static_cast<int>(s[c] / k * p.level_bins / 256.0))];
+    if (moving) continue;
+    const int b = std::min(p.level_bins - 1, static_cast<int>(s[1] / k * p.level_bins / 256.0));
+    for (int q = 0; q < 6; ++q) moments[b][q] += cov[q];
+    ++out.correlation[b].pixels;
+  }
+  for (int b = 0; b < p.level_bins; ++b) {
+    ChannelCorrelationBin& bin = out.correlation[b];
+    const std::array<double, 6>& m = moments[b];
+    bin.lo = 256.0 * b / p.level_bins, bin.hi = 256.0 * (b + 1) / p.level_bins;
+    const auto corr = [](double cov, double va, double vb) { return va > 0 && vb > 0 ? cov / std::sqrt(va * vb) : 0.0; };
+    bin.red_green = corr(m[3], m[0], m[1]), bin.red_blue = corr(m[4], m[0], m[2]), bin.green_blue = corr(m[5], m[1], m[2]);
   }
   if (out.has_depth) measure_depth(depth, still, p, out);
   return out;

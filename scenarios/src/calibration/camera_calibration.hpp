@@ -41,6 +41,15 @@ struct ColourNoiseBin {
   double sd = 0;  ///< levels: root of the pixels' mean temporal variance (those above 4 x the median left out)
 };
 
+/// Pooled correlation of two channels' temporal noise at the same pixel, over still pixels (clipped in no
+/// channel) whose mean green level falls in [lo, hi). A camera whose channels are its own filters' samples
+/// shows none; one that mixes them before its output (a colour matrix, filtering on the chip) does.
+struct ChannelCorrelationBin {
+  double lo = 0, hi = 0;
+  std::int64_t pixels = 0;
+  double red_green = 0, red_blue = 0, green_blue = 0;
+};
+
 /// Depth of still pixels whose median depth falls in [lo_m, hi_m).
 struct DepthNoiseBin {
   double lo_m = 0, hi_m = 0;
@@ -60,6 +69,7 @@ struct StillRecordingNoise {
   double static_fraction = 0;            ///< of all pixels
   std::array<double, 3> exposure_drift{};  ///< per channel: largest |frame mean / mean - 1| over still pixels
   std::array<std::vector<ColourNoiseBin>, 3> colour;
+  std::vector<ChannelCorrelationBin> correlation;  ///< by mean green level
   std::array<std::array<std::int64_t, 256>, 3> level_pixels{};  ///< still pixels by mean level, per channel
   std::array<int, 3> top_level{255, 255, 255};  ///< per channel, the level 99.9 % of still pixels stay below
   /// Per channel, the lowest and highest level any still pixel takes: the device's output range (a Kinect's

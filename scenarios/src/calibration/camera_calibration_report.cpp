@@ -22,6 +22,10 @@ nlohmann::json measurement_json(const StillRecordingNoise& r) {
   for (int c = 0; c < 3; ++c)
     for (const auto& b : r.colour[c])
       j["colour"][kChannels[c]].push_back({{"levels", {b.lo, b.hi}}, {"pixels", b.pixels}, {"sd_levels", b.sd}});
+  for (const auto& b : r.correlation)
+    if (b.pixels > 0)
+      j["channel_correlation"].push_back({{"green_levels", {b.lo, b.hi}}, {"pixels", b.pixels}, {"red_green", b.red_green},
+                                          {"red_blue", b.red_blue}, {"green_blue", b.green_blue}});
   if (r.has_depth) {
     for (const auto& d : r.depth) {
       if (d.hole_pixels == 0) continue;

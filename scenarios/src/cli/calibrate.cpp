@@ -135,6 +135,22 @@ class Calibrate : public Command {
       std::cout << "\n";
     }
     std::cout << std::fixed << std::setprecision(1) << "  colour noise, twin against recording: worst bin " << 100.0 * cal.colour_worst_bin << " %\n";
+    // The strongest noise correlation between two channels (bins of 200 pixels or more): the twin's are
+    // independent, a camera that mixes them on the chip is not.
+    const auto strongest = [](const scenarios::StillRecordingNoise& m) {
+      std::pair<double, std::string> best{0.0, "none"};
+      for (const auto& b : m.correlation) {
+        if (b.pixels < 200) continue;
+        for (const auto& [value, pair] : {std::pair<double, const char*>{b.red_green, "red-green"}, {b.red_blue, "red-blue"}, {b.green_blue, "green-blue"}})
+          if (std::abs(value) > std::abs(best.first))
+            best = {value, std::string(pair) + " at green " + std::to_string(static_cast<int>(b.lo)) + "-" + std::to_string(static_cast<int>(b.hi))};
+      }
+      return best;
+    };
+    const auto [rec_corr, rec_where] = strongest(r);
+    const auto [twin_corr, twin_where] = strongest(cal.twin);
+    std::cout << std::showpos << std::setprecision(2) << "  noise correlation between channels, strongest: recording " << rec_corr << " (" << rec_where
+              << "), twin " << twin_corr << " (" << twin_where << ")\n" << std::noshowpos << std::setprecision(1);
     if (r.has_depth) std::cout << "  depth noise, twin against recording: worst bin " << 100.0 * cal.depth_worst_bin << " %\n";
     std::cout << "  " << std::setprecision(2) << cal.seconds << " s -> " << (out / "preset.yaml").string() << ", report.json, still_pixels.png, noise_colour.png"
               << (r.has_depth ? ", noise_depth.png" : "") << "\n";
