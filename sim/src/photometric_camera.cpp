@@ -405,10 +405,11 @@ void PhotometricCamera::settle_exposure(const perception::ColourImage& scene, in
   }
 }
 
-NoiseCurve::NoiseCurve(int bins, int block, double max_slope, double quantile)
-    : bins_(bins), block_(block), max_slope_(max_slope), quantile_(quantile), stds_(static_cast<std::size_t>(bins)) {
-  if (bins < 1 || bins > 256 || block < 3 || !(quantile >= 0 && quantile < 1))
-    throw std::invalid_argument("NoiseCurve: bins in 1..256, block >= 3, quantile in [0, 1)");
+NoiseCurve::NoiseCurve(int bins, int block, double max_slope, double quantile, int clip_low, int clip_high)
+    : bins_(bins), block_(block), max_slope_(max_slope), quantile_(quantile), clip_low_(clip_low), clip_high_(clip_high),
+      stds_(static_cast<std::size_t>(bins)) {
+  if (bins < 1 || bins > 256 || block < 3 || !(quantile >= 0 && quantile < 1) || clip_low < 0 || clip_low >= clip_high || clip_high > 255)
+    throw std::invalid_argument("NoiseCurve: bins in 1..256, block >= 3, quantile in [0, 1), 0 <= clip_low < clip_high <= 255");
 }
 
 void NoiseCurve::add(const perception::ColourImage& img) {
@@ -425,7 +426,7 @@ void NoiseCurve::add(const perception::ColourImage& img) {
         for (int y = 0; y < n; ++y)
           for (int x = 0; x < n; ++x) {
             const int val = img.at(bx + x, by + y, ch);
-            clipped |= val == 0 || val == 255;
+            clipped |= val <= clip_low_ || val >= clip_high_;
             sum += val, sum2 += static_cast<double>(val) * val;
             su += (x - (n - 1) / 2.0) * val, sv += (y - (n - 1) / 2.0) * val;
           }

@@ -435,7 +435,9 @@ ColourImage chart_of(const std::vector<std::array<std::uint8_t, 3>>& colours, st
 CurveComparison compare_with_real(const std::filesystem::path& folder, const std::string& ext, const std::string& preset,
                                   const std::filesystem::path& background = {}) {
   CurveComparison out;
-  sim::NoiseCurve real, twin;
+  PhotometricConfig c = sim::photometric_preset(preset);
+  // Both curves leave out blocks clipped at the device's range ends (a Kinect's 1 and 254: the real frames' too).
+  sim::NoiseCurve real(16, 8, 0.5, 0.5, c.output_min, c.output_max), twin(16, 8, 0.5, 0.5, c.output_min, c.output_max);
   std::vector<std::filesystem::path> files;
   for (const auto& e : std::filesystem::directory_iterator(folder))
     if (e.path().extension() == ext) files.push_back(e.path());
@@ -450,7 +452,6 @@ CurveComparison compare_with_real(const std::filesystem::path& folder, const std
   // The twin's charts take their colours from the real set's flat blocks, so that both curves mix
   // channels and levels alike within a bin.
   const auto colours = flat_block_colours(images);
-  PhotometricConfig c = sim::photometric_preset(preset);
   c.auto_exposure = false;
   sim::PhotometricCamera cam(c, 1);
   for (int f = 0; f < 60; ++f) {

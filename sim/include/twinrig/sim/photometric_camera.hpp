@@ -138,8 +138,9 @@ const std::array<float, 256>& linear_of_srgb_code();
 
 /// Noise standard deviation against mean intensity on flat patches of 8-bit images: every block of
 /// `block` x `block` pixels and every channel gives a plane fit (mean and slopes) and the standard
-/// deviation of its residuals; blocks steeper than `max_slope` levels/px or touching 0 or 255 are not
-/// flat and are skipped. Blocks are binned by their mean; a bin's figure is a quantile of the block
+/// deviation of its residuals; blocks steeper than `max_slope` levels/px are not flat, blocks touching an
+/// end of the device's output range (`clip_low`, `clip_high`: 0 and 255, a Kinect's 1 and 254) are clipped;
+/// both are skipped. Blocks are binned by their mean; a bin's figure is a quantile of the block
 /// stds (the median by default; a lower quantile is less sensitive to residual texture).
 struct NoiseCurveBin {
   double lo = 0, hi = 0;       ///< bin edges, 8-bit levels
@@ -148,7 +149,7 @@ struct NoiseCurveBin {
 };
 class NoiseCurve {
  public:
-  explicit NoiseCurve(int bins = 16, int block = 8, double max_slope = 0.5, double quantile = 0.5);
+  explicit NoiseCurve(int bins = 16, int block = 8, double max_slope = 0.5, double quantile = 0.5, int clip_low = 0, int clip_high = 255);
   /// Adds the flat blocks of one image (any channel count).
   void add(const perception::ColourImage& image);
   /// The curve so far; bins without blocks have blocks = 0.
@@ -157,6 +158,7 @@ class NoiseCurve {
  private:
   int bins_, block_;
   double max_slope_, quantile_;
+  int clip_low_, clip_high_;
   std::vector<std::vector<float>> stds_;  // per bin, each flat block's std
 };
 
