@@ -60,51 +60,69 @@ void measure_depth(const std::vector<perception::DepthImage>& depth, const std::
   // spread is the lateral flicker between two surfaces, not a surface's noise.
   const std::size_t n = static_cast<std::size_t>(w) * h;
   std::vector<float> mean_all(n, 0.0f);
-  for (std::size_t i = 0; i < n; ++i) {
-    double sum = 0;
-    int valid = 0;
-    for (int f = 0; f < k; ++f)
-      if (depth[f].data[i] > 0) sum += depth[f].data[i], ++valid;
-    if (valid) mean_all[i] = static_cast<float>(sum / valid);
-    // The twin's scene: every pixel that reads in any frame, moving and flickering ones too (a hole there
-    // would be one the twin's lateral noise reaches and the device's does not).
-    out.mean_depth.data[i] = mean_all[i];
-  }
+  cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& range) {
+    for (std::size_t i = static_cast<std::size_t>(range.start) * w; i < static_cast<std::size_t>(range.end) * w; ++i) {
+      double sum = 0;
+      int valid = 0;
+      for (int f = 0; f < k; ++f)
+        if (depth[f].data[i] > 0) sum += depth[f].data[i], ++valid;
+      if (valid) mean_all[i] = static_cast<float>(sum / valid);
+      // The twin's scene: every pixel that reads in any frame, moving and flickering ones too (a hole there
+      // would be one the twin's lateral noise reaches and the device's does not).
+      out.mean_depth.data[i] = mean_all[i];
+    }
+  });
   const auto edge = [&](std::size_t i) {
     const int u = static_cast<int>(i % w), v = static_cast<int>(i / w);
     const float zi = mean_all[i], limit = std::max(0.02f, 0.02f * zi);
     const auto far = [&](std::size_t j) { return mean_all[j] > 0 && std::abs(mean_all[j] - zi) > limit; };
     return (u > 0 && far(i - 1)) || (u + 1 < w && far(i + 1)) || (v > 0 && far(i - w)) || (v + 1 < h && far(i + w));
   };
-  std::int64_t still_pixels = 0, never = 0;
-  std::vector<float> z;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!still[i]) continue;
-    ++still_pixels;
-    z.clear();
-    for (int f = 0; f < k; ++f)
-      if (depth[f].data[i] > 0) z.push_back(depth[f].data[i]);
-    if (z.empty()) {
-      ++never;
-      continue;
+  // Each row's sums apart, merged in row order: the figures do not depend on the thread split.
+  struct RowSums {
+    std::int64_t still = 0, never = 0;
+    std::vector<std::pair<int, double>> var, holes;  // (bin, pixel's variance), (bin, frames without a reading)
+    std::vector<std::pair<int, float>> gaps;         // (bin, pixel's smallest gap)
+  };
+  std::vector<RowSums> rows(h);
+  cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& range) {
+    std::vector<float> z;
+    for (int v = range.start; v < range.end; ++v) {
+      RowSums& row = rows[v];
+      for (std::size_t i = static_cast<std::size_t>(v) * w; i < static_cast<std::size_t>(v + 1) * w; ++i) {
+        if (!still[i]) continue;
+        ++row.still;
+        z.clear();
+        for (int f = 0; f < k; ++f)
+          if (depth[f].data[i] > 0) z.push_back(depth[f].data[i]);
+        if (z.empty()) {
+          ++row.never;
+          continue;
+        }
+        double sum = 0;
+        for (float x : z) sum += x;
+        const double mean = sum / static_cast<double>(z.size());
+        const int b = static_cast<int>(mean / p.depth_bin_m);
+        if (b < 0 || b >= bins || edge(i)) continue;
+        row.holes.emplace_back(b, k - static_cast<double>(z.size()));
+        if (static_cast<int>(z.size()) < k) continue;
+        double ss = 0;
+        for (float x : z) ss += (x - mean) * (x - mean);
+        row.var.emplace_back(b, ss / (k - 1));
+        std::sort(z.begin(), z.end());
+        float gap = std::numeric_limits<float>::infinity();
+        for (std::size_t j = 1; j < z.size(); ++j)
+          if (z[j] - z[j - 1] > 1e-6f) gap = std::min(gap, z[j] - z[j - 1]);
+        if (std::isfinite(gap)) row.gaps.emplace_back(b, gap);
+      }
     }
-    double sum = 0;
-    for (float v : z) sum += v;
-    const double mean = sum / static_cast<double>(z.size());
-    const int b = static_cast<int>(mean / p.depth_bin_m);
-    if (b < 0 || b >= bins || edge(i)) continue;
-    ++some[b];
-    hole_frames[b] += k - static_cast<double>(z.size());
-    if (static_cast<int>(z.size()) < k) continue;
-    double ss = 0;
-    for (float v : z) ss += (v - mean) * (v - mean);
-    var_sum[b] += ss / (k - 1);
-    ++full[b];
-    std::sort(z.begin(), z.end());
-    float gap = std::numeric_limits<float>::infinity();
-    for (std::size_t j = 1; j < z.size(); ++j)
-      if (z[j] - z[j - 1] > 1e-6f) gap = std::min(gap, z[j] - z[j - 1]);
-    if (std::isfinite(gap)) gaps[b].push_back(gap);
+  });
+  std::int64_t still_pixels = 0, never = 0;
+  for (const RowSums& row : rows) {
+    still_pixels += row.still, never += row.never;
+    for (const auto& [b, frames] : row.holes) ++some[b], hole_frames[b] += frames;
+    for (const auto& [b, var] : row.var) var_sum[b] += var, ++full[b];
+    for (const auto& [b, gap] : row.gaps) gaps[b].push_back(gap);
   }
   out.depth.clear();
   for (int b = 0; b < bins; ++b) {
@@ -145,11 +163,11 @@ StillRecordingNoise measure_still_recording(const std::vector<perception::RgbdFr
   std::vector<std::uint8_t> med(3 * n), maxdev(3 * n);
   std::vector<float> spread(3 * n);
   cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& rows) {
-    std::vector<int> v(k), d(k);
+    std::vector<int> v(k), d(k), s(k);
     for (int y = rows.start; y < rows.end; ++y)
       for (std::size_t i = static_cast<std::size_t>(y) * w * 3; i < static_cast<std::size_t>(y + 1) * w * 3; ++i) {
         for (int f = 0; f < k; ++f) v[f] = frames[f].colour.data[i];
-        std::vector<int> s = v;
+        s = v;
         const int m = median_of(s);
         int dmax = 0;
         double sum = 0, sum2 = 0;
