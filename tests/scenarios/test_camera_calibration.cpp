@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "calibration/camera_calibration.hpp"
 #include "core/schema.hpp"
@@ -267,5 +268,33 @@ TEST(CameraCalibration, TheCommandCalibratesATwinRecordedFakenectDump) {
   const auto [bad, bad_status] = test::shell(bin + " calibrate camera " + dir.string() + " --out " + (dir / "cal2").string());
   EXPECT_EQ(bad_status, 2);
   EXPECT_NE(bad.find("neither a fakenect dump (no INDEX.txt) nor a TUM-layout folder (no rgb.txt)"), std::string::npos) << bad;
+  fs::remove_all(dir);
+}
+
+// The real Kinect's still dump (../shared/real/kinect_fakenect_static, OpenISS, Apache-2.0) through the command:
+// its depth noise within the 15 % target in every bin, its colour no worse than measured (28.8 % on 2026-12-24:
+// the chip's channel mixing, which the model lacks; docs/camera_model.md), and what the report shows of the
+// device: its 1-254 output range and its channels' correlated noise, which the twin's frames do not have.
+TEST(CameraCalibrationReal, TheRealKinectDumpKeepsItsFigures) {
+  const fs::path dump = test::kSource / ".." / "shared" / "real" / "kinect_fakenect_static";
+  if (!fs::is_directory(dump)) GTEST_SKIP() << dump << " not found: the real Kinect check needs ../shared/real beside the project";
+  const fs::path dir = test::temp("calibrate", "real");
+  const auto [out, status] = test::shell(std::string(TWINRIG_BINARY) + " calibrate camera " + dump.string() + " --out " + dir.string());
+  ASSERT_EQ(status, 0) << out;
+  std::cout << out;
+  std::ifstream in(dir / "report.json");
+  const nlohmann::json report = nlohmann::json::parse(in);
+  EXPECT_LE(report.at("depth_worst_bin").get<double>(), 0.15);
+  EXPECT_LE(report.at("colour_worst_bin").get<double>(), 0.30);
+  for (const auto& range : report.at("recording").at("output_range")) EXPECT_EQ(range, nlohmann::json::array({1, 254}));
+  double recording_bright = 0, twin_strongest = 0;
+  for (const auto& b : report.at("recording").at("channel_correlation"))
+    if (b.at("pixels").get<int>() >= 200 && b.at("green_levels")[0].get<double>() >= 192)
+      recording_bright = std::max(recording_bright, b.at("red_green").get<double>());
+  for (const auto& b : report.at("twin").at("channel_correlation"))
+    if (b.at("pixels").get<int>() >= 200)
+      for (const char* pair : {"red_green", "red_blue", "green_blue"}) twin_strongest = std::max(twin_strongest, std::abs(b.at(pair).get<double>()));
+  EXPECT_GT(recording_bright, 0.3);
+  EXPECT_LT(twin_strongest, 0.05);
   fs::remove_all(dir);
 }
