@@ -749,6 +749,19 @@ TEST(Dataset, ASweepBecomesOneDatasetThatResumesWithoutRedoingRuns) {
   EXPECT_EQ(read(o.sweep.out_dir / "manifest.json"), manifest_text);
   EXPECT_EQ(read(o.sweep.out_dir / "coco_train.json"), train);
 
+  // A run that left no labels (here its scene's ground truth is gone) is named with what its outcome says.
+  const std::string lost = manifest["runs"][1]["id"].get<std::string>();
+  ASSERT_TRUE(fs::remove(o.sweep.out_dir / "runs" / lost / "bop/train/000000/scene_gt.json"));
+  try {
+    scenarios::make_dataset(sweep, o);
+    ADD_FAILURE() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("1 of 3 runs left no labels: " + lost +
+                                         " (no bop/train/000000/scene_gt.json, failed: criteria failed: frames.scored)"),
+              std::string::npos)
+        << e.what();
+  }
+
   // Bad options are errors before anything runs.
   o.frames = 0;
   EXPECT_THROW(scenarios::make_dataset(sweep, o), scenarios::ScenarioError);

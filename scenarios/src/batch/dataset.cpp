@@ -81,10 +81,23 @@ DatasetTally make_dataset(const Sweep& sweep, const DatasetOptions& options) {
       missing.push_back(&r);
   if (!missing.empty()) {
     if (so.shard.count > 1) return tally;  // another shard's runs: assemble when all are done
+    // Each named run with what its outcome says (the run's status and reason), so that the message alone
+    // tells a timeout from a crash or a run that never started.
     std::string names;
-    for (std::size_t i = 0; i < missing.size() && i < 3; ++i) names += (i ? ", " : "") + missing[i]->id;
+    for (std::size_t i = 0; i < missing.size() && i < 3; ++i) {
+      const fs::path run_dir = out / "runs" / missing[i]->id;
+      std::string what = fs::exists(run_dir / "labels.jsonl") ? "no bop/train/000000/scene_gt.json" : "no labels.jsonl";
+      try {
+        std::ifstream in(run_dir / "outcome.json");
+        const nlohmann::json o = nlohmann::json::parse(in);
+        what += ", " + o.value("status", std::string("?")) + ": " + o.value("reason", std::string("?"));
+      } catch (const std::exception&) {
+        what += ", no readable outcome.json";
+      }
+      names += (i ? "; " : "") + missing[i]->id + " (" + what + ")";
+    }
     throw std::runtime_error(out.string() + ": " + std::to_string(missing.size()) + " of " + std::to_string(runs.runs.size()) +
-                             " runs left no labels (" + names + "; see runs/<id>/outcome.json)");
+                             " runs left no labels: " + names + "; see runs/<id>/outcome.json and run.log");
   }
 
   // BOP: one scene per run (a link to the run's scene), train or val by the run's seed; COCO per split.
